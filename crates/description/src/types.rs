@@ -1,0 +1,231 @@
+//! The typed result of loading an ADF file. These are the *interpreted* values, i.e. what AMBF
+//! builds (COM frames, frames A and B in COM coordinates, the inertia it uses), plus the raw
+//! values a user may want to see.
+use ambf_spatial::{Se3, Vec3};
+use std::fmt;
+use std::path::PathBuf;
+
+/// Where something came from: file, 1-based line and column.
+#[derive(Clone, Debug, PartialEq, Eq, Default)]
+pub struct SourceLoc {
+    pub file: PathBuf,
+    pub line: usize,
+    pub column: usize,
+}
+
+impl fmt::Display for SourceLoc {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:{}:{}", self.file.display(), self.line, self.column)
+    }
+}
+
+/// How the inertia of bodies without an `inertia` key is obtained.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum InertiaMode {
+    /// AMBF's own estimate: a solid box of the collision AABB in the COM frame (adf_format §3.4).
+    #[default]
+    Ambf,
+    /// Volume integration of the closed collision mesh at the given mass (physical, unlike AMBF's).
+    Mesh,
+}
+
+/// Options for [`load_adf`].
+#[derive(Clone, Debug, Default)]
+pub struct LoadOptions {
+    pub inertia: InertiaMode,
+    /// User gravity override: replaces the world, model and body gravity of every body.
+    pub gravity: Option<Vec3>,
+}
+
+/// Where the inertia of a body came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InertiaSource {
+    /// The file's `inertia` key.
+    Given,
+    /// AMBF's AABB-box estimate (what AMBF itself uses).
+    AmbfEstimate,
+    /// Volume integration of the collision mesh ([`InertiaMode::Mesh`]).
+    MeshVolume,
+    /// A static body (mass 0): no inertia.
+    Static,
+}
+
+/// Where the inertial offset (COM frame) of a body came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ComSource {
+    /// The file's `inertial offset` key.
+    Given,
+    /// AMBF's estimate: the plain mean of the de-duplicated collision-mesh vertices.
+    VertexMean,
+    /// No offset given and no mesh: identity.
+    Identity,
+    /// The centroid from volume integration ([`InertiaMode::Mesh`], when no offset is given).
+    MeshVolume,
+}
+
+/// `collision mesh type`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum CollisionMeshType {
+    #[default]
+    ConcaveMesh,
+    ConvexHull,
+    ConvexMesh,
+    PointCloud,
+}
+
+/// A rigid body as AMBF builds it.
+#[derive(Clone, Debug)]
+pub struct Body {
+    /// The YAML identifier, e.g. `BODY OutPitch Shoulder`.
+    pub id: String,
+    /// AMBF's name: the `name` value with all spaces removed, e.g. `OutPitchShoulder`.
+    pub name: String,
+    /// Where the body's mapping starts in the file.
+    pub loc: SourceLoc,
+    /// Mass in kg (`mass: 0` = static).
+    pub mass: f64,
+    /// World pose of the body (mesh) frame at load time (`location`).
+    pub location: Se3,
+    /// `T_ib`: the inertial (COM) frame in the body frame (`inertial offset`, or estimated).
+    pub inertial_offset: Se3,
+    pub com_source: ComSource,
+    /// Principal moments of inertia about the COM along the inertial-frame axes (kg m²).
+    pub inertia: Vec3,
+    pub inertia_source: InertiaSource,
+    pub scale: f64,
+    /// The gravity this body feels (world default −9.81 z, model and body overrides, user override).
+    pub gravity: Vec3,
+    /// Bullet linear and angular damping, clamped to [0, 1].
+    pub damping_linear: f64,
+    pub damping_angular: f64,
+    /// The resolved collision mesh file, if the body has one.
+    pub collision_mesh: Option<PathBuf>,
+    pub collision_mesh_type: CollisionMeshType,
+    pub collision_margin: f64,
+    /// ADF `passive` (communication only).
+    pub passive: bool,
+}
+
+impl Body {
+    pub fn is_static(&self) -> bool {
+        self.mass == 0.0
+    }
+    /// World pose of the COM (Bullet) frame at load time: `T_b · T_ib`.
+    pub fn com_pose(&self) -> Se3 {
+        self.location * self.inertial_offset
+    }
+}
+
+/// The joint types this project supports. (Springs, cone twist and six-dof joints are rejected
+/// at load time with a "not supported yet" error naming the joint.)
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointType {
+    /// `revolute`, `hinge`, `continuous`: rotation about the z axis of frame A.
+    Revolute,
+    /// `prismatic`, `slider`: translation along the x axis of frame A.
+    Prismatic,
+    /// `fixed`.
+    Fixed,
+    /// `p2p`: a ball joint through the pivots; axes and offsets ignored.
+    P2p,
+}
+
+/// A joint PID block (`controller {P, I, D}`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pid {
+    pub p: f64,
+    pub i: f64,
+    pub d: f64,
+}
+
+/// A joint as AMBF builds it.
+#[derive(Clone, Debug)]
+pub struct Joint {
+    /// The YAML identifier, e.g. `JOINT OutPitch Shoulder-ArmParallel`.
+    pub id: String,
+    /// AMBF's name (the `name` with spaces removed).
+    pub name: String,
+    pub loc: SourceLoc,
+    /// Indices into [`AdfModel::bodies`].
+    pub parent: usize,
+    pub child: usize,
+    pub joint_type: JointType,
+    /// Frame A in the parent's COM frame, exactly as `afJoint::createFromAttribs` builds it.
+    pub frame_a: Se3,
+    /// Frame B in the child's COM frame.
+    pub frame_b: Se3,
+    /// Pivots (scaled) and unit axes, in the parent's and the child's COM frames.
+    pub parent_pivot: Vec3,
+    pub parent_axis: Vec3,
+    pub child_pivot: Vec3,
+    pub child_axis: Vec3,
+    /// `offset` / `child offset` (rad) and `joint offset` (rad; cancels for these types).
+    pub child_offset: f64,
+    pub joint_offset: f64,
+    /// `(low, high)`, only when both are given.
+    pub limits: Option<(f64, f64)>,
+    /// ADF `passive` (communication only: not in the root's active joint list).
+    pub passive: bool,
+    /// `damping` (ignored by AMBF 2.0 for revolute and prismatic joints; kept for display).
+    pub damping: f64,
+    pub max_motor_impulse: f64,
+    pub controller: Option<Pid>,
+    pub erp: f64,
+    pub cfm: f64,
+}
+
+/// A warning about the file (it loads, but something is off).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Warning {
+    pub loc: SourceLoc,
+    /// The object (`BODY x` / `JOINT y`), or empty for the file.
+    pub object: String,
+    pub message: String,
+}
+
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.object.is_empty() {
+            write!(f, "{}: warning: {}", self.loc, self.message)
+        } else {
+            write!(
+                f,
+                "{}: warning: {}: {}",
+                self.loc, self.object, self.message
+            )
+        }
+    }
+}
+
+/// A loaded ADF model file.
+#[derive(Clone, Debug)]
+pub struct AdfModel {
+    pub path: PathBuf,
+    pub namespace: String,
+    /// Bodies in the order of the file's `bodies` list.
+    pub bodies: Vec<Body>,
+    /// Joints in the order of the file's `joints` list.
+    pub joints: Vec<Joint>,
+    pub warnings: Vec<Warning>,
+}
+
+/// An error while loading, naming the file, the line and the object.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AdfError {
+    pub loc: SourceLoc,
+    /// The object (`BODY x` / `JOINT y`), or empty.
+    pub object: String,
+    pub message: String,
+}
+
+impl fmt::Display for AdfError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.object.is_empty() {
+            write!(f, "{}: {}", self.loc, self.message)
+        } else {
+            write!(f, "{}: {}: {}", self.loc, self.object, self.message)
+        }
+    }
+}
+
+impl std::error::Error for AdfError {}

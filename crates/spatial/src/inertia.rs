@@ -1,0 +1,154 @@
+//! Rigid-body spatial inertia in the "rbi" form of Featherstone's `spatial_v2`:
+//! mass m, first moment h = m·c and rotational inertia about the frame origin.
+use crate::{skew, Force, Mat3, Mat6, Motion, Se3, Vec3};
+use std::ops::{Add, AddAssign};
+
+/// Spatial inertia `(m, h = m c, I_o)`, with `I_o` the rotational inertia about the frame
+/// origin. In this form composite inertias add element by element.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Inertia {
+    pub mass: f64,
+    pub h: Vec3,
+    pub rot: Mat3,
+}
+
+impl Default for Inertia {
+    fn default() -> Self {
+        Self::zero()
+    }
+}
+
+impl Inertia {
+    pub fn zero() -> Self {
+        Self {
+            mass: 0.0,
+            h: Vec3::zeros(),
+            rot: Mat3::zeros(),
+        }
+    }
+    /// From the mass, the centre of mass `c` and the rotational inertia `I_c` about the COM:
+    /// `I_o = I_c + m (|c|² 1 − c cᵀ)` (parallel-axis theorem).
+    pub fn from_com(mass: f64, com: Vec3, inertia_com: Mat3) -> Self {
+        let rot =
+            inertia_com + (Mat3::identity() * com.norm_squared() - com * com.transpose()) * mass;
+        Self {
+            mass,
+            h: com * mass,
+            rot,
+        }
+    }
+    /// Centre of mass (origin if massless).
+    pub fn com(&self) -> Vec3 {
+        if self.mass > 0.0 {
+            self.h / self.mass
+        } else {
+            Vec3::zeros()
+        }
+    }
+    /// Rotational inertia about the centre of mass.
+    pub fn inertia_at_com(&self) -> Mat3 {
+        let c = self.com();
+        self.rot - (Mat3::identity() * c.norm_squared() - c * c.transpose()) * self.mass
+    }
+    /// Momentum `I v`: `f = m v − h × ω`, `n = I_o ω + h × v`.
+    #[inline(always)]
+    pub fn mul_motion(&self, v: &Motion) -> Force {
+        Force {
+            lin: v.lin * self.mass - self.h.cross(&v.ang),
+            ang: self.rot * v.ang + self.h.cross(&v.lin),
+        }
+    }
+    /// The same inertia expressed in the parent frame of `x` (`X* I X⁻¹`):
+    /// `h' = R h + m t`, `I' = R I Rᵀ − (t h_rᵀ + h_r tᵀ) + 2 (h_r·t) 1 − m (t tᵀ − |t|² 1)`.
+    #[inline(always)]
+    pub fn transformed(&self, x: &Se3) -> Inertia {
+        let t = x.trans;
+        let hr = x.rot * self.h;
+        let rir = x.rot * self.rot * x.rot.transpose();
+        let th = t * hr.transpose();
+        let rot = rir - th - th.transpose()
+            + Mat3::identity() * (2.0 * hr.dot(&t) + self.mass * t.norm_squared())
+            - t * t.transpose() * self.mass;
+        Inertia {
+            mass: self.mass,
+            h: hr + t * self.mass,
+            rot,
+        }
+    }
+    /// The 6×6 matrix acting on `[v; ω]`: `[[m 1, −[h]×], [[h]×, I_o]]`.
+    pub fn to_matrix(&self) -> Mat6 {
+        let mut m = Mat6::zeros();
+        let hx = skew(&self.h);
+        m.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(Mat3::identity() * self.mass));
+        m.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-hx));
+        m.fixed_view_mut::<3, 3>(3, 0).copy_from(&hx);
+        m.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.rot);
+        m
+    }
+    /// Kinetic energy ½ vᵀ I v.
+    pub fn kinetic_energy(&self, v: &Motion) -> f64 {
+        0.5 * v.dot(&self.mul_motion(v))
+    }
+}
+
+impl Add for Inertia {
+    type Output = Inertia;
+    #[inline(always)]
+    fn add(self, o: Inertia) -> Inertia {
+        Inertia {
+            mass: self.mass + o.mass,
+            h: self.h + o.h,
+            rot: self.rot + o.rot,
+        }
+    }
+}
+impl AddAssign for Inertia {
+    #[inline(always)]
+    fn add_assign(&mut self, o: Inertia) {
+        self.mass += o.mass;
+        self.h += o.h;
+        self.rot += o.rot;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::axis_angle;
+    use approx::assert_relative_eq;
+
+    fn sample() -> Inertia {
+        let ic = Mat3::new(0.3, 0.01, -0.02, 0.01, 0.2, 0.03, -0.02, 0.03, 0.25);
+        Inertia::from_com(2.5, Vec3::new(0.1, -0.2, 0.3), ic)
+    }
+
+    #[test]
+    fn transform_matches_matrix_congruence() {
+        let i = sample();
+        let x = Se3::new(
+            axis_angle(&Vec3::new(1.0, 0.5, -0.3), 1.2),
+            Vec3::new(-0.4, 0.9, 0.2),
+        );
+        // X* I X⁻¹ with X* the force transform and X⁻¹ = (X*)ᵀ.
+        let xf = x.to_force_matrix();
+        let expected = xf * i.to_matrix() * xf.transpose();
+        assert_relative_eq!(i.transformed(&x).to_matrix(), expected, epsilon = 1e-13);
+        assert_relative_eq!(
+            i.transformed(&x).inertia_at_com(),
+            x.rot * i.inertia_at_com() * x.rot.transpose(),
+            epsilon = 1e-13
+        );
+    }
+
+    #[test]
+    fn momentum_matches_matrix() {
+        let i = sample();
+        let v = Motion::new(Vec3::new(0.3, -0.1, 0.7), Vec3::new(1.0, 0.2, -0.5));
+        assert_relative_eq!(
+            i.mul_motion(&v).to_vec6(),
+            i.to_matrix() * v.to_vec6(),
+            epsilon = 1e-14
+        );
+    }
+}

@@ -1,0 +1,22 @@
+//! Spatial algebra after Featherstone, *Rigid Body Dynamics Algorithms* (2008), ch. 2,
+//! in the Pinocchio layout: a motion vector is (linear v at the frame origin, angular ω),
+//! a force vector is (linear f, moment n about the frame origin).
+//!
+//! All types are small `Copy` values on the stack; nothing here allocates.
+
+mod force;
+mod inertia;
+mod motion;
+mod rotation;
+mod se3;
+
+pub use force::Force;
+pub use inertia::Inertia;
+pub use motion::Motion;
+pub use rotation::{axis_angle, matrix_to_rpy, rpy_to_matrix, skew};
+pub use se3::Se3;
+
+pub type Vec3 = nalgebra::Vector3<f64>;
+pub type Mat3 = nalgebra::Matrix3<f64>;
+pub type Vec6 = nalgebra::Vector6<f64>;
+pub type Mat6 = nalgebra::Matrix6<f64>;

@@ -1,7 +1,7 @@
 //! The typed result of loading an ADF file. These are the *interpreted* values, i.e. what AMBF
 //! builds (COM frames, frames A and B in COM coordinates, the inertia it uses), plus the raw
 //! values a user may want to see.
-use ambf_spatial::{Se3, Vec3};
+use ambf_spatial::{Mat3, Se3, Vec3};
 use std::fmt;
 use std::path::PathBuf;
 
@@ -89,8 +89,10 @@ pub struct Body {
     /// `T_ib`: the inertial (COM) frame in the body frame (`inertial offset`, or estimated).
     pub inertial_offset: Se3,
     pub com_source: ComSource,
-    /// Principal moments of inertia about the COM along the inertial-frame axes (kg m²).
-    pub inertia: Vec3,
+    /// Rotational inertia about the COM, in the inertial (COM) frame axes (kg m²). Diagonal for
+    /// given and AMBF-estimated inertias (the file's `ix, iy, iz`); a full tensor for
+    /// [`InertiaMode::Mesh`].
+    pub inertia: Mat3,
     pub inertia_source: InertiaSource,
     pub scale: f64,
     /// The gravity this body feels (world default −9.81 z, model and body overrides, user override).

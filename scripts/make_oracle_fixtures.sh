@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# Regenerates crates/description/tests/fixtures/oracle.json, the test oracle for the ADF loader,
+# from the independent Python re-implementation of AMBF's frame and inertia math.
+# Needs a venv with PyYAML and numpy:
+#   python3 -m venv /tmp/oracle-venv && /tmp/oracle-venv/bin/pip install pyyaml numpy
+set -euo pipefail
+cd "$(dirname "$0")/.."
+/tmp/oracle-venv/bin/python /work/shared/tools/adf_oracle.py --json models/*.yaml > crates/description/tests/fixtures/oracle.json

@@ -1,1 +1,34 @@
+//! Rigid-body dynamics algorithms on an immutable [`Model`] and a reusable [`Data`] workspace,
+//! after Featherstone's `spatial_v2` (one short function per algorithm) with Pinocchio's
+//! Model/Data split. Nothing here allocates after [`Data::new`].
+//!
+//! Conventions: motion vectors are `[v; ω]`, force vectors `[f; n]` (Pinocchio's order);
+//! Jacobian rows are (linear xyz, angular xyz); joint i moves about / along the z axis of
+//! link i, coordinate `q[i − 1]`.
 
+mod aba;
+mod coriolis;
+mod crba;
+mod data;
+mod energy;
+mod error;
+mod gravity;
+mod jacobian;
+mod kinematics;
+mod linalg;
+mod rnea;
+mod task_space;
+
+pub use aba::aba;
+pub use coriolis::coriolis_matrix;
+pub use crba::crba;
+pub use data::Data;
+pub use energy::{kinetic_energy, potential_energy};
+pub use error::DynamicsError;
+pub use gravity::gravity;
+pub use jacobian::{frame_acceleration_bias, frame_jacobian, frame_jacobian_from_kinematics, ReferenceFrame};
+pub use kinematics::{forward_kinematics, forward_kinematics_velocity, frame_placement};
+pub use rnea::{nonlinear_effects, rnea};
+pub use task_space::task_space_inertia;
+
+pub use ambf_model::Model;

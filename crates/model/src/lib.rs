@@ -1,1 +1,24 @@
+//! The model layer: an immutable rigid-body model built from an AMBF description.
+//!
+//! A spanning tree grown from the static bodies (the world) along the file's joints, in the
+//! style of Pinocchio's `Model`: link 0 is the world, links `1..=n` each have one 1-DOF joint
+//! whose motion is a rotation about (revolute) or a translation along (prismatic) the local
+//! z axis of the link frame; fixed joints are merged into their parent link; the joints left
+//! out of the tree are loop closures. Joint coordinates follow AMBF's sign and zero.
 
+mod active;
+mod build;
+mod error;
+mod frame;
+mod joint;
+mod loops;
+mod model;
+mod urdf;
+
+pub use build::{build_model, BuildOptions};
+pub use error::ModelError;
+pub use frame::{BodyFrame, FrameId};
+pub use joint::{JointInfo, JointKind};
+pub use loops::{ClosureKind, LoopClosure};
+pub use model::{LinkSpec, Model};
+pub use urdf::to_urdf;

@@ -19,13 +19,14 @@ pub fn rpy_to_matrix(r: f64, p: f64, y: f64) -> Mat3 {
     )
 }
 
-/// Inverse of [`rpy_to_matrix`]; at the singularity |p| = π/2 the roll is set to 0.
+/// Inverse of [`rpy_to_matrix`], well conditioned away from |p| = π/2 (where only r ∓ y is
+/// determined and r is set to 0).
 pub fn matrix_to_rpy(m: &Mat3) -> Vec3 {
-    let p = (-m[(2, 0)]).clamp(-1.0, 1.0).asin();
-    if m[(2, 0)].abs() < 1.0 - 1e-12 {
+    let cp = m[(0, 0)].hypot(m[(1, 0)]);
+    let p = (-m[(2, 0)]).atan2(cp);
+    if cp > 1e-10 {
         Vec3::new(m[(2, 1)].atan2(m[(2, 2)]), p, m[(1, 0)].atan2(m[(0, 0)]))
     } else {
-        // Gimbal lock: only r ∓ y is determined.
         Vec3::new(0.0, p, (-m[(0, 1)]).atan2(m[(1, 1)]))
     }
 }

@@ -1,0 +1,74 @@
+//! Articulated-body algorithm for forward dynamics (Featherstone 2008, §7.3; `spatial_v2`
+//! `FDab.m`).
+use crate::error::{check, DynamicsError};
+use crate::kinematics::{cross_joint_motion, joint_motion, joint_placement};
+use crate::linalg::inertia_to_parent;
+use crate::Data;
+use ambf_model::{JointKind, Model};
+use ambf_spatial::{Force, Motion, Vec3};
+use nalgebra::DVector;
+
+/// Index of the joint axis in a `[v; ω]` 6-vector.
+#[inline(always)]
+fn axis_index(kind: JointKind) -> usize {
+    match kind {
+        JointKind::Revolute => 5,
+        JointKind::Prismatic => 2,
+    }
+}
+
+/// q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)) into `data.qdd`, in three passes:
+/// velocities and bias forces `p_i = v_i ×* I_i v_i`; articulated inertias
+/// `U = I^A S`, `D = Sᵀ U`, `u = τ − Sᵀ p^A`, `I^A_λ += X*(I^A − U D⁻¹ Uᵀ)X`,
+/// `p^A_λ += X*(p^A + I^a c + U D⁻¹ u)`; accelerations `q̈ = D⁻¹(u − Uᵀ a')`.
+pub fn aba<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+) -> Result<&'d DVector<f64>, DynamicsError> {
+    check("q", q, model.nv)?;
+    check("qd", qd, model.nv)?;
+    check("tau", tau, model.nv)?;
+    for i in 1..=model.nv {
+        let (p, kind) = (model.parents[i], model.kinds[i]);
+        let li = joint_placement(kind, &model.joint_placements[i], q[i - 1]);
+        data.o_m_i[i] = data.o_m_i[p] * li;
+        data.li_m_i[i] = li;
+        let v = li.inv_act_motion(&data.v[p]) + joint_motion(kind, qd[i - 1]);
+        data.a[i] = cross_joint_motion(kind, &v, qd[i - 1]); // c_i, the velocity-product term
+        let inertia = &model.inertias[i];
+        data.ia[i] = inertia.to_matrix();
+        data.pa[i] = v.cross_force(&inertia.mul_motion(&v)).to_vec6();
+        data.v[i] = v;
+    }
+    for i in (1..=model.nv).rev() {
+        let k = axis_index(model.kinds[i]);
+        let u_col = data.ia[i].column(k).into_owned();
+        let d_inv = 1.0 / u_col[k];
+        let u = tau[i - 1] - data.pa[i][k];
+        data.u_col[i] = u_col;
+        data.d_inv[i] = d_inv;
+        data.u[i] = u;
+        let p = model.parents[i];
+        if p > 0 {
+            let ia = data.ia[i] - u_col * u_col.transpose() * d_inv;
+            let c = data.a[i].to_vec6();
+            let pa = data.pa[i] + ia * c + u_col * (u * d_inv);
+            let x = data.li_m_i[i];
+            data.ia[p] += inertia_to_parent(&x, &ia);
+            let fp = x.act_force(&Force::from_vec6(&pa)).to_vec6();
+            data.pa[p] += fp;
+        }
+    }
+    data.a[0] = Motion::new(-model.gravity, Vec3::zeros());
+    for i in 1..=model.nv {
+        let kind = model.kinds[i];
+        let a = data.li_m_i[i].inv_act_motion(&data.a[model.parents[i]]) + data.a[i];
+        let qdd = (data.u[i] - data.u_col[i].dot(&a.to_vec6())) * data.d_inv[i];
+        data.qdd[i - 1] = qdd;
+        data.a[i] = a + joint_motion(kind, qdd);
+    }
+    Ok(&data.qdd)
+}

@@ -1,0 +1,77 @@
+//! The reusable workspace of the algorithms (Pinocchio's `Data`).
+use ambf_model::Model;
+use ambf_spatial::{Force, Inertia, Mat6, Motion, Se3, Vec6};
+use nalgebra::{DMatrix, DVector, Matrix6, Matrix6xX};
+
+/// Everything the algorithms compute, allocated once per model. Arrays indexed by link have
+/// length n + 1 (entry 0 is the world).
+#[derive(Clone, Debug)]
+pub struct Data {
+    /// Placement of link i in its parent link (`liMi`) and in the world (`oMi`).
+    pub li_m_i: Vec<Se3>,
+    pub o_m_i: Vec<Se3>,
+    /// Spatial velocity, acceleration and force of each link, in the link frame.
+    pub v: Vec<Motion>,
+    pub a: Vec<Motion>,
+    pub f: Vec<Force>,
+    /// Joint torques of the last RNEA / gravity / nonlinear-effects call.
+    pub tau: DVector<f64>,
+    /// Generalised gravity g(q).
+    pub g: DVector<f64>,
+    /// Joint-space inertia M(q) (full symmetric).
+    pub m: DMatrix<f64>,
+    /// Joint accelerations from ABA.
+    pub qdd: DVector<f64>,
+    /// Coriolis matrix C(q, q̇).
+    pub c: DMatrix<f64>,
+    /// Frame Jacobian (6 × n).
+    pub j: Matrix6xX<f64>,
+    /// Task-space inertia Λ at a frame.
+    pub lambda: Matrix6<f64>,
+    // --- scratch
+    pub(crate) ycrb: Vec<Inertia>,
+    pub(crate) ia: Vec<Mat6>,
+    pub(crate) pa: Vec<Vec6>,
+    pub(crate) u_col: Vec<Vec6>,
+    pub(crate) d_inv: Vec<f64>,
+    pub(crate) u: Vec<f64>,
+    pub(crate) mat6: Vec<Mat6>,
+    pub(crate) mat6_b: Vec<Mat6>,
+    pub(crate) axis: Vec<Vec6>,
+    pub(crate) axis_dot: Vec<Vec6>,
+    pub(crate) chol: DMatrix<f64>,
+    pub(crate) jt: Matrix6xX<f64>,
+}
+
+impl Data {
+    pub fn new(model: &Model) -> Self {
+        let nl = model.nv + 1;
+        let n = model.nv;
+        Self {
+            li_m_i: vec![Se3::identity(); nl],
+            o_m_i: vec![Se3::identity(); nl],
+            v: vec![Motion::zero(); nl],
+            a: vec![Motion::zero(); nl],
+            f: vec![Force::zero(); nl],
+            tau: DVector::zeros(n),
+            g: DVector::zeros(n),
+            m: DMatrix::zeros(n, n),
+            qdd: DVector::zeros(n),
+            c: DMatrix::zeros(n, n),
+            j: Matrix6xX::zeros(n),
+            lambda: Matrix6::zeros(),
+            ycrb: vec![Inertia::zero(); nl],
+            ia: vec![Mat6::zeros(); nl],
+            pa: vec![Vec6::zeros(); nl],
+            u_col: vec![Vec6::zeros(); nl],
+            d_inv: vec![0.0; nl],
+            u: vec![0.0; nl],
+            mat6: vec![Mat6::zeros(); nl],
+            mat6_b: vec![Mat6::zeros(); nl],
+            axis: vec![Vec6::zeros(); nl],
+            axis_dot: vec![Vec6::zeros(); nl],
+            chol: DMatrix::zeros(n, n),
+            jt: Matrix6xX::zeros(n),
+        }
+    }
+}

@@ -1,0 +1,112 @@
+//! Frame Jacobians and the Jacobian-derivative bias J̇ q̇ (Pinocchio's `getFrameJacobian` and
+//! `getFrameClassicalAcceleration`).
+use crate::error::{check, DynamicsError};
+use crate::kinematics::{cross_joint_motion, forward_kinematics, joint_motion, joint_placement};
+use crate::Data;
+use ambf_model::{JointKind, Model};
+use ambf_spatial::{Motion, Se3, Vec3};
+use nalgebra::Matrix6xX;
+
+/// The frame a Jacobian (or a velocity) is expressed in, as in Pinocchio.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReferenceFrame {
+    /// Velocity of the frame origin in the frame's own axes (the body Jacobian).
+    Local,
+    /// Spatial velocity in world axes, at the point that coincides with the world origin
+    /// (the spatial Jacobian).
+    World,
+    /// Velocity of the frame origin in world axes.
+    LocalWorldAligned,
+}
+
+/// The 6 × n Jacobian of a frame fixed on `link` at `placement` (rows: linear, angular), into
+/// `data.j`; runs forward kinematics first.
+pub fn frame_jacobian<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+    link: usize,
+    placement: &Se3,
+    rf: ReferenceFrame,
+) -> Result<&'d Matrix6xX<f64>, DynamicsError> {
+    forward_kinematics(model, data, q)?;
+    frame_jacobian_from_kinematics(model, data, link, placement, rf)
+}
+
+/// As [`frame_jacobian`], using the placements already in `data.o_m_i`.
+/// Column j of a revolute joint in world axes is `(z_j × (p − p_j), z_j)` and of a prismatic
+/// joint `(z_j, 0)`, for the joints supporting `link`; the others are zero.
+pub fn frame_jacobian_from_kinematics<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    link: usize,
+    placement: &Se3,
+    rf: ReferenceFrame,
+) -> Result<&'d Matrix6xX<f64>, DynamicsError> {
+    if link > model.nv {
+        return Err(DynamicsError::UnknownLink(link));
+    }
+    let o_f = data.o_m_i[link] * *placement;
+    let point = match rf {
+        ReferenceFrame::World => Vec3::zeros(),
+        _ => o_f.trans,
+    };
+    data.j.fill(0.0);
+    let mut j = link;
+    while j > 0 {
+        let oj = &data.o_m_i[j];
+        let z = oj.rot.column(2).into_owned();
+        let (lin, ang) = match model.kinds[j] {
+            JointKind::Revolute => (z.cross(&(point - oj.trans)), z),
+            JointKind::Prismatic => (z, Vec3::zeros()),
+        };
+        let (lin, ang) = match rf {
+            ReferenceFrame::Local => (o_f.rot.tr_mul(&lin), o_f.rot.tr_mul(&ang)),
+            _ => (lin, ang),
+        };
+        let mut col = data.j.column_mut(j - 1);
+        col.fixed_rows_mut::<3>(0).copy_from(&lin);
+        col.fixed_rows_mut::<3>(3).copy_from(&ang);
+        j = model.parents[j];
+    }
+    Ok(&data.j)
+}
+
+/// J̇(q, q̇) q̇ of a frame: its acceleration at q̈ = 0 without gravity. `Local` gives the
+/// spatial acceleration in frame axes, `World` the spatial acceleration in world axes, and
+/// `LocalWorldAligned` the classical acceleration of the frame origin (`a + ω × v`) in world
+/// axes — each the time derivative of the matching `J q̇`.
+pub fn frame_acceleration_bias(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qd: &[f64],
+    link: usize,
+    placement: &Se3,
+    rf: ReferenceFrame,
+) -> Result<Motion, DynamicsError> {
+    check("q", q, model.nv)?;
+    check("qd", qd, model.nv)?;
+    if link > model.nv {
+        return Err(DynamicsError::UnknownLink(link));
+    }
+    for i in 1..=model.nv {
+        let (p, kind) = (model.parents[i], model.kinds[i]);
+        let li = joint_placement(kind, &model.joint_placements[i], q[i - 1]);
+        data.o_m_i[i] = data.o_m_i[p] * li;
+        data.li_m_i[i] = li;
+        let v = li.inv_act_motion(&data.v[p]) + joint_motion(kind, qd[i - 1]);
+        data.a[i] = li.inv_act_motion(&data.a[p]) + cross_joint_motion(kind, &v, qd[i - 1]);
+        data.v[i] = v;
+    }
+    let v = placement.inv_act_motion(&data.v[link]);
+    let a = placement.inv_act_motion(&data.a[link]);
+    let o_f = data.o_m_i[link] * *placement;
+    Ok(match rf {
+        ReferenceFrame::Local => a,
+        ReferenceFrame::World => o_f.act_motion(&a),
+        ReferenceFrame::LocalWorldAligned => {
+            Motion::new(o_f.rot * (a.lin + v.ang.cross(&v.lin)), o_f.rot * a.ang)
+        }
+    })
+}

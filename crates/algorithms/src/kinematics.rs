@@ -1,0 +1,68 @@
+//! Forward kinematics: link placements `oMi = oM(λ(i)) · X_tree(i) · X_J(q_i)` and velocities.
+use crate::error::{check, DynamicsError};
+use crate::Data;
+use ambf_model::{JointKind, Model};
+use ambf_spatial::{Motion, Se3, Vec3};
+
+/// `X_tree · X_J(q)`: rotation about or translation along the local z axis.
+#[inline(always)]
+pub(crate) fn joint_placement(kind: JointKind, x_tree: &Se3, q: f64) -> Se3 {
+    match kind {
+        JointKind::Revolute => {
+            let (s, c) = q.sin_cos();
+            x_tree.mul_rot_z(s, c)
+        }
+        JointKind::Prismatic => x_tree.mul_trans_z(q),
+    }
+}
+
+/// The joint motion `S q̇` of a z-axis joint.
+#[inline(always)]
+pub(crate) fn joint_motion(kind: JointKind, qd: f64) -> Motion {
+    match kind {
+        JointKind::Revolute => Motion::new(Vec3::zeros(), Vec3::new(0.0, 0.0, qd)),
+        JointKind::Prismatic => Motion::new(Vec3::new(0.0, 0.0, qd), Vec3::zeros()),
+    }
+}
+
+/// `v × S q̇` for a z-axis joint (the velocity-product acceleration of the joint).
+#[inline(always)]
+pub(crate) fn cross_joint_motion(kind: JointKind, v: &Motion, qd: f64) -> Motion {
+    match kind {
+        JointKind::Revolute => v.cross_rot_z() * qd,
+        JointKind::Prismatic => v.cross_trans_z() * qd,
+    }
+}
+
+/// Placements of all links: `data.li_m_i` (in the parent link) and `data.o_m_i` (in the world).
+pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), DynamicsError> {
+    check("q", q, model.nv)?;
+    for i in 1..=model.nv {
+        let li = joint_placement(model.kinds[i], &model.joint_placements[i], q[i - 1]);
+        data.o_m_i[i] = data.o_m_i[model.parents[i]] * li;
+        data.li_m_i[i] = li;
+    }
+    Ok(())
+}
+
+/// Placements and spatial velocities `v_i = iX_λ v_λ + S_i q̇_i` (in link frames).
+pub fn forward_kinematics_velocity(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<(), DynamicsError> {
+    forward_kinematics(model, data, q)?;
+    check("qd", qd, model.nv)?;
+    for i in 1..=model.nv {
+        let vp = data.v[model.parents[i]];
+        data.v[i] = data.li_m_i[i].inv_act_motion(&vp) + joint_motion(model.kinds[i], qd[i - 1]);
+    }
+    Ok(())
+}
+
+/// World placement of a frame fixed on `link` at `placement` (after [`forward_kinematics`]).
+pub fn frame_placement(data: &Data, link: usize, placement: &Se3) -> Result<Se3, DynamicsError> {
+    let o = data.o_m_i.get(link).ok_or(DynamicsError::UnknownLink(link))?;
+    Ok(o * placement)
+}

@@ -1,0 +1,92 @@
+//! Small dense helpers that allocate nothing: the articulated-inertia congruence and an
+//! in-place Cholesky factorisation.
+use ambf_spatial::{skew, Mat3, Mat6, Se3};
+use nalgebra::{DMatrix, DVectorViewMut};
+
+/// `X* I Xᵀ*`: a 6×6 inertia (acting on `[v; ω]`) expressed in the parent frame of `x`, by
+/// 3×3 blocks. With `I = [[A, B], [Bᵀ, C]]`, `T = [t]×` and tildes for `R (·) Rᵀ`:
+/// `A' = Ã`, `B' = B̃ − Ã T`, `C' = C̃ + T B̃ + (T B̃)ᵀ − T Ã T`.
+pub(crate) fn inertia_to_parent(x: &Se3, i: &Mat6) -> Mat6 {
+    let r = &x.rot;
+    let rt = r.transpose();
+    let a: Mat3 = r * i.fixed_view::<3, 3>(0, 0) * rt;
+    let b: Mat3 = r * i.fixed_view::<3, 3>(0, 3) * rt;
+    let c: Mat3 = r * i.fixed_view::<3, 3>(3, 3) * rt;
+    let t = skew(&x.trans);
+    let at = a * t;
+    let b2 = b - at;
+    let tb = t * b;
+    let c2 = c + tb + tb.transpose() - t * at;
+    let mut out = Mat6::zeros();
+    out.fixed_view_mut::<3, 3>(0, 0).copy_from(&a);
+    out.fixed_view_mut::<3, 3>(0, 3).copy_from(&b2);
+    out.fixed_view_mut::<3, 3>(3, 0).copy_from(&b2.transpose());
+    out.fixed_view_mut::<3, 3>(3, 3).copy_from(&c2);
+    out
+}
+
+/// In-place Cholesky `A = L Lᵀ` of the symmetric matrix in `l` (lower triangle written; the
+/// upper triangle is zeroed). Returns false if A is not positive definite.
+pub(crate) fn cholesky_in_place(l: &mut DMatrix<f64>) -> bool {
+    let n = l.nrows();
+    for j in 0..n {
+        let mut d = l[(j, j)];
+        for k in 0..j {
+            d -= l[(j, k)] * l[(j, k)];
+        }
+        if !(d > 0.0) || !d.is_finite() {
+            return false;
+        }
+        let d = d.sqrt();
+        l[(j, j)] = d;
+        for i in (j + 1)..n {
+            let mut s = l[(i, j)];
+            for k in 0..j {
+                s -= l[(i, k)] * l[(j, k)];
+            }
+            l[(i, j)] = s / d;
+        }
+        for i in 0..j {
+            l[(i, j)] = 0.0;
+        }
+    }
+    true
+}
+
+/// Solves `L y = b` in place (forward substitution) for a lower-triangular L.
+pub(crate) fn forward_substitute(l: &DMatrix<f64>, mut b: DVectorViewMut<f64>) {
+    let n = l.nrows();
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[(i, k)] * b[k];
+        }
+        b[i] = s / l[(i, i)];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ambf_spatial::{axis_angle, Vec3};
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn congruence_matches_dense() {
+        let x = Se3::new(axis_angle(&Vec3::new(0.2, 1.0, -0.4), 0.8), Vec3::new(0.3, -0.7, 0.5));
+        let mut i = Mat6::from_fn(|r, c| ((r * 7 + c * 3) % 5) as f64 * 0.1 + if r == c { 2.0 } else { 0.0 });
+        i = i + i.transpose();
+        let xf = x.to_force_matrix();
+        assert_relative_eq!(inertia_to_parent(&x, &i), xf * i * xf.transpose(), epsilon = 1e-12);
+    }
+
+    #[test]
+    fn cholesky_solves() {
+        let a = DMatrix::from_row_slice(3, 3, &[4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0]);
+        let mut l = a.clone();
+        assert!(cholesky_in_place(&mut l));
+        assert_relative_eq!(&l * l.transpose(), a, epsilon = 1e-13);
+        let mut not_pd = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
+        assert!(!cholesky_in_place(&mut not_pd));
+    }
+}

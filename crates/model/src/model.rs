@@ -1,0 +1,156 @@
+//! The immutable model.
+use crate::{BodyFrame, FrameId, JointInfo, JointKind, LoopClosure};
+use ambf_description::Warning;
+use ambf_spatial::{Inertia, Se3, Vec3};
+use std::path::PathBuf;
+
+/// A rigid-body tree with loop closures (Pinocchio's `Model`): index 0 is the world; link
+/// `i ≥ 1` hangs from `parents[i] < i` through a 1-DOF joint whose coordinate is `q[i − 1]`.
+/// Arrays indexed by link have length `n + 1` (entry 0 unused for joint data).
+#[derive(Clone, Debug)]
+pub struct Model {
+    /// The file the model was built from.
+    pub source: PathBuf,
+    /// The ADF namespace (e.g. `/ambf/env/mtm/`).
+    pub namespace: String,
+    /// Number of joint coordinates (= number of moving links).
+    pub nv: usize,
+    pub parents: Vec<usize>,
+    pub kinds: Vec<JointKind>,
+    /// Placement of link i's joint frame (at q = 0) in the parent link frame.
+    pub joint_placements: Vec<Se3>,
+    /// Spatial inertia of link i in its own frame (all bodies merged onto it).
+    pub inertias: Vec<Inertia>,
+    /// Tree joints, one per link (entry 0 is a placeholder for the world).
+    pub joints: Vec<JointInfo>,
+    /// Link names: the AMBF name of the body the joint moves (entry 0: "world").
+    pub link_names: Vec<String>,
+    /// Joint limits (−∞/+∞ when the file gives none), per coordinate.
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
+    /// Uniform gravity (m/s²) in the world frame.
+    pub gravity: Vec3,
+    /// Every ADF body of the model with its placement on a link.
+    pub bodies: Vec<BodyFrame>,
+    /// Loop-closing joints (not part of the tree dynamics).
+    pub loops: Vec<LoopClosure>,
+    /// AMBF names of the bodies left out because no joint reaches them.
+    pub unreached_bodies: Vec<String>,
+    /// AMBF's active-joint order of the root body (what it publishes and accepts commands
+    /// for), as AMBF joint names; tree and closure joints alike.
+    pub ambf_active_joints: Vec<String>,
+    pub warnings: Vec<Warning>,
+}
+
+impl Model {
+    /// Joint (coordinate) names in model order.
+    pub fn joint_names(&self) -> impl Iterator<Item = &str> {
+        self.joints.iter().skip(1).map(|j| j.name.as_str())
+    }
+    /// Coordinate index of an AMBF joint name.
+    pub fn joint_index(&self, name: &str) -> Option<usize> {
+        self.joints.iter().skip(1).position(|j| j.name == name)
+    }
+    /// Index of an ADF body by AMBF name or YAML identifier.
+    pub fn body_index(&self, name: &str) -> Option<FrameId> {
+        self.bodies.iter().position(|b| b.name == name || b.id == name)
+    }
+    /// Link index of a link name.
+    pub fn link_index(&self, name: &str) -> Option<usize> {
+        self.link_names.iter().position(|n| n == name)
+    }
+    /// Total mass of the moving links.
+    pub fn total_mass(&self) -> f64 {
+        self.inertias.iter().skip(1).map(|i| i.mass).sum()
+    }
+    /// `true` when link `a` is `b` or one of its ancestors.
+    pub fn supports(&self, a: usize, b: usize) -> bool {
+        let mut j = b;
+        loop {
+            if j == a {
+                return true;
+            }
+            if j == 0 {
+                return false;
+            }
+            j = self.parents[j];
+        }
+    }
+    /// The q = 0 configuration clamped into the joint limits.
+    pub fn neutral(&self) -> Vec<f64> {
+        (0..self.nv).map(|i| 0.0_f64.clamp(self.lower[i], self.upper[i])).collect()
+    }
+}
+
+/// A link to add to a programmatically built tree ([`Model::from_links`]).
+#[derive(Clone, Debug)]
+pub struct LinkSpec {
+    pub name: String,
+    /// Parent link index (0 = world); must be smaller than this link's own index.
+    pub parent: usize,
+    pub kind: JointKind,
+    /// The joint frame at q = 0 in the parent link frame.
+    pub joint_placement: Se3,
+    /// The link's inertia in its own frame.
+    pub inertia: Inertia,
+    pub limits: (f64, f64),
+}
+
+impl Model {
+    /// A tree model from explicit links (for tests, benchmarks and hand-made mechanisms).
+    /// Link k of `links` becomes link k + 1; each link carries one body frame at its origin.
+    pub fn from_links(links: &[LinkSpec], gravity: Vec3) -> Result<Model, String> {
+        let n = links.len();
+        let mut m = Model {
+            source: PathBuf::new(),
+            namespace: String::new(),
+            nv: n,
+            parents: vec![0],
+            kinds: vec![JointKind::Revolute],
+            joint_placements: vec![Se3::identity()],
+            inertias: vec![Inertia::zero()],
+            joints: vec![JointInfo::placeholder("universe")],
+            link_names: vec!["world".into()],
+            lower: Vec::with_capacity(n),
+            upper: Vec::with_capacity(n),
+            gravity,
+            bodies: Vec::with_capacity(n),
+            loops: Vec::new(),
+            unreached_bodies: Vec::new(),
+            ambf_active_joints: links.iter().map(|l| format!("joint_{}", l.name)).collect(),
+            warnings: Vec::new(),
+        };
+        for (k, l) in links.iter().enumerate() {
+            if l.parent > k {
+                return Err(format!("link '{}' (index {}) names parent {} that comes after it", l.name, k + 1, l.parent));
+            }
+            m.parents.push(l.parent);
+            m.kinds.push(l.kind);
+            m.joint_placements.push(l.joint_placement);
+            m.inertias.push(l.inertia);
+            let mut j = JointInfo::placeholder(&format!("joint_{}", l.name));
+            j.parent_body = m.link_names[l.parent].clone();
+            j.child_body = l.name.clone();
+            j.passive = false;
+            m.joints.push(j);
+            m.link_names.push(l.name.clone());
+            m.lower.push(l.limits.0);
+            m.upper.push(l.limits.1);
+            m.bodies.push(BodyFrame {
+                name: l.name.clone(),
+                id: l.name.clone(),
+                adf_index: k,
+                link: k + 1,
+                body_placement: Se3::identity(),
+                com_placement: Se3::from_translation(l.inertia.com()),
+                mass: l.inertia.mass,
+                inertia: l.inertia.inertia_at_com(),
+                inertia_source: ambf_description::InertiaSource::Given,
+                com_source: ambf_description::ComSource::Given,
+                damping_linear: 0.0,
+                damping_angular: 0.0,
+            });
+        }
+        Ok(m)
+    }
+}

@@ -2,10 +2,18 @@
 //! reads it (see `docs/adf_format.md`), turned into typed bodies and joints whose frames are
 //! the ones AMBF hands to Bullet. Nothing here knows about dynamics.
 //!
-//! Entry point: [`load_adf`].
+//! Entry points: [`load_adf`] and [`load_adf_str`].
 
 mod types;
 pub use types::*;
 
-// Implementation modules (YAML reading with source positions, AMBF frame math, meshes,
-// inertia estimates) are added next to this file, one concept per file.
+mod body;
+pub mod frames;
+pub mod inertia;
+mod joint;
+mod load;
+pub mod mesh;
+pub mod paths;
+mod yaml;
+
+pub use load::{load_adf, load_adf_str};

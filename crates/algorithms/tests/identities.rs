@@ -4,13 +4,14 @@
 mod common;
 use ambf_algorithms::*;
 use ambf_spatial::{Se3, Vec3};
-use common::{assert_close, random_tree, Rng};
+use common::{assert_close, random_chain, random_tree, Rng};
 use nalgebra::{DMatrix, DVector};
 
 const SEEDS: [u64; 6] = [1, 2, 3, 4, 5, 6];
 
 fn models() -> Vec<ambf_model::Model> {
     let mut v: Vec<_> = SEEDS.iter().map(|&s| random_tree(7, s, true)).collect();
+    v.extend(SEEDS.iter().map(|&s| random_chain(7, s + 50, s % 2 == 0)));
     v.push(random_tree(1, 11, false));
     v.push(random_tree(30, 12, true));
     v

@@ -47,10 +47,19 @@ impl Rng {
 /// A random tree of `n` links: branching (parent drawn among earlier links), revolute and
 /// prismatic joints, random placements and inertias.
 pub fn random_tree(n: usize, seed: u64, with_prismatic: bool) -> Model {
+    random_model(n, seed, with_prismatic, true)
+}
+
+/// A random serial chain of `n` links.
+pub fn random_chain(n: usize, seed: u64, with_prismatic: bool) -> Model {
+    random_model(n, seed, with_prismatic, false)
+}
+
+fn random_model(n: usize, seed: u64, with_prismatic: bool, branching: bool) -> Model {
     let mut rng = Rng::new(seed);
     let links: Vec<LinkSpec> = (0..n)
         .map(|k| {
-            let parent = if k == 0 { 0 } else { (rng.next_u64() % (k as u64 + 1)) as usize };
+            let parent = if k == 0 || !branching { k } else { (rng.next_u64() % (k as u64 + 1)) as usize };
             let kind = if with_prismatic && rng.uniform(0.0, 1.0) < 0.25 { JointKind::Prismatic } else { JointKind::Revolute };
             LinkSpec {
                 name: format!("L{}", k + 1),

@@ -91,13 +91,12 @@ fn joints_and_bodies_match_the_oracle() {
                     .iter()
                     .map(|x| x.as_f64().unwrap())
                     .collect();
-                for k in 0..3 {
+                for (k, wk) in want.iter().enumerate() {
+                    let gk = b.inertia[(k, k)];
                     assert!(
-                        (b.inertia[(k, k)] - want[k]).abs() <= TOL,
-                        "{file} {} inertia[{k}]: {} vs {}",
-                        b.id,
-                        b.inertia[(k, k)],
-                        want[k]
+                        (gk - wk).abs() <= TOL,
+                        "{file} {} inertia[{k}]: {gk} vs {wk}",
+                        b.id
                     );
                 }
                 let off = b.inertia - nalgebra::Matrix3::from_diagonal(&b.inertia.diagonal());

@@ -1,0 +1,204 @@
+#!/usr/bin/env bash
+# Benchmark ambf-force against Pinocchio (C++) on the same models, same machine, same run,
+# and write BENCHMARKS.md in the repository root.
+#
+# Usage:
+#   scripts/bench_pinocchio.sh [options] [EXTRA_MODEL ...]
+#
+#   EXTRA_MODEL      an AMBF YAML model (exported to URDF with our CLI, then benchmarked by both
+#                    engines) or a .urdf file (benchmarked as is; ours runs on it only if our
+#                    CLI accepts a URDF). Default models: models/blender-kuka.yaml and
+#                    models/blender-mtm.yaml; extra models are appended.
+#   --only           run only the models given on the command line, not the default list
+#   --passes K       independent passes per model (default 3); each pass runs ours, then each
+#                    peer; the table shows the median over passes of each pass's median-of-3
+#   --n N            calls per timed run for the peers (default: the harness's own, 1e6 for
+#                    nv <= 12)
+#   --no-dynibo      skip the dynibo peer even if scripts/bench/dynibo/ exists
+#   --no-report      do not (re)write BENCHMARKS.md
+#   -h, --help       this text
+#
+# Environment:
+#   BENCH_VENV       venv to create/reuse (default: REPO/.venv-bench)
+#   PIN_PIP_SPECS    pip specs (default: "pin==4.1.0 cmeel-eigen==3.4.1 cmeel-urdfdom-headers==3.0.0")
+#   CXX              C++ compiler (default g++)
+#
+# What it does:
+#   1. makes/reuses the venv with the `pin` wheel (ships Pinocchio's headers and
+#      libpinocchio_*.so) plus Eigen and urdfdom headers (needed only to compile C++);
+#   2. compiles scripts/bench/pinocchio_bench.cpp, cached under target/bench-cpp/ by a hash of
+#      the source, the flags and the Pinocchio version (a fresh compile takes ~3-4 minutes);
+#   3. builds `cargo build --release -p ambf-force` and, if present, the dynibo peer;
+#   4. for each model: exports a URDF with `ambf-force export-urdf` (spanning tree, loops cut),
+#      runs `ambf-force bench MODEL --json`, runs the Pinocchio harness (and dynibo) on the URDF;
+#      raw JSON goes to target/bench-cpp/results/;
+#   5. writes BENCHMARKS.md.
+#
+# The C++ harness is compiled WITHOUT -march=native: it links the wheel's URDF parser
+# (libpinocchio_parsers.so, generic x86-64, 16-byte Eigen alignment), and code compiled with
+# -march=native (32/64-byte alignment) that shares Model/Data with it segfaults.
+set -euo pipefail
+
+ORIG_ARGS="$*"
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+
+PASSES=3
+NCALLS=""
+ONLY=0
+WITH_DYNIBO=1
+REPORT=1
+EXTRA=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --passes) PASSES="$2"; shift 2 ;;
+    --n) NCALLS="$2"; shift 2 ;;
+    --only) ONLY=1; shift ;;
+    --no-dynibo) WITH_DYNIBO=0; shift ;;
+    --no-report) REPORT=0; shift ;;
+    -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -*) echo "unknown option $1" >&2; exit 2 ;;
+    *) EXTRA+=("$1"); shift ;;
+  esac
+done
+
+MODELS=()
+if [ "$ONLY" = 0 ]; then MODELS=(models/blender-kuka.yaml models/blender-mtm.yaml); fi
+MODELS+=("${EXTRA[@]+"${EXTRA[@]}"}")
+if [ "${#MODELS[@]}" = 0 ]; then echo "no models" >&2; exit 2; fi
+
+OUT="$ROOT/target/bench-cpp"
+RES="$OUT/results"
+mkdir -p "$OUT" "$RES"
+log() { echo "[bench] $*" >&2; }
+
+# ---------------------------------------------------------------- 1. venv with the pin wheel
+VENV="${BENCH_VENV:-$ROOT/.venv-bench}"
+PIN_PIP_SPECS="${PIN_PIP_SPECS:-pin==4.1.0 cmeel-eigen==3.4.1 cmeel-urdfdom-headers==3.0.0}"
+if [ ! -x "$VENV/bin/python" ]; then
+  log "creating venv $VENV"
+  python3 -m venv "$VENV"
+fi
+PY="$VENV/bin/python"
+prefix() { "$PY" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"] + "/cmeel.prefix")'; }
+P="$(prefix)"
+if [ ! -f "$P/include/pinocchio/config.hpp" ] || [ ! -d "$P/include/eigen3/Eigen" ] \
+   || [ ! -d "$P/include/urdfdom_headers" ] || [ ! -f "$P/lib/libpinocchio_parsers.so" ]; then
+  log "pip install $PIN_PIP_SPECS (into $VENV)"
+  # shellcheck disable=SC2086
+  "$VENV/bin/pip" install -q $PIN_PIP_SPECS
+  P="$(prefix)"
+fi
+PIN_VERSION="$(sed -n 's/^# *define PINOCCHIO_VERSION "\(.*\)"/\1/p' "$P/include/pinocchio/config.hpp")"
+UH_VER="$("$PY" -c 'import importlib.metadata as m; print(m.version("cmeel-urdfdom-headers"))' 2>/dev/null || echo 3.0.0)"
+IFS=. read -r UH_MAJ UH_MIN UH_PAT _ <<<"$UH_VER.0.0"
+log "Pinocchio $PIN_VERSION, urdfdom_headers $UH_VER, prefix $P"
+
+# ---------------------------------------------------------------- 2. compile the harness (cached)
+CXX="${CXX:-g++}"
+SRC="$ROOT/scripts/bench/pinocchio_bench.cpp"
+CXXFLAGS=(-std=c++17 -O3 -DNDEBUG
+  -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30
+  -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_FUSION_INVOKE_MAX_ARITY=12
+  -DPINOCCHIO_WITH_URDFDOM
+  "-DPINOCCHIO_URDFDOM_HEADERS_MAJOR_VERSION=$UH_MAJ"
+  "-DPINOCCHIO_URDFDOM_HEADERS_MINOR_VERSION=$UH_MIN"
+  "-DPINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=$UH_PAT")
+INCS=(-I"$P/include" -I"$P/include/eigen3" -I"$P/include/pinocchio/deprecated"
+  -I"$P/include/urdfdom_headers" -I"$P/include/urdfdom")
+LIBS=(-L"$P/lib" -Wl,-rpath,"$P/lib" -lpinocchio_parsers -lpinocchio_default
+  -lpinocchio_collision -lcoal -lurdfdom_model -lboost_filesystem -lboost_serialization)
+KEY="$( { cat "$SRC"; echo "${CXXFLAGS[*]} ${LIBS[*]}"; echo "pin=$PIN_VERSION"; "$CXX" --version | head -1; } \
+  | sha256sum | cut -c1-16)"
+PIN_BIN="$OUT/pinocchio_bench-$KEY"
+COMPILE_NOTE="cached binary"
+if [ ! -x "$PIN_BIN" ]; then
+  log "compiling $SRC with $CXX (takes a few minutes) ..."
+  t0=$(date +%s)
+  "$CXX" "${CXXFLAGS[@]}" "${INCS[@]}" "$SRC" -o "$PIN_BIN.tmp" "${LIBS[@]}"
+  mv "$PIN_BIN.tmp" "$PIN_BIN"
+  COMPILE_NOTE="compiled in $(( $(date +%s) - t0 )) s"
+  log "$COMPILE_NOTE -> $PIN_BIN"
+fi
+ln -sf "$(basename "$PIN_BIN")" "$OUT/pinocchio_bench"
+PIN_COMPILE_CMD="$CXX ${CXXFLAGS[*]} -I\$P/include -I\$P/include/eigen3 -I\$P/include/pinocchio/deprecated -I\$P/include/urdfdom_headers -I\$P/include/urdfdom scripts/bench/pinocchio_bench.cpp -L\$P/lib -Wl,-rpath,\$P/lib -lpinocchio_parsers -lpinocchio_default -lpinocchio_collision -lcoal -lurdfdom_model -lboost_filesystem -lboost_serialization"
+
+# ---------------------------------------------------------------- 3. our CLI and the dynibo peer
+log "cargo build --release -p ambf-force"
+CLI="$ROOT/target/release/ambf-force"
+if ! cargo build --release -p ambf-force >&2; then
+  log "WARNING: cargo build --release -p ambf-force failed; using the existing binary if there is one"
+fi
+HAVE_EXPORT=0; HAVE_BENCH=0
+HELP=""
+[ -x "$CLI" ] && HELP="$("$CLI" --help 2>&1 || true)"
+grep -q 'export-urdf' <<<"$HELP" && HAVE_EXPORT=1
+grep -qE '^\s+bench\b' <<<"$HELP" && HAVE_BENCH=1
+[ "$HAVE_EXPORT" = 1 ] || log "WARNING: '$CLI' has no export-urdf subcommand; YAML models are skipped for the peers"
+[ "$HAVE_BENCH" = 1 ] || log "WARNING: '$CLI' has no bench subcommand; the 'ours' column stays empty"
+
+DYNIBO_BIN=""
+DYNIBO_DIR="$ROOT/scripts/bench/dynibo"
+if [ "$WITH_DYNIBO" = 1 ] && [ -f "$DYNIBO_DIR/Cargo.toml" ]; then
+  log "building the dynibo peer (scripts/bench/dynibo)"
+  if CARGO_TARGET_DIR="$OUT/dynibo-target" RUSTFLAGS="-C target-cpu=native" \
+     cargo build --release --manifest-path "$DYNIBO_DIR/Cargo.toml" >&2; then
+    DYNIBO_BIN="$OUT/dynibo-target/release/dynibo_bench"
+  else
+    log "WARNING: dynibo peer failed to build; skipped"
+  fi
+fi
+
+# ---------------------------------------------------------------- 4. run
+NARGS=()
+[ -n "$NCALLS" ] && NARGS=("$NCALLS")
+RUNLIST="$RES/runlist.txt"
+: > "$RUNLIST"
+for MODEL in "${MODELS[@]}"; do
+  if [ ! -f "$MODEL" ]; then log "WARNING: $MODEL not found; skipped"; continue; fi
+  NAME="$(basename "$MODEL")"; NAME="${NAME%.*}"
+  case "$MODEL" in
+    *.urdf|*.URDF) URDF="$MODEL" ;;
+    *)
+      URDF="$OUT/$NAME.urdf"
+      if [ "$HAVE_EXPORT" = 1 ]; then
+        log "$NAME: $CLI export-urdf $MODEL --gravity 0,0,-9.81 -o $URDF"
+        "$CLI" export-urdf "$MODEL" --gravity 0,0,-9.81 -o "$URDF" >&2 || { log "WARNING: export failed"; rm -f "$URDF"; }
+      else
+        rm -f "$URDF"
+      fi ;;
+  esac
+  rm -f "$RES/$NAME".*.json
+  for ((pass = 1; pass <= PASSES; pass++)); do
+    if [ "$HAVE_BENCH" = 1 ]; then
+      log "$NAME pass $pass/$PASSES: ours"
+      if ! "$CLI" bench "$MODEL" --json > "$RES/$NAME.ours.$pass.json" 2> "$RES/$NAME.ours.$pass.log"; then
+        log "WARNING: ours failed on $MODEL (see $RES/$NAME.ours.$pass.log)"; rm -f "$RES/$NAME.ours.$pass.json"
+      fi
+    fi
+    if [ -f "$URDF" ]; then
+      log "$NAME pass $pass/$PASSES: pinocchio"
+      if ! "$PIN_BIN" "$URDF" "${NARGS[@]+"${NARGS[@]}"}" > "$RES/$NAME.pinocchio.$pass.json" 2> "$RES/$NAME.pinocchio.$pass.log"; then
+        log "WARNING: pinocchio failed on $URDF (see $RES/$NAME.pinocchio.$pass.log)"; rm -f "$RES/$NAME.pinocchio.$pass.json"
+      fi
+      if [ -n "$DYNIBO_BIN" ]; then
+        log "$NAME pass $pass/$PASSES: dynibo"
+        if ! "$DYNIBO_BIN" "$URDF" "${NARGS[@]+"${NARGS[@]}"}" > "$RES/$NAME.dynibo.$pass.json" 2> "$RES/$NAME.dynibo.$pass.log"; then
+          log "WARNING: dynibo failed on $URDF (see $RES/$NAME.dynibo.$pass.log)"; rm -f "$RES/$NAME.dynibo.$pass.json"
+        fi
+      fi
+    fi
+  done
+  printf '%s\t%s\t%s\n' "$NAME" "$MODEL" "$URDF" >> "$RUNLIST"
+done
+
+[ "$REPORT" = 1 ] || exit 0
+
+# ---------------------------------------------------------------- 5. BENCHMARKS.md
+export BENCH_RES="$RES" BENCH_PASSES="$PASSES" BENCH_PIN_VERSION="$PIN_VERSION" \
+  BENCH_COMPILE_NOTE="$COMPILE_NOTE" BENCH_PIN_COMPILE_CMD="$PIN_COMPILE_CMD" \
+  BENCH_CXX_VERSION="$("$CXX" --version | head -1)" BENCH_RUSTC_VERSION="$(rustc --version)" \
+  BENCH_CMDLINE="scripts/bench_pinocchio.sh${ORIG_ARGS:+ $ORIG_ARGS}" BENCH_HAVE_DYNIBO="${DYNIBO_BIN:+1}" \
+  BENCH_NCALLS="$NCALLS"
+"$PY" "$ROOT/scripts/bench/report.py" > "$ROOT/BENCHMARKS.md"
+log "wrote $ROOT/BENCHMARKS.md"

@@ -110,16 +110,17 @@ def joint_names(pmodel) -> list[str]:
 
 
 def _position_bounds(pmodel, jid: int) -> tuple[float, float]:
-    """Bounds of the joint coordinate of a 1-DoF joint, clipped to +-pi where infinite."""
+    """Bounds of the joint coordinate of a 1-DoF joint, clipped to +-pi where infinite (or the +-1000 placeholder)."""
     jm = pmodel.joints[jid]
     if jm.nq == 1:
         lo = float(pmodel.lowerPositionLimit[jm.idx_q])
         hi = float(pmodel.upperPositionLimit[jm.idx_q])
     else:  # continuous (unbounded revolute, nq=2: cos, sin)
         lo, hi = -np.inf, np.inf
-    if not np.isfinite(lo) or lo < -1e10:
+    # export-urdf writes +-1000 for an unlimited prismatic joint (URDF needs a limit)
+    if not np.isfinite(lo) or lo <= -1e3:
         lo = -np.pi
-    if not np.isfinite(hi) or hi > 1e10:
+    if not np.isfinite(hi) or hi >= 1e3:
         hi = np.pi
     assert lo <= hi, f"joint {pmodel.names[jid]}: lower limit {lo} > upper limit {hi}"
     return lo, hi
@@ -173,8 +174,15 @@ def to_pin_vectors(pmodel, state: dict) -> tuple:
     return q, v, a, tau
 
 
-def body_frame_name(body: str) -> str:
-    return body.replace(" ", "") + "__body"
+def body_frame_name(body: str, pmodel=None) -> str:
+    """Name of the URDF frame of an ADF body: `<body>__body`, with the body name as is or
+    with spaces removed (whichever the URDF has; spaces removed if it has neither)."""
+    candidates = [body + "__body", body.replace(" ", "") + "__body"]
+    if pmodel is not None:
+        for c in candidates:
+            if pmodel.existFrame(c):
+                return c
+    return candidates[1]
 
 
 def pinocchio_reference(pmodel, states: list[dict], order: list[str], links: list[str],
@@ -190,7 +198,7 @@ def pinocchio_reference(pmodel, states: list[dict], order: list[str], links: lis
     perm = np.array([pmodel.joints[j].idx_v for j in jids])
     fids = {}
     for b in bodies:
-        fname = body_frame_name(b)
+        fname = body_frame_name(b, pmodel)
         assert pmodel.existFrame(fname), f"URDF has no frame {fname!r} for body {b!r}"
         fids[b] = pmodel.getFrameId(fname)
 

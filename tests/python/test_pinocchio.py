@@ -119,7 +119,7 @@ def test_structure(case):
             f"link {l!r} frame is not the frame of joint {j!r}:\n{f.placement}")
     assert len(set(bodies)) == len(bodies)
     for b in bodies:
-        assert pm.existFrame(harness.body_frame_name(b)), f"no frame for body {b!r}"
+        assert pm.existFrame(harness.body_frame_name(b, pm)), f"no frame for body {b!r}"
     for r in out["results"][:1]:
         assert sorted(r["body_placements"]) == sorted(bodies)
     n = len(joints)

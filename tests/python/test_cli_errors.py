@@ -56,12 +56,13 @@ def test_unknown_joint_is_named_and_valid_names_listed(joint_names):
     assert not missing, f"error message does not list the valid joints {missing}:\n{out}"
 
 
-@pytest.mark.parametrize("flag", ["--q", "--qd", "--qdd"])
+@pytest.mark.parametrize("flag", ["--q", "--qd", "--qdd", "--tau"])
 def test_unknown_joint_in_each_vector(flag, joint_names):
     proc = _dynamics(flag, json.dumps({"no such joint": 0.5}), "--json")
     _assert_clean_failure(proc, "no such joint")
 
 
+# (an array is accepted in model order, but only with one value per joint)
 @pytest.mark.parametrize("text", ["[1, 2, 3]", "1.5", '"abc"', "null", "{not json", ""])
 def test_q_not_an_object(text):
     proc = _dynamics("--q", text, "--json")
@@ -119,10 +120,16 @@ def test_dynamics_agrees_with_eval(tmp_path, joint_names):
         a, b = np.array(dyn[key]), np.array(r[key])
         err = harness.elementwise_err(a, b)
         assert err <= 1e-12, f"{key}: dynamics vs eval differ by {err:.3e}\n{a}\n{b}"
-    # dynamics' qdd_aba is ABA at tau = RNEA(q, qd, qdd), i.e. it should reproduce qdd ...
+    # without --tau, dynamics' qdd_aba is ABA at tau = RNEA(q, qd, qdd): it gives qdd back
     a = np.array(dyn["qdd_aba"])
-    candidates = {"ABA(tau=RNEA)": np.array(r["qdd_aba"]),
-                  "ABA(tau=0)": np.array(ev["results"][1]["qdd_aba"])}
-    errs = {k: harness.elementwise_err(a, b) for k, b in candidates.items()}
-    assert min(errs.values()) <= 1e-9, (
-        f"dynamics qdd_aba matches neither eval's ABA at tau=RNEA(q,qd,qdd) nor at tau=0: {errs}")
+    err = harness.elementwise_err(a, np.array(r["qdd_aba"]))
+    assert err <= 1e-12, f"qdd_aba: dynamics vs eval (tau = RNEA) differ by {err:.3e}"
+    err = harness.elementwise_err(a, np.array([qdd[j] for j in dyn["joints"]]))
+    assert err <= 1e-9, f"qdd_aba(tau = RNEA(q, qd, qdd)) != qdd: {err:.3e}"
+    # with --tau 0, it is eval's ABA at tau = 0
+    dyn0 = json.loads(_dynamics("--q", json.dumps(q), "--qd", json.dumps(qd), "--tau",
+                                json.dumps({j: 0.0 for j in joint_names}), "--json",
+                                check=True).stdout)
+    err = harness.elementwise_err(np.array(dyn0["qdd_aba"]),
+                                  np.array(ev["results"][1]["qdd_aba"]))
+    assert err <= 1e-12, f"qdd_aba: dynamics --tau 0 vs eval (tau = 0) differ by {err:.3e}"

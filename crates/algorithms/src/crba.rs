@@ -19,7 +19,11 @@ fn inertia_times_axis(kind: JointKind, i: &Inertia) -> Force {
 
 /// M(q) into `data.m` (full symmetric): composite inertias `I^c_λ += λX_i* I^c_i iX_λ`, then
 /// `F = I^c_i S_i`, `M_ii = S_iᵀ F`, and up the support `F ← λX_j* F`, `M_ij = M_ji = S_jᵀ F`.
-pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DMatrix<f64>, DynamicsError> {
+pub fn crba<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+) -> Result<&'d DMatrix<f64>, DynamicsError> {
     check("q", q, model.nv)?;
     for i in 1..=model.nv {
         let p = model.parents[i];

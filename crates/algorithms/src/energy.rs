@@ -5,9 +5,16 @@ use crate::Data;
 use ambf_model::Model;
 
 /// T = Σ ½ v_iᵀ I_i v_i.
-pub fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) -> Result<f64, DynamicsError> {
+pub fn kinetic_energy(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<f64, DynamicsError> {
     forward_kinematics_velocity(model, data, q, qd)?;
-    Ok((1..=model.nv).map(|i| model.inertias[i].kinetic_energy(&data.v[i])).sum())
+    Ok((1..=model.nv)
+        .map(|i| model.inertias[i].kinetic_energy(&data.v[i]))
+        .sum())
 }
 
 /// V = −Σ m_i g · c_i, with c_i the world position of link i's centre of mass.

@@ -4,7 +4,11 @@ use std::fmt;
 #[derive(Debug, Clone, PartialEq)]
 pub enum DynamicsError {
     /// An input vector has the wrong length.
-    Dimension { what: &'static str, expected: usize, got: usize },
+    Dimension {
+        what: &'static str,
+        expected: usize,
+        got: usize,
+    },
     /// A link index outside the model.
     UnknownLink(usize),
     /// M(q) is not positive definite (a body without inertia about a moving axis).
@@ -14,11 +18,20 @@ pub enum DynamicsError {
 impl fmt::Display for DynamicsError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::Dimension { what, expected, got } => {
-                write!(f, "{what} has {got} entries, the model has {expected} joint coordinates")
+            Self::Dimension {
+                what,
+                expected,
+                got,
+            } => {
+                write!(
+                    f,
+                    "{what} has {got} entries, the model has {expected} joint coordinates"
+                )
             }
             Self::UnknownLink(i) => write!(f, "link index {i} is not in the model"),
-            Self::NotPositiveDefinite => write!(f, "the joint-space inertia M(q) is not positive definite"),
+            Self::NotPositiveDefinite => {
+                write!(f, "the joint-space inertia M(q) is not positive definite")
+            }
         }
     }
 }
@@ -30,6 +43,10 @@ pub(crate) fn check(what: &'static str, v: &[f64], n: usize) -> Result<(), Dynam
     if v.len() == n {
         Ok(())
     } else {
-        Err(DynamicsError::Dimension { what, expected: n, got: v.len() })
+        Err(DynamicsError::Dimension {
+            what,
+            expected: n,
+            got: v.len(),
+        })
     }
 }

@@ -9,7 +9,11 @@ use ambf_spatial::{Force, Motion, Vec3};
 use nalgebra::DVector;
 
 /// g(q) = ∂V/∂q, into `data.g` (also updates `data.o_m_i`, `data.li_m_i`).
-pub fn gravity<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DVector<f64>, DynamicsError> {
+pub fn gravity<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+) -> Result<&'d DVector<f64>, DynamicsError> {
     check("q", q, model.nv)?;
     data.a[0] = Motion::new(-model.gravity, Vec3::zeros());
     for i in 1..=model.nv {

@@ -63,6 +63,9 @@ pub fn forward_kinematics_velocity(
 
 /// World placement of a frame fixed on `link` at `placement` (after [`forward_kinematics`]).
 pub fn frame_placement(data: &Data, link: usize, placement: &Se3) -> Result<Se3, DynamicsError> {
-    let o = data.o_m_i.get(link).ok_or(DynamicsError::UnknownLink(link))?;
+    let o = data
+        .o_m_i
+        .get(link)
+        .ok_or(DynamicsError::UnknownLink(link))?;
     Ok(o * placement)
 }

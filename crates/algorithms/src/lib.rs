@@ -26,7 +26,9 @@ pub use data::Data;
 pub use energy::{kinetic_energy, potential_energy};
 pub use error::DynamicsError;
 pub use gravity::gravity;
-pub use jacobian::{frame_acceleration_bias, frame_jacobian, frame_jacobian_from_kinematics, ReferenceFrame};
+pub use jacobian::{
+    frame_acceleration_bias, frame_jacobian, frame_jacobian_from_kinematics, ReferenceFrame,
+};
 pub use kinematics::{forward_kinematics, forward_kinematics_velocity, frame_placement};
 pub use rnea::{nonlinear_effects, rnea};
 pub use task_space::task_space_inertia;

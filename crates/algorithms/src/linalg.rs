@@ -73,11 +73,20 @@ mod tests {
 
     #[test]
     fn congruence_matches_dense() {
-        let x = Se3::new(axis_angle(&Vec3::new(0.2, 1.0, -0.4), 0.8), Vec3::new(0.3, -0.7, 0.5));
-        let mut i = Mat6::from_fn(|r, c| ((r * 7 + c * 3) % 5) as f64 * 0.1 + if r == c { 2.0 } else { 0.0 });
+        let x = Se3::new(
+            axis_angle(&Vec3::new(0.2, 1.0, -0.4), 0.8),
+            Vec3::new(0.3, -0.7, 0.5),
+        );
+        let mut i = Mat6::from_fn(|r, c| {
+            ((r * 7 + c * 3) % 5) as f64 * 0.1 + if r == c { 2.0 } else { 0.0 }
+        });
         i = i + i.transpose();
         let xf = x.to_force_matrix();
-        assert_relative_eq!(inertia_to_parent(&x, &i), xf * i * xf.transpose(), epsilon = 1e-12);
+        assert_relative_eq!(
+            inertia_to_parent(&x, &i),
+            xf * i * xf.transpose(),
+            epsilon = 1e-12
+        );
     }
 
     #[test]

@@ -23,7 +23,11 @@ fn aba_inverts_rnea() {
     for model in models() {
         let mut data = Data::new(&model);
         for _ in 0..20 {
-            let (q, qd, qdd) = (rng.vec(model.nv, 2.0), rng.vec(model.nv, 2.0), rng.vec(model.nv, 2.0));
+            let (q, qd, qdd) = (
+                rng.vec(model.nv, 2.0),
+                rng.vec(model.nv, 2.0),
+                rng.vec(model.nv, 2.0),
+            );
             let tau = rnea(&model, &mut data, &q, &qd, &qdd).unwrap().clone();
             let back = aba(&model, &mut data, &q, &qd, tau.as_slice()).unwrap();
             for k in 0..model.nv {
@@ -39,11 +43,25 @@ fn rnea_equals_mass_matrix_plus_bias() {
     for model in models() {
         let mut data = Data::new(&model);
         for _ in 0..20 {
-            let (q, qd, qdd) = (rng.vec(model.nv, 2.0), rng.vec(model.nv, 2.0), rng.vec(model.nv, 2.0));
+            let (q, qd, qdd) = (
+                rng.vec(model.nv, 2.0),
+                rng.vec(model.nv, 2.0),
+                rng.vec(model.nv, 2.0),
+            );
             let m = crba(&model, &mut data, &q).unwrap().clone();
-            let h = nonlinear_effects(&model, &mut data, &q, &qd).unwrap().clone();
+            let h = nonlinear_effects(&model, &mut data, &q, &qd)
+                .unwrap()
+                .clone();
             let g = gravity(&model, &mut data, &q).unwrap().clone();
-            let g_rnea = rnea(&model, &mut data, &q, &vec![0.0; model.nv], &vec![0.0; model.nv]).unwrap().clone();
+            let g_rnea = rnea(
+                &model,
+                &mut data,
+                &q,
+                &vec![0.0; model.nv],
+                &vec![0.0; model.nv],
+            )
+            .unwrap()
+            .clone();
             let tau = rnea(&model, &mut data, &q, &qd, &qdd).unwrap().clone();
             let expected = &m * DVector::from_column_slice(&qdd) + &h;
             for k in 0..model.nv {
@@ -52,7 +70,10 @@ fn rnea_equals_mass_matrix_plus_bias() {
             }
             // M symmetric positive definite.
             assert!((&m - m.transpose()).amax() < 1e-14 * (1.0 + m.amax()));
-            assert!(m.clone().cholesky().is_some(), "M must be positive definite");
+            assert!(
+                m.clone().cholesky().is_some(),
+                "M must be positive definite"
+            );
         }
     }
 }
@@ -69,14 +90,21 @@ fn gravity_is_the_gradient_of_potential_energy() {
             let (mut qp, mut qm) = (q.clone(), q.clone());
             qp[k] += h;
             qm[k] -= h;
-            let dv = (potential_energy(&model, &mut data, &qp).unwrap() - potential_energy(&model, &mut data, &qm).unwrap()) / (2.0 * h);
+            let dv = (potential_energy(&model, &mut data, &qp).unwrap()
+                - potential_energy(&model, &mut data, &qm).unwrap())
+                / (2.0 * h);
             assert_close(g[k], dv, 1e-7, "g = dV/dq");
         }
     }
 }
 
 /// Ṁ by central differences along q̇.
-fn mass_matrix_derivative(model: &ambf_model::Model, data: &mut Data, q: &[f64], qd: &[f64]) -> DMatrix<f64> {
+fn mass_matrix_derivative(
+    model: &ambf_model::Model,
+    data: &mut Data,
+    q: &[f64],
+    qd: &[f64],
+) -> DMatrix<f64> {
     let h = 1e-6;
     let qp: Vec<f64> = q.iter().zip(qd).map(|(a, b)| a + h * b).collect();
     let qm: Vec<f64> = q.iter().zip(qd).map(|(a, b)| a - h * b).collect();
@@ -93,7 +121,9 @@ fn coriolis_matrix_is_consistent() {
         for _ in 0..5 {
             let (q, qd) = (rng.vec(model.nv, 2.0), rng.vec(model.nv, 2.0));
             let c = coriolis_matrix(&model, &mut data, &q, &qd).unwrap().clone();
-            let h = nonlinear_effects(&model, &mut data, &q, &qd).unwrap().clone();
+            let h = nonlinear_effects(&model, &mut data, &q, &qd)
+                .unwrap()
+                .clone();
             let g = gravity(&model, &mut data, &q).unwrap().clone();
             let cqd = &c * DVector::from_column_slice(&qd);
             for k in 0..model.nv {
@@ -102,7 +132,10 @@ fn coriolis_matrix_is_consistent() {
             let mdot = mass_matrix_derivative(&model, &mut data, &q, &qd);
             let n = &mdot - &c * 2.0;
             let skew = (&n + n.transpose()).amax();
-            assert!(skew < 1e-6 * (1.0 + mdot.amax()), "Mdot - 2C not skew: {skew}");
+            assert!(
+                skew < 1e-6 * (1.0 + mdot.amax()),
+                "Mdot - 2C not skew: {skew}"
+            );
         }
     }
 }
@@ -113,15 +146,26 @@ fn power_balance_of_the_free_system() {
     let mut rng = Rng::new(104);
     for model in models() {
         let mut data = Data::new(&model);
-        let (q, qd, tau) = (rng.vec(model.nv, 2.0), rng.vec(model.nv, 1.0), rng.vec(model.nv, 1.0));
+        let (q, qd, tau) = (
+            rng.vec(model.nv, 2.0),
+            rng.vec(model.nv, 1.0),
+            rng.vec(model.nv, 1.0),
+        );
         let qdd = aba(&model, &mut data, &q, &qd, &tau).unwrap().clone();
         let energy = |data: &mut Data, q: &[f64], qd: &[f64]| {
-            kinetic_energy(&model, data, q, qd).unwrap() + potential_energy(&model, data, q).unwrap()
+            kinetic_energy(&model, data, q, qd).unwrap()
+                + potential_energy(&model, data, q).unwrap()
         };
         let h = 1e-6;
-        let shift = |x: &[f64], d: &[f64], s: f64| -> Vec<f64> { x.iter().zip(d).map(|(a, b)| a + s * b).collect() };
-        let de_dq = (energy(&mut data, &shift(&q, &qd, h), &qd) - energy(&mut data, &shift(&q, &qd, -h), &qd)) / (2.0 * h);
-        let de_dqd = (energy(&mut data, &q, &shift(&qd, qdd.as_slice(), h)) - energy(&mut data, &q, &shift(&qd, qdd.as_slice(), -h))) / (2.0 * h);
+        let shift = |x: &[f64], d: &[f64], s: f64| -> Vec<f64> {
+            x.iter().zip(d).map(|(a, b)| a + s * b).collect()
+        };
+        let de_dq = (energy(&mut data, &shift(&q, &qd, h), &qd)
+            - energy(&mut data, &shift(&q, &qd, -h), &qd))
+            / (2.0 * h);
+        let de_dqd = (energy(&mut data, &q, &shift(&qd, qdd.as_slice(), h))
+            - energy(&mut data, &q, &shift(&qd, qdd.as_slice(), -h)))
+            / (2.0 * h);
         let power: f64 = qd.iter().zip(&tau).map(|(a, b)| a * b).sum();
         assert_close(de_dq + de_dqd, power, 1e-6, "dE/dt = qd . tau");
     }
@@ -141,12 +185,19 @@ fn jacobians_match_finite_differences_of_placements() {
             forward_kinematics(&model, data, &qs).unwrap();
             frame_placement(data, link, &placement).unwrap()
         };
-        let (xp, xm, x0) = (place_at(&mut data, h), place_at(&mut data, -h), place_at(&mut data, 0.0));
+        let (xp, xm, x0) = (
+            place_at(&mut data, h),
+            place_at(&mut data, -h),
+            place_at(&mut data, 0.0),
+        );
         let v_lin = (xp.trans - xm.trans) / (2.0 * h);
         let rdot = (xp.rot - xm.rot) / (2.0 * h);
         let w = rdot * x0.rot.transpose(); // [ω]× in world axes
         let omega = Vec3::new(w[(2, 1)], w[(0, 2)], w[(1, 0)]);
-        let jq = |data: &mut Data, rf| frame_jacobian(&model, data, &q, link, &placement, rf).unwrap() * DVector::from_column_slice(&qd);
+        let jq = |data: &mut Data, rf| {
+            frame_jacobian(&model, data, &q, link, &placement, rf).unwrap()
+                * DVector::from_column_slice(&qd)
+        };
         let lwa = jq(&mut data, ReferenceFrame::LocalWorldAligned);
         let local = jq(&mut data, ReferenceFrame::Local);
         let world = jq(&mut data, ReferenceFrame::World);
@@ -175,13 +226,20 @@ fn jacobian_derivative_bias_matches_finite_differences() {
         let link = model.nv;
         let placement = Se3::new(rng.rotation(), rng.vec3(0.3));
         let h = 1e-6;
-        for rf in [ReferenceFrame::Local, ReferenceFrame::World, ReferenceFrame::LocalWorldAligned] {
+        for rf in [
+            ReferenceFrame::Local,
+            ReferenceFrame::World,
+            ReferenceFrame::LocalWorldAligned,
+        ] {
             let jqd = |data: &mut Data, s: f64| {
                 let qs: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + s * b).collect();
-                frame_jacobian(&model, data, &qs, link, &placement, rf).unwrap() * DVector::from_column_slice(&qd)
+                frame_jacobian(&model, data, &qs, link, &placement, rf).unwrap()
+                    * DVector::from_column_slice(&qd)
             };
             let fd = (jqd(&mut data, h) - jqd(&mut data, -h)) / (2.0 * h);
-            let bias = frame_acceleration_bias(&model, &mut data, &q, &qd, link, &placement, rf).unwrap().to_vec6();
+            let bias = frame_acceleration_bias(&model, &mut data, &q, &qd, link, &placement, rf)
+                .unwrap()
+                .to_vec6();
             for k in 0..6 {
                 assert_close(bias[k], fd[k], 1e-6, &format!("Jdot qd {rf:?} row {k}"));
             }
@@ -198,15 +256,29 @@ fn task_space_inertia_is_the_inverse_of_j_minv_jt() {
         let q = rng.vec(model.nv, 2.0);
         let link = model.nv;
         let placement = Se3::from_translation(rng.vec3(0.2));
-        let lambda = *task_space_inertia(&model, &mut data, &q, link, &placement, ReferenceFrame::LocalWorldAligned, 0.0).unwrap();
+        let lambda = *task_space_inertia(
+            &model,
+            &mut data,
+            &q,
+            link,
+            &placement,
+            ReferenceFrame::LocalWorldAligned,
+            0.0,
+        )
+        .unwrap();
         let m = data.m.clone();
         let j = data.j.clone();
         let a = &j * m.try_inverse().unwrap() * j.transpose();
         // Only meaningful where the frame depends on ≥ 6 independent joints.
-        if a.clone().cholesky().is_some() && a.clone().svd(false, false).singular_values.min() > 1e-6 {
+        if a.clone().cholesky().is_some()
+            && a.clone().svd(false, false).singular_values.min() > 1e-6
+        {
             let expected = a.try_inverse().unwrap();
             let err = (lambda - expected.fixed_view::<6, 6>(0, 0)).amax();
-            assert!(err < 1e-8 * (1.0 + expected.amax()), "Lambda mismatch {err}");
+            assert!(
+                err < 1e-8 * (1.0 + expected.amax()),
+                "Lambda mismatch {err}"
+            );
             checked += 1;
         }
     }
@@ -217,10 +289,23 @@ fn task_space_inertia_is_the_inverse_of_j_minv_jt() {
 fn wrong_sizes_are_errors_not_panics() {
     let model = random_tree(3, 1, false);
     let mut data = Data::new(&model);
-    assert!(matches!(rnea(&model, &mut data, &[0.0; 2], &[0.0; 3], &[0.0; 3]), Err(DynamicsError::Dimension { .. })));
-    assert!(matches!(aba(&model, &mut data, &[0.0; 3], &[0.0; 3], &[0.0; 4]), Err(DynamicsError::Dimension { .. })));
     assert!(matches!(
-        frame_jacobian(&model, &mut data, &[0.0; 3], 9, &Se3::identity(), ReferenceFrame::Local),
+        rnea(&model, &mut data, &[0.0; 2], &[0.0; 3], &[0.0; 3]),
+        Err(DynamicsError::Dimension { .. })
+    ));
+    assert!(matches!(
+        aba(&model, &mut data, &[0.0; 3], &[0.0; 3], &[0.0; 4]),
+        Err(DynamicsError::Dimension { .. })
+    ));
+    assert!(matches!(
+        frame_jacobian(
+            &model,
+            &mut data,
+            &[0.0; 3],
+            9,
+            &Se3::identity(),
+            ReferenceFrame::Local
+        ),
         Err(DynamicsError::UnknownLink(9))
     ));
 }

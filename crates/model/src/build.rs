@@ -35,7 +35,11 @@ struct Placement {
 /// out as loop closures. This reproduces the tree AMBF's own bookkeeping builds.
 pub fn build_model(adf: &AdfModel, _opts: &BuildOptions) -> Result<Model, ModelError> {
     let nb = adf.bodies.len();
-    let file_loc = SourceLoc { file: adf.path.clone(), line: 1, column: 1 };
+    let file_loc = SourceLoc {
+        file: adf.path.clone(),
+        line: 1,
+        column: 1,
+    };
     let mut warnings = adf.warnings.clone();
 
     // --- Connectivity: every jointed component must contain exactly one set of static roots.
@@ -46,7 +50,9 @@ pub fn build_model(adf: &AdfModel, _opts: &BuildOptions) -> Result<Model, ModelE
         has_joint[j.child] = true;
         uf.union(j.parent, j.child);
     }
-    let roots: Vec<usize> = (0..nb).filter(|&b| adf.bodies[b].is_static() && has_joint[b]).collect();
+    let roots: Vec<usize> = (0..nb)
+        .filter(|&b| adf.bodies[b].is_static() && has_joint[b])
+        .collect();
     let Some(&root0) = roots.first() else {
         return Err(ModelError::new(
             &file_loc,
@@ -80,7 +86,10 @@ pub fn build_model(adf: &AdfModel, _opts: &BuildOptions) -> Result<Model, ModelE
     // --- Spanning tree, breadth first from the static roots.
     let mut place: Vec<Option<Placement>> = (0..nb).map(|_| None).collect();
     for &r in &roots {
-        place[r] = Some(Placement { link: 0, com_in_link: adf.bodies[r].com_pose() });
+        place[r] = Some(Placement {
+            link: 0,
+            com_in_link: adf.bodies[r].com_pose(),
+        });
     }
     let mut used = vec![false; adf.joints.len()];
     let mut parents = vec![0usize];
@@ -94,7 +103,11 @@ pub fn build_model(adf: &AdfModel, _opts: &BuildOptions) -> Result<Model, ModelE
     let mut queue: VecDeque<usize> = roots.iter().copied().collect();
     while let Some(b) = queue.pop_front() {
         for (ji, j) in adf.joints.iter().enumerate() {
-            if j.parent != b || j.joint_type == JointType::P2p || used[ji] || place[j.child].is_some() {
+            if j.parent != b
+                || j.joint_type == JointType::P2p
+                || used[ji]
+                || place[j.child].is_some()
+            {
                 continue;
             }
             used[ji] = true;
@@ -133,7 +146,10 @@ pub fn build_model(adf: &AdfModel, _opts: &BuildOptions) -> Result<Model, ModelE
                     let (lo, hi) = j.limits.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
                     lower.push(lo);
                     upper.push(hi);
-                    Placement { link, com_in_link: (j.frame_b * axis).inverse() }
+                    Placement {
+                        link,
+                        com_in_link: (j.frame_b * axis).inverse(),
+                    }
                 }
                 JointType::P2p => unreachable!("p2p joints are filtered above"),
             };
@@ -149,7 +165,11 @@ pub fn build_model(adf: &AdfModel, _opts: &BuildOptions) -> Result<Model, ModelE
             continue;
         }
         let (Some(pp), Some(cp)) = (&place[j.parent], &place[j.child]) else {
-            let missing = if place[j.child].is_none() { j.child } else { j.parent };
+            let missing = if place[j.child].is_none() {
+                j.child
+            } else {
+                j.parent
+            };
             let body = &adf.bodies[missing];
             let why = if j.joint_type == JointType::P2p {
                 format!("is connected to the robot only through the p2p joint '{}'; p2p joints are supported as loop closures only", j.id)
@@ -207,7 +227,8 @@ pub fn build_model(adf: &AdfModel, _opts: &BuildOptions) -> Result<Model, ModelE
             continue;
         };
         if !b.is_static() {
-            inertias[p.link] += Inertia::from_com(b.mass, Vec3::zeros(), b.inertia).transformed(&p.com_in_link);
+            inertias[p.link] +=
+                Inertia::from_com(b.mass, Vec3::zeros(), b.inertia).transformed(&p.com_in_link);
             match gravity {
                 None => gravity = Some((b.gravity, bi)),
                 Some((g, first)) if (g - b.gravity).norm() > 1e-12 => {

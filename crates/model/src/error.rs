@@ -12,7 +12,11 @@ pub struct ModelError {
 
 impl ModelError {
     pub fn new(loc: &SourceLoc, object: &str, message: impl Into<String>) -> Self {
-        Self { loc: loc.clone(), object: object.to_string(), message: message.into() }
+        Self {
+            loc: loc.clone(),
+            object: object.to_string(),
+            message: message.into(),
+        }
     }
 }
 
@@ -30,6 +34,10 @@ impl std::error::Error for ModelError {}
 
 impl From<AdfError> for ModelError {
     fn from(e: AdfError) -> Self {
-        Self { loc: e.loc, object: e.object, message: e.message }
+        Self {
+            loc: e.loc,
+            object: e.object,
+            message: e.message,
+        }
     }
 }

@@ -53,7 +53,9 @@ impl Model {
     }
     /// Index of an ADF body by AMBF name or YAML identifier.
     pub fn body_index(&self, name: &str) -> Option<FrameId> {
-        self.bodies.iter().position(|b| b.name == name || b.id == name)
+        self.bodies
+            .iter()
+            .position(|b| b.name == name || b.id == name)
     }
     /// Link index of a link name.
     pub fn link_index(&self, name: &str) -> Option<usize> {
@@ -78,7 +80,9 @@ impl Model {
     }
     /// The q = 0 configuration clamped into the joint limits.
     pub fn neutral(&self) -> Vec<f64> {
-        (0..self.nv).map(|i| 0.0_f64.clamp(self.lower[i], self.upper[i])).collect()
+        (0..self.nv)
+            .map(|i| 0.0_f64.clamp(self.lower[i], self.upper[i]))
+            .collect()
     }
 }
 
@@ -122,7 +126,12 @@ impl Model {
         };
         for (k, l) in links.iter().enumerate() {
             if l.parent > k {
-                return Err(format!("link '{}' (index {}) names parent {} that comes after it", l.name, k + 1, l.parent));
+                return Err(format!(
+                    "link '{}' (index {}) names parent {} that comes after it",
+                    l.name,
+                    k + 1,
+                    l.parent
+                ));
             }
             m.parents.push(l.parent);
             m.kinds.push(l.kind);
@@ -152,5 +161,17 @@ impl Model {
             });
         }
         Ok(m)
+    }
+}
+
+impl Model {
+    /// Loads an ADF file and builds its model (see [`ambf_description::load_adf`] and
+    /// [`crate::build_model`]).
+    pub fn from_adf(
+        path: &std::path::Path,
+        opts: &ambf_description::LoadOptions,
+    ) -> Result<Model, crate::ModelError> {
+        let adf = ambf_description::load_adf(path, opts)?;
+        crate::build_model(&adf, &crate::BuildOptions::default())
     }
 }

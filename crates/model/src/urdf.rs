@@ -13,7 +13,10 @@ fn origin(x: &Se3) -> String {
 }
 
 fn xml_escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 /// The model's tree as URDF: one link per model link (named after its body; the root is
@@ -23,7 +26,11 @@ fn xml_escape(s: &str) -> String {
 /// conversion (≈1e-16).
 pub fn to_urdf(model: &Model, robot_name: &str) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "<?xml version=\"1.0\"?>\n<robot name=\"{}\">", xml_escape(robot_name));
+    let _ = writeln!(
+        s,
+        "<?xml version=\"1.0\"?>\n<robot name=\"{}\">",
+        xml_escape(robot_name)
+    );
     let _ = writeln!(s, "  <link name=\"world\"/>");
     for i in 1..=model.nv {
         let inertia = &model.inertias[i];
@@ -42,23 +49,50 @@ pub fn to_urdf(model: &Model, robot_name: &str) -> String {
             (JointKind::Revolute, true) => "revolute",
             (JointKind::Revolute, false) => "continuous",
         };
-        let _ = writeln!(s, "  <joint name=\"{}\" type=\"{}\">", xml_escape(&model.joints[i].name), kind);
-        let _ = writeln!(s, "    <parent link=\"{}\"/>", xml_escape(&model.link_names[model.parents[i]]));
-        let _ = writeln!(s, "    <child link=\"{}\"/>", xml_escape(&model.link_names[i]));
+        let _ = writeln!(
+            s,
+            "  <joint name=\"{}\" type=\"{}\">",
+            xml_escape(&model.joints[i].name),
+            kind
+        );
+        let _ = writeln!(
+            s,
+            "    <parent link=\"{}\"/>",
+            xml_escape(&model.link_names[model.parents[i]])
+        );
+        let _ = writeln!(
+            s,
+            "    <child link=\"{}\"/>",
+            xml_escape(&model.link_names[i])
+        );
         let _ = writeln!(s, "    {}", origin(&model.joint_placements[i]));
         let _ = writeln!(s, "    <axis xyz=\"0 0 1\"/>");
         if lo.is_finite() && hi.is_finite() {
-            let _ = writeln!(s, "    <limit lower=\"{lo}\" upper=\"{hi}\" effort=\"1000\" velocity=\"100\"/>");
+            let _ = writeln!(
+                s,
+                "    <limit lower=\"{lo}\" upper=\"{hi}\" effort=\"1000\" velocity=\"100\"/>"
+            );
         } else if kind == "prismatic" {
-            let _ = writeln!(s, "    <limit lower=\"-1000\" upper=\"1000\" effort=\"1000\" velocity=\"100\"/>");
+            let _ = writeln!(
+                s,
+                "    <limit lower=\"-1000\" upper=\"1000\" effort=\"1000\" velocity=\"100\"/>"
+            );
         }
         let _ = writeln!(s, "  </joint>");
     }
     for b in &model.bodies {
         let name = format!("{}__body", b.name);
         let _ = writeln!(s, "  <link name=\"{}\"/>", xml_escape(&name));
-        let _ = writeln!(s, "  <joint name=\"{}_fixed\" type=\"fixed\">", xml_escape(&name));
-        let _ = writeln!(s, "    <parent link=\"{}\"/>", xml_escape(&model.link_names[b.link]));
+        let _ = writeln!(
+            s,
+            "  <joint name=\"{}_fixed\" type=\"fixed\">",
+            xml_escape(&name)
+        );
+        let _ = writeln!(
+            s,
+            "    <parent link=\"{}\"/>",
+            xml_escape(&model.link_names[b.link])
+        );
         let _ = writeln!(s, "    <child link=\"{}\"/>", xml_escape(&name));
         let _ = writeln!(s, "    {}", origin(&b.body_placement));
         let _ = writeln!(s, "  </joint>");

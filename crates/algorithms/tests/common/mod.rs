@@ -23,7 +23,11 @@ impl Rng {
         lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
     }
     pub fn vec3(&mut self, s: f64) -> Vec3 {
-        Vec3::new(self.uniform(-s, s), self.uniform(-s, s), self.uniform(-s, s))
+        Vec3::new(
+            self.uniform(-s, s),
+            self.uniform(-s, s),
+            self.uniform(-s, s),
+        )
     }
     pub fn vec(&mut self, n: usize, s: f64) -> Vec<f64> {
         (0..n).map(|_| self.uniform(-s, s)).collect()
@@ -37,8 +41,13 @@ impl Rng {
     /// inequality, rotated, with an offset COM.
     pub fn inertia(&mut self) -> Inertia {
         let m = self.uniform(0.2, 3.0);
-        let (a, b, c) = (self.uniform(0.02, 0.3), self.uniform(0.02, 0.3), self.uniform(0.02, 0.3));
-        let d = Mat3::from_diagonal(&Vec3::new(b * b + c * c, a * a + c * c, a * a + b * b)) * (m / 12.0);
+        let (a, b, c) = (
+            self.uniform(0.02, 0.3),
+            self.uniform(0.02, 0.3),
+            self.uniform(0.02, 0.3),
+        );
+        let d = Mat3::from_diagonal(&Vec3::new(b * b + c * c, a * a + c * c, a * a + b * b))
+            * (m / 12.0);
         let r = self.rotation();
         Inertia::from_com(m, self.vec3(0.2), r * d * r.transpose())
     }
@@ -59,8 +68,16 @@ fn random_model(n: usize, seed: u64, with_prismatic: bool, branching: bool) -> M
     let mut rng = Rng::new(seed);
     let links: Vec<LinkSpec> = (0..n)
         .map(|k| {
-            let parent = if k == 0 || !branching { k } else { (rng.next_u64() % (k as u64 + 1)) as usize };
-            let kind = if with_prismatic && rng.uniform(0.0, 1.0) < 0.25 { JointKind::Prismatic } else { JointKind::Revolute };
+            let parent = if k == 0 || !branching {
+                k
+            } else {
+                (rng.next_u64() % (k as u64 + 1)) as usize
+            };
+            let kind = if with_prismatic && rng.uniform(0.0, 1.0) < 0.25 {
+                JointKind::Prismatic
+            } else {
+                JointKind::Revolute
+            };
             LinkSpec {
                 name: format!("L{}", k + 1),
                 parent,
@@ -75,5 +92,8 @@ fn random_model(n: usize, seed: u64, with_prismatic: bool, branching: bool) -> M
 }
 
 pub fn assert_close(a: f64, b: f64, tol: f64, what: &str) {
-    assert!((a - b).abs() <= tol * (1.0 + a.abs().max(b.abs())), "{what}: {a} vs {b} (tol {tol})");
+    assert!(
+        (a - b).abs() <= tol * (1.0 + a.abs().max(b.abs())),
+        "{what}: {a} vs {b} (tol {tol})"
+    );
 }

@@ -1,1 +1,51 @@
-fn main() {}
+//! `ambf-force`: inspect AMBF robots, evaluate their dynamics, benchmark, export URDF.
+mod args;
+mod commands;
+mod values;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "ambf-force",
+    version,
+    about = "Dynamics and force control for AMBF robots (dVRK MTM/PSM/ECM, KUKA LBR)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Bodies (mass, inertia and its source, COM), joints (type, axis, limits, actuated or
+    /// passive, tree or loop closure), loops and warnings of a model.
+    Inspect(commands::inspect::Args),
+    /// Tree dynamics (loops cut) at one state: RNEA τ, g(q), M(q), and ABA(q, q̇, τ).
+    Dynamics(commands::dynamics::Args),
+    /// Batch evaluation for cross-checks: placements, Jacobians and dynamics at many states.
+    Eval(commands::eval::Args),
+    /// The spanning tree (loops cut) as URDF.
+    ExportUrdf(commands::export::Args),
+    /// Nanoseconds per call of each algorithm (median of several runs).
+    Bench(commands::bench::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Inspect(a) => commands::inspect::run(&a),
+        Command::Dynamics(a) => commands::dynamics::run(&a),
+        Command::Eval(a) => commands::eval::run(&a),
+        Command::ExportUrdf(a) => commands::export::run(&a),
+        Command::Bench(a) => commands::bench::run(&a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,60 @@
+//! Options shared by the subcommands: the model file, gravity and inertia source.
+use ambf_description::{InertiaMode, LoadOptions};
+use ambf_model::Model;
+use ambf_spatial::Vec3;
+use std::path::PathBuf;
+
+#[derive(clap::Args, Clone, Debug)]
+pub struct ModelArgs {
+    /// The ADF model file (YAML).
+    pub model: PathBuf,
+    /// Gravity override GX,GY,GZ in m/s² (the shipped AMBF files set gravity to zero).
+    #[arg(long, value_parser = parse_gravity, allow_hyphen_values = true)]
+    pub gravity: Option<Vec3>,
+    /// Inertia of bodies without an `inertia` key: AMBF's AABB-box estimate, or volume
+    /// integration of the collision mesh.
+    #[arg(long, value_enum, default_value_t = InertiaArg::Ambf)]
+    pub inertia: InertiaArg,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InertiaArg {
+    Ambf,
+    Mesh,
+}
+
+fn parse_gravity(s: &str) -> Result<Vec3, String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 3 {
+        return Err(format!("expected GX,GY,GZ (three numbers), got '{s}'"));
+    }
+    let mut v = [0.0; 3];
+    for (k, p) in parts.iter().enumerate() {
+        v[k] = p
+            .trim()
+            .parse::<f64>()
+            .map_err(|_| format!("'{p}' is not a number"))?;
+        if !v[k].is_finite() {
+            return Err(format!("'{p}' is not a finite number"));
+        }
+    }
+    Ok(Vec3::new(v[0], v[1], v[2]))
+}
+
+impl ModelArgs {
+    pub fn load_options(&self) -> LoadOptions {
+        LoadOptions {
+            inertia: match self.inertia {
+                InertiaArg::Ambf => InertiaMode::Ambf,
+                InertiaArg::Mesh => InertiaMode::Mesh,
+            },
+            gravity: self.gravity,
+        }
+    }
+    pub fn load(&self) -> Result<Model, String> {
+        if !self.model.exists() {
+            return Err(format!("{}: no such model file", self.model.display()));
+        }
+        Model::from_adf(&self.model, &self.load_options()).map_err(|e| e.to_string())
+    }
+}

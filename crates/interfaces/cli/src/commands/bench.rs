@@ -1,0 +1,209 @@
+//! `ambf-force bench`: nanoseconds per call of each algorithm, as the median of several runs
+//! over a pool of random states within the joint limits (the method of the anchors note:
+//! warm-up, then runs of N calls cycling through 1024 states).
+use crate::args::ModelArgs;
+use ambf_algorithms::*;
+use ambf_model::Model;
+use ambf_spatial::Se3;
+use serde_json::json;
+use std::hint::black_box;
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Calls per run (default: 200 000 for ≤ 12 joints, fewer for larger models).
+    #[arg(long)]
+    pub calls: Option<usize>,
+    /// Number of runs; the median is reported.
+    #[arg(long, default_value_t = 5)]
+    pub runs: usize,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+struct Pool {
+    q: Vec<Vec<f64>>,
+    v: Vec<Vec<f64>>,
+    a: Vec<Vec<f64>>,
+}
+
+/// 1024 states: q uniform within the limits (±π where a joint has none), v, a in [−1, 1].
+fn pool(model: &Model) -> Pool {
+    let mut s: u64 = 0x2545_F491_4F6C_DD1D;
+    let mut u = move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let n = model.nv;
+    let mut p = Pool {
+        q: vec![],
+        v: vec![],
+        a: vec![],
+    };
+    for _ in 0..1024 {
+        p.q.push(
+            (0..n)
+                .map(|k| {
+                    let lo = if model.lower[k].is_finite() {
+                        model.lower[k]
+                    } else {
+                        -std::f64::consts::PI
+                    };
+                    let hi = if model.upper[k].is_finite() {
+                        model.upper[k]
+                    } else {
+                        std::f64::consts::PI
+                    };
+                    lo + (hi - lo) * u()
+                })
+                .collect(),
+        );
+        p.v.push((0..n).map(|_| 2.0 * u() - 1.0).collect());
+        p.a.push((0..n).map(|_| 2.0 * u() - 1.0).collect());
+    }
+    p
+}
+
+fn median_ns(runs: usize, calls: usize, mut f: impl FnMut(usize)) -> f64 {
+    for k in 0..calls.min(10_000) {
+        f(k);
+    }
+    let mut t: Vec<f64> = (0..runs.max(1))
+        .map(|_| {
+            let start = Instant::now();
+            for k in 0..calls {
+                f(k);
+            }
+            start.elapsed().as_nanos() as f64 / calls as f64
+        })
+        .collect();
+    t.sort_by(|a, b| a.total_cmp(b));
+    t[t.len() / 2]
+}
+
+pub fn run(a: &Args) -> Result<(), String> {
+    let model = a.model.load()?;
+    let n = model.nv;
+    if n == 0 {
+        return Err("the model has no joints to benchmark".into());
+    }
+    let calls = a
+        .calls
+        .unwrap_or(if n <= 12 { 200_000 } else { 2_400_000 / n });
+    let p = pool(&model);
+    let mut d = Data::new(&model);
+    let tip = n;
+    let frame = Se3::identity();
+    let at = |k: usize| k % 1024;
+    let mut results: Vec<(&str, f64)> = Vec::new();
+    let runs = a.runs;
+    results.push((
+        "fk",
+        median_ns(runs, calls, |k| {
+            let _ = black_box(forward_kinematics(&model, &mut d, &p.q[at(k)]));
+        }),
+    ));
+    results.push((
+        "jacobian",
+        median_ns(runs, calls, |k| {
+            let _ = black_box(
+                frame_jacobian(
+                    &model,
+                    &mut d,
+                    &p.q[at(k)],
+                    tip,
+                    &frame,
+                    ReferenceFrame::LocalWorldAligned,
+                )
+                .map(|j| j[(0, 0)]),
+            );
+        }),
+    ));
+    results.push((
+        "rnea",
+        median_ns(runs, calls, |k| {
+            let _ = black_box(
+                rnea(&model, &mut d, &p.q[at(k)], &p.v[at(k)], &p.a[at(k)]).map(|t| t[0]),
+            );
+        }),
+    ));
+    results.push((
+        "gravity",
+        median_ns(runs, calls, |k| {
+            let _ = black_box(gravity(&model, &mut d, &p.q[at(k)]).map(|t| t[0]));
+        }),
+    ));
+    results.push((
+        "nle",
+        median_ns(runs, calls, |k| {
+            let _ = black_box(
+                nonlinear_effects(&model, &mut d, &p.q[at(k)], &p.v[at(k)]).map(|t| t[0]),
+            );
+        }),
+    ));
+    results.push((
+        "crba",
+        median_ns(runs, calls, |k| {
+            let _ = black_box(crba(&model, &mut d, &p.q[at(k)]).map(|m| m[(0, 0)]));
+        }),
+    ));
+    results.push((
+        "aba",
+        median_ns(runs, calls, |k| {
+            let _ =
+                black_box(aba(&model, &mut d, &p.q[at(k)], &p.v[at(k)], &p.a[at(k)]).map(|t| t[0]));
+        }),
+    ));
+    results.push((
+        "coriolis_matrix",
+        median_ns(runs, calls / 4, |k| {
+            let _ = black_box(
+                coriolis_matrix(&model, &mut d, &p.q[at(k)], &p.v[at(k)]).map(|c| c[(0, 0)]),
+            );
+        }),
+    ));
+    results.push((
+        "task_space_inertia",
+        median_ns(runs, calls / 4, |k| {
+            let _ = black_box(
+                task_space_inertia(
+                    &model,
+                    &mut d,
+                    &p.q[at(k)],
+                    tip,
+                    &frame,
+                    ReferenceFrame::LocalWorldAligned,
+                    0.0,
+                )
+                .map(|l| l[(0, 0)]),
+            );
+        }),
+    ));
+    if a.json {
+        let map: serde_json::Map<String, serde_json::Value> = results
+            .iter()
+            .map(|(k, v)| (k.to_string(), json!(v)))
+            .collect();
+        println!(
+            "{}",
+            json!({"engine": "ambf-force", "model": a.model.model.display().to_string(), "nv": n, "calls": calls, "runs": runs, "ns_per_call": map})
+        );
+    } else {
+        println!(
+            "{} ({} joints), median of {} runs × {} calls",
+            a.model.model.display(),
+            n,
+            runs,
+            calls
+        );
+        for (k, v) in results {
+            println!("  {k:<20} {v:>10.1} ns");
+        }
+    }
+    Ok(())
+}

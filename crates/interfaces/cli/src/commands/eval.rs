@@ -1,0 +1,118 @@
+//! `ambf-force eval`: batch evaluation at many states, for cross-checks against other
+//! libraries (see tests/python/test_pinocchio.py).
+use crate::args::ModelArgs;
+use crate::values::from_value;
+use ambf_algorithms::*;
+use ambf_spatial::Se3;
+use serde_json::{json, Map, Value};
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// JSON file `{"states": [{"q": {...}, "qd": {...}, "qdd": {...}, "tau": {...}}, ...]}`
+    /// (objects from AMBF joint name to value, or arrays in model order).
+    #[arg(long)]
+    pub input: PathBuf,
+}
+
+fn mat4(x: &Se3) -> Value {
+    let h = x.to_homogeneous();
+    json!((0..4)
+        .map(|r| (0..4).map(|c| h[(r, c)]).collect::<Vec<f64>>())
+        .collect::<Vec<_>>())
+}
+
+fn rows6(j: &nalgebra::Matrix6xX<f64>) -> Value {
+    json!((0..6)
+        .map(|r| j.row(r).iter().copied().collect::<Vec<f64>>())
+        .collect::<Vec<_>>())
+}
+
+pub fn run(a: &Args) -> Result<(), String> {
+    let model = a.model.load()?;
+    let text =
+        std::fs::read_to_string(&a.input).map_err(|e| format!("{}: {e}", a.input.display()))?;
+    let doc: Value = serde_json::from_str(&text)
+        .map_err(|e| format!("{}: not valid JSON: {e}", a.input.display()))?;
+    let states = doc.get("states").and_then(Value::as_array).ok_or_else(|| {
+        format!(
+            "{}: expected an object with a \"states\" array",
+            a.input.display()
+        )
+    })?;
+    let mut data = Data::new(&model);
+    let e = |e: DynamicsError| e.to_string();
+    let n = model.nv;
+    let mut results = Vec::with_capacity(states.len());
+    for (si, s) in states.iter().enumerate() {
+        let get = |key: &str| -> Result<Vec<f64>, String> {
+            let mut v = vec![0.0; n];
+            if let Some(x) = s.get(key) {
+                from_value(&model, x, &format!("states[{si}].{key}"), &mut v)?;
+            }
+            Ok(v)
+        };
+        let (q, qd, qdd, tau_in) = (get("q")?, get("qd")?, get("qdd")?, get("tau")?);
+        forward_kinematics(&model, &mut data, &q).map_err(e)?;
+        let links: Vec<Value> = (1..=n).map(|i| mat4(&data.o_m_i[i])).collect();
+        let mut bodies = Map::new();
+        for b in &model.bodies {
+            bodies.insert(
+                b.name.clone(),
+                mat4(&(data.o_m_i[b.link] * b.body_placement)),
+            );
+        }
+        let mut jac = |rf| -> Result<Vec<Value>, String> {
+            (1..=n)
+                .map(|i| {
+                    frame_jacobian_from_kinematics(&model, &mut data, i, &Se3::identity(), rf)
+                        .map(rows6)
+                        .map_err(e)
+                })
+                .collect()
+        };
+        let (j_local, j_world, j_lwa) = (
+            jac(ReferenceFrame::Local)?,
+            jac(ReferenceFrame::World)?,
+            jac(ReferenceFrame::LocalWorldAligned)?,
+        );
+        let tau: Vec<f64> = rnea(&model, &mut data, &q, &qd, &qdd)
+            .map_err(e)?
+            .iter()
+            .copied()
+            .collect();
+        let g: Vec<f64> = gravity(&model, &mut data, &q)
+            .map_err(e)?
+            .iter()
+            .copied()
+            .collect();
+        let nle: Vec<f64> = nonlinear_effects(&model, &mut data, &q, &qd)
+            .map_err(e)?
+            .iter()
+            .copied()
+            .collect();
+        let m = crba(&model, &mut data, &q).map_err(e)?;
+        let m_rows: Vec<Vec<f64>> = (0..n).map(|r| m.row(r).iter().copied().collect()).collect();
+        let qdd_aba: Vec<f64> = aba(&model, &mut data, &q, &qd, &tau_in)
+            .map_err(e)?
+            .iter()
+            .copied()
+            .collect();
+        results.push(json!({
+            "link_placements": links, "body_placements": bodies,
+            "jacobians_local": j_local, "jacobians_world": j_world, "jacobians_local_world_aligned": j_lwa,
+            "tau": tau, "g": g, "M": m_rows, "nle": nle, "qdd_aba": qdd_aba,
+        }));
+    }
+    let out = json!({
+        "joints": model.joint_names().collect::<Vec<_>>(),
+        "links": model.link_names[1..].to_vec(),
+        "bodies": model.bodies.iter().map(|b| b.name.clone()).collect::<Vec<_>>(),
+        "gravity": model.gravity.as_slice(),
+        "results": results,
+    });
+    println!("{out}");
+    Ok(())
+}

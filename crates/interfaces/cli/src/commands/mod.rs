@@ -1,0 +1,5 @@
+pub mod bench;
+pub mod dynamics;
+pub mod eval;
+pub mod export;
+pub mod inspect;

@@ -1,15 +1,21 @@
 #!/usr/bin/env bash
 # THE test command: Rust unit/integration tests plus the independent Python check of the
 # dynamics against Pinocchio (tests/python). Works from a fresh clone with only the Rust
-# toolchain and python3; exits non-zero on any failure.
+# toolchain and python3 (no stdin needed); exits non-zero on any failure.
 #
-# Steps:
-#   1. scripts/setup_venv.sh           (.venv with requirements-test.txt)
-#   2. cargo build --release -p ambf-force   (the CLI the Python tests shell out to)
-#   3. cargo test --workspace --release
-#   4. .venv/bin/python -m pytest tests/python -q   (exit code 5, "no tests ran", is a failure)
+# Steps (every step runs even if an earlier one failed, except pytest, which needs the
+# venv and the CLI binary):
+#   1. scripts/setup_venv.sh                 .venv with requirements-test.txt
+#   2. cargo build --release -p ambf-force   the CLI that tests/python shell out to
+#   3. cargo test --workspace                Rust tests
+#   4. .venv/bin/python -m pytest tests/python -q   (exit 5, "no tests collected", fails)
 #
-# Extra arguments are passed to pytest, e.g. scripts/test.sh -k psm
+# Rust tests run in the debug (test) profile by default: the release profile has fat LTO
+# and one codegen unit, which made `cargo test --workspace --release` take 5m40s from
+# scratch vs 3m10s for the debug build on the 2-core machine, while the tests themselves
+# run in a few seconds either way. TEST_PROFILE=release switches to --release.
+#
+# Extra arguments go to pytest, e.g. scripts/test.sh -k psm
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -17,26 +23,42 @@ cd "$ROOT"
 
 t0=$SECONDS
 step() { echo; echo "==> [$((SECONDS - t0))s] $*"; }
+failed=()
 
-step "python venv"
-./scripts/setup_venv.sh
+step "python venv (scripts/setup_venv.sh)"
+venv_ok=1
+./scripts/setup_venv.sh || { venv_ok=0; failed+=("setup_venv.sh"); }
 
 step "cargo build --release -p ambf-force"
-cargo build --release -p ambf-force
+build_ok=1
+cargo build --release -p ambf-force || { build_ok=0; failed+=("cargo build --release -p ambf-force"); }
 
-step "cargo test --workspace --release"
-cargo test --workspace --release
-
-step "pytest tests/python"
-export AMBF_FORCE_BIN="${AMBF_FORCE_BIN:-$ROOT/target/release/ambf-force}"
-rc=0
-.venv/bin/python -m pytest tests/python -q "$@" || rc=$?
-if [[ $rc -eq 5 ]]; then
-    echo "ERROR: pytest collected no tests (exit code 5)" >&2
-    exit 1
-elif [[ $rc -ne 0 ]]; then
-    echo "ERROR: pytest failed (exit code $rc)" >&2
-    exit "$rc"
+if [[ "${TEST_PROFILE:-debug}" == "release" ]]; then
+    step "cargo test --workspace --release"
+    cargo test --workspace --release || failed+=("cargo test --release")
+else
+    step "cargo test --workspace"
+    cargo test --workspace || failed+=("cargo test")
 fi
 
+step "pytest tests/python"
+if ((venv_ok && build_ok)); then
+    export AMBF_FORCE_BIN="${AMBF_FORCE_BIN:-$ROOT/target/release/ambf-force}"
+    rc=0
+    .venv/bin/python -m pytest tests/python -q "$@" || rc=$?
+    if [[ $rc -eq 5 ]]; then
+        echo "ERROR: pytest collected no tests (exit code 5)" >&2
+        failed+=("pytest: no tests")
+    elif [[ $rc -ne 0 ]]; then
+        failed+=("pytest (exit code $rc)")
+    fi
+else
+    echo "skipped: the venv or the CLI build failed" >&2
+    failed+=("pytest not run")
+fi
+
+if ((${#failed[@]})); then
+    step "FAILED: $(IFS=';'; echo "${failed[*]}")"
+    exit 1
+fi
 step "all tests passed (total $((SECONDS - t0))s)"

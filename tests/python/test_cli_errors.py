@@ -133,3 +133,36 @@ def test_dynamics_agrees_with_eval(tmp_path, joint_names):
     err = harness.elementwise_err(np.array(dyn0["qdd_aba"]),
                                   np.array(ev["results"][1]["qdd_aba"]))
     assert err <= 1e-12, f"qdd_aba: dynamics --tau 0 vs eval (tau = 0) differ by {err:.3e}"
+
+
+def _eval(tmp_path, doc_text: str):
+    f = tmp_path / "states.json"
+    f.write_text(doc_text)
+    return run_cli("eval", model_path(MODEL), "--gravity", GRAVITY_ARG, "--input", f,
+                   check=False)
+
+
+def test_eval_unknown_joint_names_state(tmp_path, joint_names):
+    states = [{"q": {joint_names[0]: 0.1}} for _ in range(3)]
+    states.append({"q": {"bogus joint": 0.1}})
+    proc = _eval(tmp_path, json.dumps({"states": states}))
+    _assert_clean_failure(proc, "bogus joint", "states[3]")
+
+
+@pytest.mark.parametrize("doc", ["[]", '{"states": 3}', "{", '{"states": [{"q": [1]}]}',
+                                 '{"states": [{"qd": {"x": 1}}]}'])
+def test_eval_bad_document(tmp_path, doc):
+    _assert_clean_failure(_eval(tmp_path, doc))
+
+
+def test_eval_missing_input_file(tmp_path):
+    missing = tmp_path / "nope.json"
+    proc = run_cli("eval", model_path(MODEL), "--gravity", GRAVITY_ARG, "--input", missing,
+                   check=False)
+    _assert_clean_failure(proc, str(missing))
+
+
+def test_eval_empty_batch(tmp_path):
+    proc = _eval(tmp_path, '{"states": []}')
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["results"] == []

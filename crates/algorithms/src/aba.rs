@@ -34,7 +34,6 @@ pub fn aba<'d>(
     for i in 1..=model.nv {
         let (p, kind) = (model.parents[i], model.kinds[i]);
         let li = joint_placement(kind, &model.joint_placements[i], q[i - 1]);
-        data.o_m_i[i] = data.o_m_i[p] * li;
         data.li_m_i[i] = li;
         let v = li.inv_act_motion(&data.v[p]) + joint_motion(kind, qd[i - 1]);
         data.a[i] = cross_joint_motion(kind, &v, qd[i - 1]); // c_i, the velocity-product term

@@ -26,9 +26,7 @@ pub fn crba<'d>(
 ) -> Result<&'d DMatrix<f64>, DynamicsError> {
     check("q", q, model.nv)?;
     for i in 1..=model.nv {
-        let p = model.parents[i];
         let li = joint_placement(model.kinds[i], &model.joint_placements[i], q[i - 1]);
-        data.o_m_i[i] = data.o_m_i[p] * li;
         data.li_m_i[i] = li;
         data.ycrb[i] = model.inertias[i];
     }

@@ -8,7 +8,7 @@ use ambf_model::Model;
 use ambf_spatial::{Force, Motion, Vec3};
 use nalgebra::DVector;
 
-/// g(q) = ∂V/∂q, into `data.g` (also updates `data.o_m_i`, `data.li_m_i`).
+/// g(q) = ∂V/∂q, into `data.g` (also updates `data.li_m_i`).
 pub fn gravity<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -19,7 +19,6 @@ pub fn gravity<'d>(
     for i in 1..=model.nv {
         let p = model.parents[i];
         let li = joint_placement(model.kinds[i], &model.joint_placements[i], q[i - 1]);
-        data.o_m_i[i] = data.o_m_i[p] * li;
         data.li_m_i[i] = li;
         // Only the linear part is non-zero: a_i = Rᵀ a_λ.
         let a = li.rot.tr_mul(&data.a[p].lin);

@@ -53,7 +53,6 @@ fn rnea_impl<'d>(
     for i in 1..=model.nv {
         let (p, kind) = (model.parents[i], model.kinds[i]);
         let li = joint_placement(kind, &model.joint_placements[i], q[i - 1]);
-        data.o_m_i[i] = data.o_m_i[p] * li;
         data.li_m_i[i] = li;
         let v = li.inv_act_motion(&data.v[p]) + joint_motion(kind, qd[i - 1]);
         let mut a = li.inv_act_motion(&data.a[p]) + cross_joint_motion(kind, &v, qd[i - 1]);

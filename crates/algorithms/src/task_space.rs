@@ -2,6 +2,7 @@
 use crate::crba::crba;
 use crate::error::DynamicsError;
 use crate::jacobian::{frame_jacobian_from_kinematics, ReferenceFrame};
+use crate::kinematics::forward_kinematics;
 use crate::linalg::{cholesky_in_place, forward_substitute};
 use crate::Data;
 use ambf_model::Model;
@@ -23,6 +24,7 @@ pub fn task_space_inertia<'d>(
     damping: f64,
 ) -> Result<&'d Mat6, DynamicsError> {
     crba(model, data, q)?;
+    forward_kinematics(model, data, q)?;
     frame_jacobian_from_kinematics(model, data, link, placement, rf)?;
     data.chol.copy_from(&data.m);
     if !cholesky_in_place(&mut data.chol) {

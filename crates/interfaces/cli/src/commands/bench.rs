@@ -22,6 +22,9 @@ pub struct Args {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Run only these operations (comma-separated names, e.g. `rnea,crba`).
+    #[arg(long, value_delimiter = ',')]
+    pub only: Vec<String>,
 }
 
 struct Pool {
@@ -102,88 +105,78 @@ pub fn run(a: &Args) -> Result<(), String> {
     let at = |k: usize| k % 1024;
     let mut results: Vec<(&str, f64)> = Vec::new();
     let runs = a.runs;
-    results.push((
-        "fk",
-        median_ns(runs, calls, |k| {
-            let _ = black_box(forward_kinematics(&model, &mut d, &p.q[at(k)]));
-        }),
+    let wanted = |name: &str| a.only.is_empty() || a.only.iter().any(|o| o == name);
+    // Each entry: name, calls per run, and the call (its result goes through black_box).
+    macro_rules! bench {
+        ($name:literal, $calls:expr, |$k:ident| $call:expr) => {
+            if wanted($name) {
+                results.push((
+                    $name,
+                    median_ns(runs, $calls, |$k| {
+                        let _ = black_box($call);
+                    }),
+                ));
+            }
+        };
+    }
+    bench!("fk", calls, |k| forward_kinematics(
+        &model,
+        &mut d,
+        &p.q[at(k)]
     ));
-    results.push((
-        "jacobian",
-        median_ns(runs, calls, |k| {
-            let _ = black_box(
-                frame_jacobian(
-                    &model,
-                    &mut d,
-                    &p.q[at(k)],
-                    tip,
-                    &frame,
-                    ReferenceFrame::LocalWorldAligned,
-                )
-                .map(|j| j[(0, 0)]),
-            );
-        }),
-    ));
-    results.push((
-        "rnea",
-        median_ns(runs, calls, |k| {
-            let _ = black_box(
-                rnea(&model, &mut d, &p.q[at(k)], &p.v[at(k)], &p.a[at(k)]).map(|t| t[0]),
-            );
-        }),
-    ));
-    results.push((
-        "gravity",
-        median_ns(runs, calls, |k| {
-            let _ = black_box(gravity(&model, &mut d, &p.q[at(k)]).map(|t| t[0]));
-        }),
-    ));
-    results.push((
-        "nle",
-        median_ns(runs, calls, |k| {
-            let _ = black_box(
-                nonlinear_effects(&model, &mut d, &p.q[at(k)], &p.v[at(k)]).map(|t| t[0]),
-            );
-        }),
-    ));
-    results.push((
-        "crba",
-        median_ns(runs, calls, |k| {
-            let _ = black_box(crba(&model, &mut d, &p.q[at(k)]).map(|m| m[(0, 0)]));
-        }),
-    ));
-    results.push((
-        "aba",
-        median_ns(runs, calls, |k| {
-            let _ =
-                black_box(aba(&model, &mut d, &p.q[at(k)], &p.v[at(k)], &p.a[at(k)]).map(|t| t[0]));
-        }),
-    ));
-    results.push((
-        "coriolis_matrix",
-        median_ns(runs, calls / 4, |k| {
-            let _ = black_box(
-                coriolis_matrix(&model, &mut d, &p.q[at(k)], &p.v[at(k)]).map(|c| c[(0, 0)]),
-            );
-        }),
-    ));
-    results.push((
-        "task_space_inertia",
-        median_ns(runs, calls / 4, |k| {
-            let _ = black_box(
-                task_space_inertia(
-                    &model,
-                    &mut d,
-                    &p.q[at(k)],
-                    tip,
-                    &frame,
-                    ReferenceFrame::LocalWorldAligned,
-                    0.0,
-                )
-                .map(|l| l[(0, 0)]),
-            );
-        }),
-    ));
+    bench!("jacobian", calls, |k| {
+        frame_jacobian(
+            &model,
+            &mut d,
+            &p.q[at(k)],
+            tip,
+            &frame,
+            ReferenceFrame::LocalWorldAligned,
+        )
+        .map(|j| j[(0, 0)])
+    });
+    bench!("rnea", calls, |k| rnea(
+        &model,
+        &mut d,
+        &p.q[at(k)],
+        &p.v[at(k)],
+        &p.a[at(k)]
+    )
+    .map(|t| t[0]));
+    bench!("gravity", calls, |k| gravity(&model, &mut d, &p.q[at(k)])
+        .map(|t| t[0]));
+    bench!("nle", calls, |k| nonlinear_effects(
+        &model,
+        &mut d,
+        &p.q[at(k)],
+        &p.v[at(k)]
+    )
+    .map(|t| t[0]));
+    bench!("crba", calls, |k| crba(&model, &mut d, &p.q[at(k)])
+        .map(|m| m[(0, 0)]));
+    bench!("aba", calls, |k| aba(
+        &model,
+        &mut d,
+        &p.q[at(k)],
+        &p.v[at(k)],
+        &p.a[at(k)]
+    )
+    .map(|t| t[0]));
+    bench!("coriolis_matrix", calls / 4, |k| {
+        coriolis_matrix(&model, &mut d, &p.q[at(k)], &p.v[at(k)]).map(|c| c[(0, 0)])
+    });
+    bench!("task_space_inertia", calls / 4, |k| {
+        task_space_inertia(
+            &model,
+            &mut d,
+            &p.q[at(k)],
+            tip,
+            &frame,
+            ReferenceFrame::LocalWorldAligned,
+            0.0,
+        )
+        .map(|l| l[(0, 0)])
+    });
     if a.json {
         let map: serde_json::Map<String, serde_json::Value> = results
             .iter()

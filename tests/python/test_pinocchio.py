@@ -158,3 +158,61 @@ def test_own_identities(case):
     orth = np.max(np.abs(np.einsum("kij,kil->kjl", R, R) - np.eye(3)))
     assert orth <= 1e-12, f"placement rotation not orthonormal ({orth:.3e})"
     assert np.all(np.linalg.det(R) > 0)
+
+
+def _rpy(o: dict) -> np.ndarray:
+    import pinocchio as pin
+
+    return pin.rpy.rpyToMatrix(float(o.get("r", 0)), float(o.get("p", 0)), float(o.get("y", 0)))
+
+
+def test_link_inertias_match_adf(case):
+    """Mass, COM and (where the ADF gives it) rotational inertia of every URDF link, from the
+    ADF YAML read here with PyYAML, independently of the Rust loader: each link's inertia
+    is the sum of its ADF bodies' inertias placed at their `<body>__body` frames. (The
+    placements come from the export; AMBF's mesh-derived inertia, used when the ADF gives
+    none, is not recomputed here, so such links are checked for mass and COM only.)"""
+    import pinocchio as pin
+    import yaml
+
+    pm = case["pmodel"]
+    adf = yaml.safe_load(model_path(case["name"]).read_text())
+    by_name = {}
+    for key in adf["bodies"]:
+        b = adf[key]
+        by_name[str(b.get("name", key.removeprefix("BODY "))).replace(" ", "")] = b
+    per_link: dict[int, list] = {}
+    for b in case["out"]["bodies"]:
+        key = b.replace(" ", "")
+        assert key in by_name, f"body {b!r} is not in the ADF ({sorted(by_name)})"
+        f = pm.frames[pm.getFrameId(harness.body_frame_name(b, pm))]
+        per_link.setdefault(f.parentJoint, []).append((b, by_name[key], f.placement))
+    checked = 0
+    for jid, members in per_link.items():
+        if jid == 0:
+            continue  # bodies fixed to the world carry no dynamics
+        mass = sum(float(b["mass"]) for _, b, _ in members)
+        com = sum(float(b["mass"]) * (X * np.array([float(b.get("inertial offset", {})
+                  .get("position", {}).get(k, 0.0)) for k in "xyz"])) for _, b, X in members)
+        link = pm.inertias[jid]
+        where = f"link of joint {pm.names[jid]!r} (bodies {[n for n, _, _ in members]})"
+        assert abs(link.mass - mass) <= RTOL * max(1.0, mass), (
+            f"{where}: URDF mass {link.mass} vs ADF {mass}")
+        if mass > 0:
+            com = com / mass
+            assert np.max(np.abs(link.lever - com)) <= RTOL, (
+                f"{where}: URDF COM {link.lever} vs ADF {com}")
+        if all("inertia" in b and "inertial offset" in b for _, b, _ in members):
+            total = pin.Inertia.Zero()
+            for _, b, X in members:
+                io = b["inertial offset"]
+                R = _rpy(io.get("orientation", {}))
+                c = np.array([float(io.get("position", {}).get(k, 0.0)) for k in "xyz"])
+                d = np.diag([float(b["inertia"][k]) for k in ("ix", "iy", "iz")])
+                total += X.act(pin.Inertia(float(b["mass"]), c, R @ d @ R.T))
+            err = np.max(np.abs(link.inertia - total.inertia))
+            assert err <= RTOL * max(1.0, np.max(np.abs(total.inertia))), (
+                f"{where}: URDF inertia at COM\n{link.inertia}\nvs ADF\n{total.inertia}")
+            checked += 1
+    if case["name"] == "blender-kuka-lbr-med":  # the one model whose ADF gives all inertias
+        assert checked == 7, f"expected 7 links with ADF inertias, checked {checked}"

@@ -127,6 +127,16 @@ fn shipped_models(c: &mut Criterion) {
     algorithms(c, "mtm_tree", &shipped("blender-mtm.yaml"));
 }
 
+/// Loading an ADF file with its collision meshes (the MTM reads 10 STL files for AMBF's
+/// inertia estimate) and building the model.
+fn loading(c: &mut Criterion) {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../models/blender-mtm.yaml");
+    let opts = LoadOptions::default();
+    c.bench_function("load_mtm_with_meshes", |b| {
+        b.iter(|| Model::from_adf(black_box(&path), &opts).map(|m| m.nv))
+    });
+}
+
 fn scaling(c: &mut Criterion) {
     let mut g = c.benchmark_group("scaling");
     for limbs in [1, 2, 4, 6, 8] {
@@ -149,5 +159,5 @@ fn scaling(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, shipped_models, scaling);
+criterion_group!(benches, shipped_models, loading, scaling);
 criterion_main!(benches);

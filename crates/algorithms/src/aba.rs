@@ -71,3 +71,59 @@ pub fn aba<'d>(
     }
     Ok(&data.qdd)
 }
+
+/// ABA with all quantities in world coordinates (as Pinocchio's `aba` with
+/// `Convention::WORLD`): no 6×6 transforms in the backward pass. Same result as [`aba`].
+pub fn aba_world<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+) -> Result<&'d DVector<f64>, DynamicsError> {
+    check("q", q, model.nv)?;
+    check("qd", qd, model.nv)?;
+    check("tau", tau, model.nv)?;
+    for i in 1..=model.nv {
+        let (p, kind) = (model.parents[i], model.kinds[i]);
+        let li = joint_placement(kind, &model.joint_placements[i], q[i - 1]);
+        let o = data.o_m_i[p] * li;
+        data.o_m_i[i] = o;
+        let z = o.rot.column(2).into_owned();
+        let s = match kind {
+            JointKind::Revolute => Motion::new(o.trans.cross(&z), z),
+            JointKind::Prismatic => Motion::new(z, Vec3::zeros()),
+        };
+        let v = data.v[p] + s * qd[i - 1];
+        data.a[i] = v.cross(&s) * qd[i - 1]; // c_i
+        let inertia = model.inertias[i].transformed(&o);
+        data.ia[i] = inertia.to_matrix();
+        data.pa[i] = v.cross_force(&inertia.mul_motion(&v)).to_vec6();
+        data.axis[i] = s.to_vec6();
+        data.v[i] = v;
+    }
+    for i in (1..=model.nv).rev() {
+        let s = data.axis[i];
+        let u_col = data.ia[i] * s;
+        let d_inv = 1.0 / s.dot(&u_col);
+        let u = tau[i - 1] - s.dot(&data.pa[i]);
+        data.u_col[i] = u_col;
+        data.d_inv[i] = d_inv;
+        data.u[i] = u;
+        let p = model.parents[i];
+        if p > 0 {
+            let ia = data.ia[i] - u_col * u_col.transpose() * d_inv;
+            let pa = data.pa[i] + ia * data.a[i].to_vec6() + u_col * (u * d_inv);
+            data.ia[p] += ia;
+            data.pa[p] += pa;
+        }
+    }
+    data.a[0] = Motion::new(-model.gravity, Vec3::zeros());
+    for i in 1..=model.nv {
+        let a = data.a[model.parents[i]] + data.a[i];
+        let qdd = (data.u[i] - data.u_col[i].dot(&a.to_vec6())) * data.d_inv[i];
+        data.qdd[i - 1] = qdd;
+        data.a[i] = a + Motion::from_vec6(&data.axis[i]) * qdd;
+    }
+    Ok(&data.qdd)
+}

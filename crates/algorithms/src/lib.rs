@@ -21,7 +21,7 @@ mod linalg;
 mod rnea;
 mod task_space;
 
-pub use aba::aba;
+pub use aba::{aba, aba_world};
 pub use coriolis::coriolis_matrix;
 pub use crba::crba;
 pub use data::Data;

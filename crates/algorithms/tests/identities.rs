@@ -29,9 +29,13 @@ fn aba_inverts_rnea() {
                 rng.vec(model.nv, 2.0),
             );
             let tau = rnea(&model, &mut data, &q, &qd, &qdd).unwrap().clone();
-            let back = aba(&model, &mut data, &q, &qd, tau.as_slice()).unwrap();
+            let back = aba(&model, &mut data, &q, &qd, tau.as_slice())
+                .unwrap()
+                .clone();
+            let back_world = aba_world(&model, &mut data, &q, &qd, tau.as_slice()).unwrap();
             for k in 0..model.nv {
                 assert_close(back[k], qdd[k], 1e-9, "ABA(RNEA(qdd))");
+                assert_close(back_world[k], qdd[k], 1e-9, "ABA_world(RNEA(qdd))");
             }
         }
     }

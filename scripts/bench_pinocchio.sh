@@ -12,10 +12,12 @@
 #   --only           run only the models given on the command line, not the default list
 #   --passes K       independent passes per model (default 3); each pass runs ours, then each
 #                    peer; the table shows the median over passes of each pass's median-of-3
-#   --n N            calls per timed run for the peers (default: the harness's own, 1e6 for
-#                    nv <= 12)
+#   --n N            calls per timed run, for ours (--calls N) and the peers (default: each
+#                    tool's own: ours 200 000, the peers 1e6 for nv <= 12)
 #   --no-dynibo      skip the dynibo peer even if scripts/bench/dynibo/ exists
+#   --no-native      skip the -march=native header-only Pinocchio build
 #   --no-report      do not (re)write BENCHMARKS.md
+#   --build-only     set up the venv and compile the harnesses, then stop
 #   -h, --help       this text
 #
 # Environment:
@@ -26,17 +28,18 @@
 # What it does:
 #   1. makes/reuses the venv with the `pin` wheel (ships Pinocchio's headers and
 #      libpinocchio_*.so) plus Eigen and urdfdom headers (needed only to compile C++);
-#   2. compiles scripts/bench/pinocchio_bench.cpp, cached under target/bench-cpp/ by a hash of
-#      the source, the flags and the Pinocchio version (a fresh compile takes ~3-4 minutes);
+#   2. compiles scripts/bench/pinocchio_bench.cpp twice (generic with the wheel's URDF parser;
+#      -march=native header-only), cached under target/bench-cpp/ by a hash of the source, the
+#      flags and the Pinocchio version (a fresh compile takes ~4-7 minutes);
 #   3. builds `cargo build --release -p ambf-force` and, if present, the dynibo peer;
 #   4. for each model: exports a URDF with `ambf-force export-urdf` (spanning tree, loops cut),
 #      runs `ambf-force bench MODEL --json`, runs the Pinocchio harness (and dynibo) on the URDF;
 #      raw JSON goes to target/bench-cpp/results/;
 #   5. writes BENCHMARKS.md.
 #
-# The C++ harness is compiled WITHOUT -march=native: it links the wheel's URDF parser
-# (libpinocchio_parsers.so, generic x86-64, 16-byte Eigen alignment), and code compiled with
-# -march=native (32/64-byte alignment) that shares Model/Data with it segfaults.
+# Pitfall: code compiled with -march=native (32/64-byte Eigen alignment) that shares Model/Data
+# with the wheel's URDF parser (libpinocchio_parsers.so, generic x86-64, 16 bytes) segfaults.
+# So the generic build parses the URDF and dumps the model as text for the native build.
 set -euo pipefail
 
 ORIG_ARGS="$*"
@@ -47,7 +50,9 @@ PASSES=3
 NCALLS=""
 ONLY=0
 WITH_DYNIBO=1
+WITH_NATIVE=1
 REPORT=1
+BUILD_ONLY=0
 EXTRA=()
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -55,7 +60,9 @@ while [ $# -gt 0 ]; do
     --n) NCALLS="$2"; shift 2 ;;
     --only) ONLY=1; shift ;;
     --no-dynibo) WITH_DYNIBO=0; shift ;;
+    --no-native) WITH_NATIVE=0; shift ;;
     --no-report) REPORT=0; shift ;;
+    --build-only) BUILD_ONLY=1; shift ;;
     -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "unknown option $1" >&2; exit 2 ;;
     *) EXTRA+=("$1"); shift ;;
@@ -95,33 +102,56 @@ IFS=. read -r UH_MAJ UH_MIN UH_PAT _ <<<"$UH_VER.0.0"
 log "Pinocchio $PIN_VERSION, urdfdom_headers $UH_VER, prefix $P"
 
 # ---------------------------------------------------------------- 2. compile the harness (cached)
+# Two builds of the same source:
+#   generic: -O3, no -march, URDF parser from the wheel (libpinocchio_parsers.so)
+#   native:  -O3 -march=native, header-only, no URDF parser; it reads a text dump of the model
+#            that the generic build writes (`--dump`), see the header of pinocchio_bench.cpp
 CXX="${CXX:-g++}"
 SRC="$ROOT/scripts/bench/pinocchio_bench.cpp"
-CXXFLAGS=(-std=c++17 -O3 -DNDEBUG
+BASEFLAGS=(-std=c++17 -O3 -DNDEBUG
   -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30
-  -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_FUSION_INVOKE_MAX_ARITY=12
-  -DPINOCCHIO_WITH_URDFDOM
+  -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_FUSION_INVOKE_MAX_ARITY=12)
+GEN_FLAGS=("${BASEFLAGS[@]}" -DPINOCCHIO_WITH_URDFDOM
   "-DPINOCCHIO_URDFDOM_HEADERS_MAJOR_VERSION=$UH_MAJ"
   "-DPINOCCHIO_URDFDOM_HEADERS_MINOR_VERSION=$UH_MIN"
   "-DPINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=$UH_PAT")
-INCS=(-I"$P/include" -I"$P/include/eigen3" -I"$P/include/pinocchio/deprecated"
-  -I"$P/include/urdfdom_headers" -I"$P/include/urdfdom")
-LIBS=(-L"$P/lib" -Wl,-rpath,"$P/lib" -lpinocchio_parsers -lpinocchio_default
+NAT_FLAGS=("${BASEFLAGS[@]}" -march=native)
+INCS=(-I"$P/include" -I"$P/include/eigen3" -I"$P/include/pinocchio/deprecated")
+GEN_INCS=("${INCS[@]}" -I"$P/include/urdfdom_headers" -I"$P/include/urdfdom")
+GEN_LIBS=(-L"$P/lib" -Wl,-rpath,"$P/lib" -lpinocchio_parsers -lpinocchio_default
   -lpinocchio_collision -lcoal -lurdfdom_model -lboost_filesystem -lboost_serialization)
-KEY="$( { cat "$SRC"; echo "${CXXFLAGS[*]} ${LIBS[*]}"; echo "pin=$PIN_VERSION"; "$CXX" --version | head -1; } \
-  | sha256sum | cut -c1-16)"
-PIN_BIN="$OUT/pinocchio_bench-$KEY"
-COMPILE_NOTE="cached binary"
-if [ ! -x "$PIN_BIN" ]; then
-  log "compiling $SRC with $CXX (takes a few minutes) ..."
+cachekey() { { cat "$SRC"; echo "$*"; echo "pin=$PIN_VERSION"; "$CXX" --version | head -1;
+  if [ "${1:-}" = native ]; then grep -m1 '^flags' /proc/cpuinfo || true; fi; } | sha256sum | cut -c1-16; }
+GEN_BIN="$OUT/pinocchio_bench-generic-$(cachekey generic "${GEN_FLAGS[*]} ${GEN_LIBS[*]}")"
+NAT_BIN="$OUT/pinocchio_bench-native-$(cachekey native "${NAT_FLAGS[*]}")"
+[ "$WITH_NATIVE" = 1 ] || NAT_BIN=""
+COMPILE_NOTE="cached binaries"
+if [ ! -x "$GEN_BIN" ] || { [ -n "$NAT_BIN" ] && [ ! -x "$NAT_BIN" ]; }; then
+  log "compiling $SRC with $CXX (a few minutes per build; the two builds run in parallel) ..."
   t0=$(date +%s)
-  "$CXX" "${CXXFLAGS[@]}" "${INCS[@]}" "$SRC" -o "$PIN_BIN.tmp" "${LIBS[@]}"
-  mv "$PIN_BIN.tmp" "$PIN_BIN"
-  COMPILE_NOTE="compiled in $(( $(date +%s) - t0 )) s"
-  log "$COMPILE_NOTE -> $PIN_BIN"
+  pids=()
+  if [ ! -x "$GEN_BIN" ]; then
+    log "  generic -> $GEN_BIN (log $GEN_BIN.log)"
+    ( "$CXX" "${GEN_FLAGS[@]}" "${GEN_INCS[@]}" "$SRC" -o "$GEN_BIN.tmp" "${GEN_LIBS[@]}" > "$GEN_BIN.log" 2>&1 \
+      && mv "$GEN_BIN.tmp" "$GEN_BIN" || { tail -30 "$GEN_BIN.log" >&2; exit 1; } ) & pids+=($!)
+  fi
+  if [ -n "$NAT_BIN" ] && [ ! -x "$NAT_BIN" ]; then
+    log "  native  -> $NAT_BIN (log $NAT_BIN.log)"
+    ( "$CXX" "${NAT_FLAGS[@]}" "${INCS[@]}" "$SRC" -o "$NAT_BIN.tmp" > "$NAT_BIN.log" 2>&1 \
+      && mv "$NAT_BIN.tmp" "$NAT_BIN" || { tail -30 "$NAT_BIN.log" >&2; exit 1; } ) & pids+=($!)
+  fi
+  fail=0
+  for pid in "${pids[@]}"; do wait "$pid" || fail=1; done
+  [ "$fail" = 0 ] || { log "ERROR: compiling the Pinocchio harness failed"; exit 1; }
+  COMPILE_NOTE="compiled in $(( $(date +%s) - t0 )) s wall (generic and native builds in parallel)"
+  log "$COMPILE_NOTE"
 fi
-ln -sf "$(basename "$PIN_BIN")" "$OUT/pinocchio_bench"
-PIN_COMPILE_CMD="$CXX ${CXXFLAGS[*]} -I\$P/include -I\$P/include/eigen3 -I\$P/include/pinocchio/deprecated -I\$P/include/urdfdom_headers -I\$P/include/urdfdom scripts/bench/pinocchio_bench.cpp -L\$P/lib -Wl,-rpath,\$P/lib -lpinocchio_parsers -lpinocchio_default -lpinocchio_collision -lcoal -lurdfdom_model -lboost_filesystem -lboost_serialization"
+ln -sf "$(basename "$GEN_BIN")" "$OUT/pinocchio_bench"
+[ -n "$NAT_BIN" ] && ln -sf "$(basename "$NAT_BIN")" "$OUT/pinocchio_bench_native"
+PIN_COMPILE_CMD="generic: $CXX ${GEN_FLAGS[*]} -I\$P/include -I\$P/include/eigen3 -I\$P/include/pinocchio/deprecated -I\$P/include/urdfdom_headers -I\$P/include/urdfdom scripts/bench/pinocchio_bench.cpp -L\$P/lib -Wl,-rpath,\$P/lib -lpinocchio_parsers -lpinocchio_default -lpinocchio_collision -lcoal -lurdfdom_model -lboost_filesystem -lboost_serialization
+native:  $CXX ${NAT_FLAGS[*]} -I\$P/include -I\$P/include/eigen3 -I\$P/include/pinocchio/deprecated scripts/bench/pinocchio_bench.cpp"
+
+if [ "$BUILD_ONLY" = 1 ]; then log "build only: done"; exit 0; fi
 
 # ---------------------------------------------------------------- 3. our CLI and the dynibo peer
 log "cargo build --release -p ambf-force"
@@ -151,7 +181,8 @@ fi
 
 # ---------------------------------------------------------------- 4. run
 NARGS=()
-[ -n "$NCALLS" ] && NARGS=("$NCALLS")
+OURS_ARGS=(--gravity 0,0,-9.81 --json --runs 3)
+if [ -n "$NCALLS" ]; then NARGS=("$NCALLS"); OURS_ARGS+=(--calls "$NCALLS"); fi
 RUNLIST="$RES/runlist.txt"
 : > "$RUNLIST"
 for MODEL in "${MODELS[@]}"; do
@@ -168,18 +199,30 @@ for MODEL in "${MODELS[@]}"; do
         rm -f "$URDF"
       fi ;;
   esac
-  rm -f "$RES/$NAME".*.json
+  rm -f "$RES/$NAME".*.json "$RES/$NAME".*.log
+  PINMODEL="$OUT/$NAME.pinmodel"
+  rm -f "$PINMODEL"
+  if [ -n "$NAT_BIN" ] && [ -f "$URDF" ]; then
+    "$GEN_BIN" --dump "$URDF" > "$PINMODEL" 2> "$RES/$NAME.dump.log" \
+      || { log "WARNING: model dump failed (see $RES/$NAME.dump.log); no native Pinocchio"; rm -f "$PINMODEL"; }
+  fi
   for ((pass = 1; pass <= PASSES; pass++)); do
     if [ "$HAVE_BENCH" = 1 ]; then
       log "$NAME pass $pass/$PASSES: ours"
-      if ! "$CLI" bench "$MODEL" --json > "$RES/$NAME.ours.$pass.json" 2> "$RES/$NAME.ours.$pass.log"; then
+      if ! "$CLI" bench "$MODEL" "${OURS_ARGS[@]}" > "$RES/$NAME.ours.$pass.json" 2> "$RES/$NAME.ours.$pass.log"; then
         log "WARNING: ours failed on $MODEL (see $RES/$NAME.ours.$pass.log)"; rm -f "$RES/$NAME.ours.$pass.json"
       fi
     fi
     if [ -f "$URDF" ]; then
-      log "$NAME pass $pass/$PASSES: pinocchio"
-      if ! "$PIN_BIN" "$URDF" "${NARGS[@]+"${NARGS[@]}"}" > "$RES/$NAME.pinocchio.$pass.json" 2> "$RES/$NAME.pinocchio.$pass.log"; then
+      log "$NAME pass $pass/$PASSES: pinocchio (generic)"
+      if ! "$GEN_BIN" "$URDF" "${NARGS[@]+"${NARGS[@]}"}" > "$RES/$NAME.pinocchio.$pass.json" 2> "$RES/$NAME.pinocchio.$pass.log"; then
         log "WARNING: pinocchio failed on $URDF (see $RES/$NAME.pinocchio.$pass.log)"; rm -f "$RES/$NAME.pinocchio.$pass.json"
+      fi
+      if [ -n "$NAT_BIN" ] && [ -f "$PINMODEL" ]; then
+        log "$NAME pass $pass/$PASSES: pinocchio (native)"
+        if ! "$NAT_BIN" "$PINMODEL" "${NARGS[@]+"${NARGS[@]}"}" > "$RES/$NAME.pinocchio_native.$pass.json" 2> "$RES/$NAME.pinocchio_native.$pass.log"; then
+          log "WARNING: native pinocchio failed on $PINMODEL (see $RES/$NAME.pinocchio_native.$pass.log)"; rm -f "$RES/$NAME.pinocchio_native.$pass.json"
+        fi
       fi
       if [ -n "$DYNIBO_BIN" ]; then
         log "$NAME pass $pass/$PASSES: dynibo"
@@ -198,7 +241,7 @@ done
 export BENCH_RES="$RES" BENCH_PASSES="$PASSES" BENCH_PIN_VERSION="$PIN_VERSION" \
   BENCH_COMPILE_NOTE="$COMPILE_NOTE" BENCH_PIN_COMPILE_CMD="$PIN_COMPILE_CMD" \
   BENCH_CXX_VERSION="$("$CXX" --version | head -1)" BENCH_RUSTC_VERSION="$(rustc --version)" \
-  BENCH_CMDLINE="scripts/bench_pinocchio.sh${ORIG_ARGS:+ $ORIG_ARGS}" BENCH_HAVE_DYNIBO="${DYNIBO_BIN:+1}" \
+  BENCH_CMDLINE="scripts/bench_pinocchio.sh${ORIG_ARGS:+ $ORIG_ARGS}" BENCH_HAVE_DYNIBO="${DYNIBO_BIN:+1}" BENCH_HAVE_NATIVE="${NAT_BIN:+1}" \
   BENCH_NCALLS="$NCALLS"
 "$PY" "$ROOT/scripts/bench/report.py" > "$ROOT/BENCHMARKS.md"
 log "wrote $ROOT/BENCHMARKS.md"

@@ -1,6 +1,18 @@
 // Pinocchio reference benchmark for the ambf-force dynamics library.
 //
-// Usage: pinocchio_bench MODEL.urdf [N_CALLS]
+// Usage: pinocchio_bench MODEL.urdf [N_CALLS]          (build with the URDF parser)
+//        pinocchio_bench --dump MODEL.urdf > M.pinmodel (same build: write the parsed model)
+//        pinocchio_bench M.pinmodel [N_CALLS]           (any build, incl. header-only native)
+//
+// Two builds are made by scripts/bench_pinocchio.sh:
+//   * "generic": -O3, no -march, with PINOCCHIO_WITH_URDFDOM, linked against the pin wheel's
+//     libpinocchio_parsers.so (itself compiled for generic x86-64);
+//   * "native": -O3 -march=native, header-only, WITHOUT the URDF parser. Mixing -march=native
+//     code (AVX, 32/64-byte Eigen alignment) with the wheel's parser .so segfaults, so the
+//     native build reads a plain-text dump of the model that the generic build wrote with
+//     --dump: per joint its parent, type, placement, axis, inertia and limits, printed with
+//     17 significant digits, and rebuilt with Model::addJoint / appendBodyToJoint /
+//     addJointFrame. Both builds print the same cross-check torques.
 //
 // Loads MODEL.urdf with a fixed base (pinocchio::urdf::buildModel, no root joint), builds a
 // pool of 1024 random states (fixed seed: q uniform within the joint limits through
@@ -30,12 +42,11 @@
 // Every call's result is written into a volatile sink so that nothing is optimised away.
 // Default N: 1e6 for nv <= 12, scaled by (12/nv)^2 (at least 2e4) for bigger models.
 //
-// Build: see scripts/bench_pinocchio.sh (it compiles without -march=native on purpose: the
-// URDF parser comes from the pin wheel's libpinocchio_parsers.so, compiled for generic x86-64,
-// and mixing it with AVX-aligned Eigen types segfaults).
 
 #include <pinocchio/multibody.hpp>
-#include <pinocchio/parsers/urdf.hpp>
+#ifdef PINOCCHIO_WITH_URDFDOM
+  #include <pinocchio/parsers/urdf.hpp>
+#endif
 #include <pinocchio/algorithm/joint-configuration.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/algorithm/frames.hpp>
@@ -49,6 +60,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <iostream>
 #include <random>
 #include <sstream>
@@ -106,17 +118,136 @@ static std::string json_escape(const std::string & s)
   return o;
 }
 
+// ---- plain-text model dump (see the header comment) ----
+static const char * DUMP_MAGIC = "ambf-pinocchio-model-dump 1";
+
+static void dump_model(const pin::Model & model, std::ostream & os)
+{
+  os.precision(17);
+  os << DUMP_MAGIC << "\n" << model.njoints - 1 << "\n";
+  for (pin::JointIndex i = 1; i < static_cast<pin::JointIndex>(model.njoints); ++i)
+  {
+    const auto & jm = model.joints[i];
+    const std::string type = jm.shortname();
+    Eigen::Vector3d axis = Eigen::Vector3d::Zero();
+    const auto & var = jm.toVariant();
+    if (type == "JointModelRevoluteUnaligned")
+      axis = boost::get<pin::JointModelRevoluteUnaligned>(var).axis;
+    else if (type == "JointModelPrismaticUnaligned")
+      axis = boost::get<pin::JointModelPrismaticUnaligned>(var).axis;
+    else if (type == "JointModelRevoluteUnboundedUnaligned")
+      axis = boost::get<pin::JointModelRevoluteUnboundedUnaligned>(var).axis;
+    const pin::SE3 & M = model.jointPlacements[i];
+    const pin::Inertia & I = model.inertias[i];
+    os << model.names[i] << "\n" << type << " " << model.parents[i] << " " << jm.nq() << "\n";
+    os << M.translation().transpose() << "\n";
+    for (int r = 0; r < 3; ++r)
+      os << M.rotation().row(r) << (r < 2 ? " " : "\n");
+    os << axis.transpose() << "\n";
+    os << I.mass() << " " << I.lever().transpose() << " " << I.inertia().data().transpose() << "\n";
+    os << model.lowerPositionLimit.segment(jm.idx_q(), jm.nq()).transpose() << " "
+       << model.upperPositionLimit.segment(jm.idx_q(), jm.nq()).transpose() << "\n";
+  }
+}
+
+static void load_dump(const std::string & path, pin::Model & model)
+{
+  std::ifstream is(path);
+  std::string line;
+  if (!std::getline(is, line) || line != DUMP_MAGIC)
+    throw std::runtime_error(path + ": not a model dump (expected '" + DUMP_MAGIC + "')");
+  int n = 0;
+  is >> n;
+  for (int k = 0; k < n; ++k)
+  {
+    std::string name, type;
+    long parent = 0;
+    int nq = 0;
+    is >> std::ws;
+    std::getline(is, name);
+    is >> type >> parent >> nq;
+    Eigen::Vector3d t, axis, com;
+    Eigen::Matrix3d R;
+    double mass;
+    Eigen::Matrix<double, 6, 1> Isym;
+    is >> t[0] >> t[1] >> t[2];
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c)
+        is >> R(r, c);
+    is >> axis[0] >> axis[1] >> axis[2] >> mass >> com[0] >> com[1] >> com[2];
+    for (int j = 0; j < 6; ++j)
+      is >> Isym[j];
+    Eigen::VectorXd lo(nq), hi(nq);
+    for (int j = 0; j < nq; ++j)
+      is >> lo[j];
+    for (int j = 0; j < nq; ++j)
+      is >> hi[j];
+    if (!is)
+      throw std::runtime_error(path + ": truncated dump at joint " + std::to_string(k + 1));
+    pin::JointModel jm;
+    if (type == "JointModelRX") jm = pin::JointModelRX();
+    else if (type == "JointModelRY") jm = pin::JointModelRY();
+    else if (type == "JointModelRZ") jm = pin::JointModelRZ();
+    else if (type == "JointModelPX") jm = pin::JointModelPX();
+    else if (type == "JointModelPY") jm = pin::JointModelPY();
+    else if (type == "JointModelPZ") jm = pin::JointModelPZ();
+    else if (type == "JointModelRUBX") jm = pin::JointModelRUBX();
+    else if (type == "JointModelRUBY") jm = pin::JointModelRUBY();
+    else if (type == "JointModelRUBZ") jm = pin::JointModelRUBZ();
+    else if (type == "JointModelRevoluteUnaligned") jm = pin::JointModelRevoluteUnaligned(axis);
+    else if (type == "JointModelPrismaticUnaligned") jm = pin::JointModelPrismaticUnaligned(axis);
+    else if (type == "JointModelRevoluteUnboundedUnaligned")
+      jm = pin::JointModelRevoluteUnboundedUnaligned(axis);
+    else
+      throw std::runtime_error(path + ": joint type " + type + " not supported by the dump loader");
+    const pin::JointIndex jid = model.addJoint(
+      static_cast<pin::JointIndex>(parent), jm, pin::SE3(R, t), name);
+    model.lowerPositionLimit.segment(model.joints[jid].idx_q(), nq) = lo;
+    model.upperPositionLimit.segment(model.joints[jid].idx_q(), nq) = hi;
+    model.addJointFrame(jid);
+    model.appendBodyToJoint(
+      jid, pin::Inertia(mass, com, pin::Symmetric3(Isym)), pin::SE3::Identity());
+  }
+}
+
+static bool ends_with(const std::string & s, const std::string & suffix)
+{
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+static void load_model(const std::string & path, pin::Model & model)
+{
+  if (ends_with(path, ".urdf") || ends_with(path, ".URDF"))
+  {
+#ifdef PINOCCHIO_WITH_URDFDOM
+    pin::urdf::buildModel(path, model); // fixed base: no root joint
+#else
+    throw std::runtime_error(
+      "this build has no URDF parser (native, header-only); give it a --dump file");
+#endif
+  }
+  else
+    load_dump(path, model);
+}
+
 int main(int argc, char ** argv)
 {
+  if (argc >= 3 && std::string(argv[1]) == "--dump")
+  {
+    pin::Model model;
+    load_model(argv[2], model);
+    dump_model(model, std::cout);
+    return 0;
+  }
   if (argc < 2)
   {
-    std::fprintf(stderr, "usage: %s MODEL.urdf [N_CALLS]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s MODEL.urdf|MODEL.pinmodel [N_CALLS] | --dump MODEL.urdf\n", argv[0]);
     return 2;
   }
   const std::string path = argv[1];
 
   pin::Model model;
-  pin::urdf::buildModel(path, model); // fixed base: no root joint
+  load_model(path, model);
   pin::Data data(model);
   const int nv = model.nv;
   if (model.njoints < 2)
@@ -248,9 +379,15 @@ int main(int argc, char ** argv)
                                            g_sink = data.Minv(0, last);
                                          }, n_calls, pool_size)});
 
+#ifdef __AVX2__
+  const char * build = "native";
+#else
+  const char * build = "generic";
+#endif
   std::printf(
-    "{\"engine\": \"pinocchio %s\", \"model\": \"%s\", \"nv\": %d, \"ns_per_call\": {",
-    PINOCCHIO_VERSION, json_escape(path).c_str(), nv);
+    "{\"engine\": \"pinocchio %s\", \"build\": \"%s\", \"model\": \"%s\", \"nv\": %d, "
+    "\"ns_per_call\": {",
+    PINOCCHIO_VERSION, build, json_escape(path).c_str(), nv);
   for (size_t i = 0; i < results.size(); ++i)
     std::printf("%s\"%s\": %.2f", i ? ", " : "", results[i].key, results[i].ns);
   std::printf("}}\n");

@@ -36,7 +36,11 @@ REFERENCE = {
 }
 TARGET = 0.7
 
-PEERS = [("pinocchio", "Pinocchio"), ("dynibo", "dynibo")]
+PEERS = [
+    ("pinocchio", "Pinocchio generic"),
+    ("pinocchio_native", "Pinocchio native"),
+    ("dynibo", "dynibo"),
+]
 
 
 def env(name, default=""):
@@ -92,9 +96,9 @@ def ratio(a, b):
     return "–" if a is None or b is None else f"{a / b:.2f}×"
 
 
-def log_info(res, name):
+def log_info(res, name, engine="pinocchio"):
     """nq/nv/frame line and RNEA check vector from the first Pinocchio log."""
-    logs = sorted(glob.glob(os.path.join(res, f"{name}.pinocchio.*.log")))
+    logs = sorted(glob.glob(os.path.join(res, f"{name}.{engine}.*.log")))
     info = {}
     if not logs:
         return info
@@ -160,10 +164,14 @@ def main():
     p("")
     p("```")
     p("target/release/ambf-force export-urdf MODEL --gravity 0,0,-9.81 -o target/bench-cpp/NAME.urdf")
-    p("target/release/ambf-force bench MODEL --json")
-    p("target/bench-cpp/pinocchio_bench target/bench-cpp/NAME.urdf" + (f" {env('BENCH_NCALLS')}" if env("BENCH_NCALLS") else ""))
+    p("target/release/ambf-force bench MODEL --gravity 0,0,-9.81 --json --runs 3" + (f" --calls {env('BENCH_NCALLS')}" if env("BENCH_NCALLS") else ""))
+    nc = f" {env('BENCH_NCALLS')}" if env("BENCH_NCALLS") else ""
+    p("target/bench-cpp/pinocchio_bench target/bench-cpp/NAME.urdf" + nc)
+    if env("BENCH_HAVE_NATIVE") == "1":
+        p("target/bench-cpp/pinocchio_bench --dump target/bench-cpp/NAME.urdf > target/bench-cpp/NAME.pinmodel")
+        p("target/bench-cpp/pinocchio_bench_native target/bench-cpp/NAME.pinmodel" + nc)
     if have_dynibo:
-        p("target/bench-cpp/dynibo-target/release/dynibo_bench target/bench-cpp/NAME.urdf")
+        p("target/bench-cpp/dynibo-target/release/dynibo_bench target/bench-cpp/NAME.urdf" + nc)
     p("```")
     p("")
     p("The Pinocchio harness was compiled with (P = `.venv-bench/lib/python3.*/site-packages/cmeel.prefix`):")
@@ -182,13 +190,20 @@ def main():
       "the median over passes (all pass values are listed in the raw table at the end).")
     p("* Fixed base; the models' kinematic loops are cut (spanning tree) by `export-urdf`, so every engine "
       "runs the same open tree. Gravity (0, 0, −9.81).")
+    p("* Our side: `ambf-force bench` (the CLI's own loop; its default calls per run are 200 000).")
     p("* Pinocchio calls: `forwardKinematics(q)`; `computeFrameJacobian(q, f, LOCAL_WORLD_ALIGNED)` for the JOINT "
       "frame of the last joint (this overload does its own forward kinematics over the joint's support); `rnea`; "
       "`computeGeneralizedGravity`; `nonLinearEffects`; `crba` (fills only the upper triangle of M); "
       "`aba` (LOCAL convention, the default); `computeCoriolisMatrix`; `computeMinverse` (upper triangle).")
-    p("* The Pinocchio harness is compiled for generic x86-64 (no `-march=native`) because it links the wheel's "
-      "URDF parser; on the anchors' machine `-march=native` changed Pinocchio by ≤ 5 %. Our Rust code is built with "
-      "`-C target-cpu=native` (`.cargo/config.toml`).")
+    p("* Pinocchio is built twice from the same source. *generic*: `-O3`, no `-march`, URDF parsed by the wheel's "
+      "`libpinocchio_parsers.so`, algorithms header-only in the harness. *native*: `-O3 -march=native`, header-only, "
+      "no URDF parser (mixing `-march=native` code with the wheel's generic parser `.so` segfaults: Eigen alignment "
+      "differs); it loads a 17-digit text dump of the model parsed by the generic build, and both print the same "
+      "cross-check torques. Our Rust code and dynibo are built with `-C target-cpu=native`.")
+    p("* dynibo 0.5.3 (crates.io, `scripts/bench/dynibo/`, LTO fat, codegen-units 1): `forward_kinematics_all`, "
+      "`jacobian` (world-aligned, child link of the last joint), `inverse_dynamics`, `gravity`, "
+      "`inverse_dynamics(q, v, 0)` for nle, `mass_matrix` (full), `forward_dynamics` (ABA); it has no Coriolis-matrix "
+      "or M⁻¹ call. Its gravity constant is 9.80665.")
     p("* Ratio = ours / peer: below 1 means ours is faster. **Only ratios measured in the same run count**; "
       "absolute numbers move with the machine and its load (this is a shared 2-vCPU VM; single runs can spike "
       "1.5–2×, medians absorb most of it).")
@@ -245,6 +260,19 @@ def main():
               f"q0 = [{info.get('q0', '')}], τ = RNEA(q0, v0, a0) = [{info['rnea(q0,v0,a0)']}], "
               f"g(q0) = [{info.get('g(q0)', '')}]; full values in `target/bench-cpp/results/{name}.pinocchio.1.log`.")
             p("")
+            nat = log_info(res, name, "pinocchio_native")
+            if nat.get("rnea(q0,v0,a0)"):
+                try:
+                    a = [float(x) for x in info["rnea(q0,v0,a0)"].split()]
+                    b = [float(x) for x in nat["rnea(q0,v0,a0)"].split()]
+                    qa = [float(x) for x in info.get("q0", "").split()]
+                    qb = [float(x) for x in nat.get("q0", "").split()]
+                    d = max(abs(x - y) for x, y in zip(a, b)) if len(a) == len(b) else float("nan")
+                    dq = max(abs(x - y) for x, y in zip(qa, qb)) if qa and len(qa) == len(qb) else float("nan")
+                    p(f"Native build on the model dump: max |Δq0| = {dq:.1e}, max |Δτ| = {d:.1e} against the generic build.")
+                except ValueError:
+                    pass
+                p("")
 
     if not any_model:
         p("No model was run.")

@@ -274,9 +274,7 @@ fn task_space_inertia_is_the_inverse_of_j_minv_jt() {
         let j = data.j.clone();
         let a = &j * m.try_inverse().unwrap() * j.transpose();
         // Only meaningful where the frame depends on ≥ 6 independent joints.
-        if a.clone().cholesky().is_some()
-            && a.clone().svd(false, false).singular_values.min() > 1e-6
-        {
+        if a.cholesky().is_some() && a.svd(false, false).singular_values.min() > 1e-6 {
             let expected = a.try_inverse().unwrap();
             let err = (lambda - expected.fixed_view::<6, 6>(0, 0)).amax();
             assert!(

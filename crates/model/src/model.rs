@@ -47,9 +47,15 @@ impl Model {
     pub fn joint_names(&self) -> impl Iterator<Item = &str> {
         self.joints.iter().skip(1).map(|j| j.name.as_str())
     }
-    /// Coordinate index of an AMBF joint name.
+    /// Coordinate index of a joint, by AMBF name (`baselink-yawlink`), by the name as written
+    /// in the file with its spaces (`base link-yaw link`), or by YAML identifier
+    /// (`JOINT base link-yaw link`).
     pub fn joint_index(&self, name: &str) -> Option<usize> {
-        self.joints.iter().skip(1).position(|j| j.name == name)
+        let squeezed: String = name.chars().filter(|c| *c != ' ').collect();
+        self.joints
+            .iter()
+            .skip(1)
+            .position(|j| j.name == name || j.id == name || j.name == squeezed)
     }
     /// Index of an ADF body by AMBF name or YAML identifier.
     pub fn body_index(&self, name: &str) -> Option<FrameId> {

@@ -46,7 +46,13 @@ fn line_of(src: &str, needle: &str) -> usize {
 
 #[test]
 fn a_valid_chain_builds() {
-    let src = file(&[("BODY base", 0.0), ("BODY a", 1.0), ("BODY b", 1.0)], &[("JOINT base-a", "BODY base", "BODY a", "revolute"), ("JOINT a-b", "BODY a", "BODY b", "prismatic")]);
+    let src = file(
+        &[("BODY base", 0.0), ("BODY a", 1.0), ("BODY b", 1.0)],
+        &[
+            ("JOINT base-a", "BODY base", "BODY a", "revolute"),
+            ("JOINT a-b", "BODY a", "BODY b", "prismatic"),
+        ],
+    );
     let m = build(&src).unwrap();
     assert_eq!(m.nv, 2);
 }
@@ -54,28 +60,58 @@ fn a_valid_chain_builds() {
 #[test]
 fn two_static_roots_with_no_path_between() {
     let src = file(
-        &[("BODY base1", 0.0), ("BODY a", 1.0), ("BODY base2", 0.0), ("BODY b", 1.0)],
-        &[("JOINT base1-a", "BODY base1", "BODY a", "revolute"), ("JOINT base2-b", "BODY base2", "BODY b", "revolute")],
+        &[
+            ("BODY base1", 0.0),
+            ("BODY a", 1.0),
+            ("BODY base2", 0.0),
+            ("BODY b", 1.0),
+        ],
+        &[
+            ("JOINT base1-a", "BODY base1", "BODY a", "revolute"),
+            ("JOINT base2-b", "BODY base2", "BODY b", "revolute"),
+        ],
     );
     let e = build(&src).unwrap_err();
     assert_eq!(e.loc.line, line_of(&src, "BODY base2:"), "{e}");
-    assert!(e.to_string().contains("test.yaml") && e.message.contains("two static roots") && e.message.contains("BODY base1"), "{e}");
+    assert!(
+        e.to_string().contains("test.yaml")
+            && e.message.contains("two static roots")
+            && e.message.contains("BODY base1"),
+        "{e}"
+    );
 }
 
 #[test]
 fn bodies_not_connected_to_a_static_body() {
     let src = file(
-        &[("BODY base", 0.0), ("BODY a", 1.0), ("BODY f1", 1.0), ("BODY f2", 1.0)],
-        &[("JOINT base-a", "BODY base", "BODY a", "revolute"), ("JOINT f1-f2", "BODY f1", "BODY f2", "revolute")],
+        &[
+            ("BODY base", 0.0),
+            ("BODY a", 1.0),
+            ("BODY f1", 1.0),
+            ("BODY f2", 1.0),
+        ],
+        &[
+            ("JOINT base-a", "BODY base", "BODY a", "revolute"),
+            ("JOINT f1-f2", "BODY f1", "BODY f2", "revolute"),
+        ],
     );
     let e = build(&src).unwrap_err();
     assert_eq!(e.object, "BODY f1", "{e}");
-    assert!(e.message.contains("not connected to any static body"), "{e}");
+    assert!(
+        e.message.contains("not connected to any static body"),
+        "{e}"
+    );
 }
 
 #[test]
 fn a_body_reached_only_through_p2p() {
-    let src = file(&[("BODY base", 0.0), ("BODY a", 1.0), ("BODY b", 1.0)], &[("JOINT base-a", "BODY base", "BODY a", "revolute"), ("JOINT a-b", "BODY a", "BODY b", "p2p")]);
+    let src = file(
+        &[("BODY base", 0.0), ("BODY a", 1.0), ("BODY b", 1.0)],
+        &[
+            ("JOINT base-a", "BODY base", "BODY a", "revolute"),
+            ("JOINT a-b", "BODY a", "BODY b", "p2p"),
+        ],
+    );
     let e = build(&src).unwrap_err();
     assert_eq!(e.object, "BODY b", "{e}");
     assert!(e.message.contains("p2p"), "{e}");
@@ -83,7 +119,13 @@ fn a_body_reached_only_through_p2p() {
 
 #[test]
 fn a_body_reached_only_against_the_joint_direction() {
-    let src = file(&[("BODY base", 0.0), ("BODY a", 1.0), ("BODY b", 1.0)], &[("JOINT base-a", "BODY base", "BODY a", "revolute"), ("JOINT b-a", "BODY b", "BODY a", "revolute")]);
+    let src = file(
+        &[("BODY base", 0.0), ("BODY a", 1.0), ("BODY b", 1.0)],
+        &[
+            ("JOINT base-a", "BODY base", "BODY a", "revolute"),
+            ("JOINT b-a", "BODY b", "BODY a", "revolute"),
+        ],
+    );
     let e = build(&src).unwrap_err();
     assert_eq!(e.object, "BODY b", "{e}");
     assert!(e.message.contains("against the direction"), "{e}");
@@ -91,7 +133,10 @@ fn a_body_reached_only_against_the_joint_direction() {
 
 #[test]
 fn no_static_body_at_all() {
-    let src = file(&[("BODY a", 1.0), ("BODY b", 1.0)], &[("JOINT a-b", "BODY a", "BODY b", "revolute")]);
+    let src = file(
+        &[("BODY a", 1.0), ("BODY b", 1.0)],
+        &[("JOINT a-b", "BODY a", "BODY b", "revolute")],
+    );
     let e = build(&src).unwrap_err();
     assert!(e.message.contains("no static body"), "{e}");
 }
@@ -100,7 +145,10 @@ fn no_static_body_at_all() {
 fn fixed_joints_merge_into_the_parent_link() {
     let src = file(
         &[("BODY base", 0.0), ("BODY a", 1.0), ("BODY tool", 0.5)],
-        &[("JOINT base-a", "BODY base", "BODY a", "revolute"), ("JOINT a-tool", "BODY a", "BODY tool", "fixed")],
+        &[
+            ("JOINT base-a", "BODY base", "BODY a", "revolute"),
+            ("JOINT a-tool", "BODY a", "BODY tool", "fixed"),
+        ],
     );
     let m = build(&src).unwrap();
     assert_eq!(m.nv, 1);
@@ -108,5 +156,11 @@ fn fixed_joints_merge_into_the_parent_link() {
     let tool = &m.bodies[m.body_index("tool").unwrap()];
     assert_eq!(tool.link, 1);
     // The tool's COM frame sits at the joint pivot, 0.1 m along the parent's z.
-    assert!((tool.com_placement.trans.z - m.bodies[m.body_index("a").unwrap()].com_placement.trans.z - 0.1).abs() < 1e-12);
+    assert!(
+        (tool.com_placement.trans.z
+            - m.bodies[m.body_index("a").unwrap()].com_placement.trans.z
+            - 0.1)
+            .abs()
+            < 1e-12
+    );
 }

@@ -162,7 +162,14 @@ pub fn run(a: &Args) -> Result<(), String> {
         &p.a[at(k)]
     )
     .map(|t| t[0]));
-    bench!("aba_world", calls, |k| aba_world(&model, &mut d, &p.q[at(k)], &p.v[at(k)], &p.a[at(k)]).map(|t| t[0]));
+    bench!("aba_world", calls, |k| aba_world(
+        &model,
+        &mut d,
+        &p.q[at(k)],
+        &p.v[at(k)],
+        &p.a[at(k)]
+    )
+    .map(|t| t[0]));
     bench!("coriolis_matrix", calls / 4, |k| {
         coriolis_matrix(&model, &mut d, &p.q[at(k)], &p.v[at(k)]).map(|c| c[(0, 0)])
     });

@@ -53,6 +53,7 @@ fn v3(v: &ambf_spatial::Vec3) -> String {
     format!("({:+.4}, {:+.4}, {:+.4})", v.x, v.y, v.z)
 }
 
+#[allow(clippy::needless_range_loop)] // link i indexes several per-link arrays
 pub fn run(a: &Args) -> Result<(), String> {
     let model = a.model.load()?;
     let o = zero_placements(&model);
@@ -68,8 +69,8 @@ pub fn run(a: &Args) -> Result<(), String> {
     println!();
     println!("BODIES (COM at q = 0, world frame)");
     println!(
-        "  {:<20} {:>4} {:>8}  {:<40} {:<26} {}",
-        "name", "link", "mass", "inertia about COM (COM axes)", "inertia source", "COM"
+        "  {:<20} {:>4} {:>8}  {:<40} {:<26} COM",
+        "name", "link", "mass", "inertia about COM (COM axes)", "inertia source"
     );
     for b in &model.bodies {
         let com = (o[b.link] * b.com_placement).trans;
@@ -96,8 +97,8 @@ pub fn run(a: &Args) -> Result<(), String> {
     println!();
     println!("JOINTS (axis in world at q = 0)");
     println!(
-        "  {:<38} {:<9} {:<44} {:<26} {:<17} {:<8} {}",
-        "name", "type", "parent -> child", "axis", "limits", "ADF", "role"
+        "  {:<38} {:<9} {:<44} {:<26} {:<17} {:<8} role",
+        "name", "type", "parent -> child", "axis", "limits", "ADF"
     );
     let active = |name: &str| model.ambf_active_joints.iter().position(|n| n == name);
     for i in 1..=model.nv {

@@ -1,0 +1,31 @@
+//! External wrenches applied at a point of a link over a time window.
+use ambf_spatial::{Force, Vec3};
+
+/// A wrench `[f; n]` in world axes applied at `point` (link-frame coordinates) of `link`,
+/// active for `t_start ≤ t < t_end`. Its generalised force is `τ_ext = J_pᵀ [f; n]`, with `J_p`
+/// the local-world-aligned Jacobian of the point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Disturbance {
+    pub link: usize,
+    pub point: Vec3,
+    pub wrench: Force,
+    pub t_start: f64,
+    pub t_end: f64,
+}
+
+impl Disturbance {
+    /// A pure force at a point, active for `t_start ≤ t < t_end`.
+    pub fn force(link: usize, point: Vec3, force: Vec3, t_start: f64, t_end: f64) -> Self {
+        Self {
+            link,
+            point,
+            wrench: Force::new(force, Vec3::zeros()),
+            t_start,
+            t_end,
+        }
+    }
+    /// Whether the wrench acts at time t.
+    pub fn is_active(&self, t: f64) -> bool {
+        t >= self.t_start && t < self.t_end
+    }
+}

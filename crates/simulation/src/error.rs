@@ -1,0 +1,48 @@
+//! Errors of the simulator: bad inputs and a state that stopped being finite.
+use ambf_algorithms::DynamicsError;
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// An input vector has the wrong length.
+    #[error("{what} has {got} entries, the model has {expected} joint coordinates")]
+    Dimension {
+        what: &'static str,
+        expected: usize,
+        got: usize,
+    },
+    /// An input contains NaN or ±∞.
+    #[error("{what} is not finite (entry {index})")]
+    NotFinite { what: &'static str, index: usize },
+    /// A link index outside the moving links `1..=nv`.
+    #[error("link index {0} is not a moving link of the model")]
+    UnknownLink(usize),
+    /// An option or parameter out of its domain.
+    #[error("invalid {what}: {why}")]
+    Invalid {
+        what: &'static str,
+        why: &'static str,
+    },
+    /// The step produced a non-finite state; the simulator kept the last finite one.
+    #[error("the state became non-finite at t = {t} s; the last finite state was kept")]
+    Diverged { t: f64 },
+    #[error(transparent)]
+    Dynamics(#[from] DynamicsError),
+}
+
+pub(crate) fn check_len(what: &'static str, v: &[f64], n: usize) -> Result<(), SimError> {
+    if v.len() != n {
+        return Err(SimError::Dimension {
+            what,
+            expected: n,
+            got: v.len(),
+        });
+    }
+    check_finite(what, v)
+}
+
+pub(crate) fn check_finite(what: &'static str, v: &[f64]) -> Result<(), SimError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(index) => Err(SimError::NotFinite { what, index }),
+        None => Ok(()),
+    }
+}

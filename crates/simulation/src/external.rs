@@ -1,0 +1,113 @@
+//! External generalised forces from point wrenches (disturbances and contacts).
+//!
+//! A wrench `[f; n]` (world axes) at point p of link i is the link-frame spatial force
+//! `(Rᵢᵀ f, p × Rᵢᵀ f + Rᵢᵀ n)`; RNEA's backward pass `τ_j = S_jᵀ f_j`, `f_λ += λX_j* f_j`
+//! then gives `τ_ext = Σ J_pᵀ [f; n]` in O(n).
+use crate::contact::{ContactReport, Obstacle};
+use crate::disturbance::Disturbance;
+use ambf_algorithms::Data;
+use ambf_model::{JointKind, Model};
+use ambf_spatial::{Force, Se3, Vec3};
+
+/// `Sᵀ f` of a z-axis joint.
+#[inline(always)]
+pub(crate) fn joint_force(kind: JointKind, f: &Force) -> f64 {
+    match kind {
+        JointKind::Revolute => f.ang.z,
+        JointKind::Prismatic => f.lin.z,
+    }
+}
+
+/// `τ_j = S_jᵀ f_j` with `f_λ += λX_j* f_j`, for link-frame forces `f` (consumed) and the
+/// placements in `data.li_m_i`.
+pub(crate) fn backward_pass(model: &Model, data: &Data, f: &mut [Force], tau: &mut [f64]) {
+    for i in (1..=model.nv).rev() {
+        tau[i - 1] = joint_force(model.kinds[i], &f[i]);
+        let p = model.parents[i];
+        if p > 0 {
+            let fp = data.li_m_i[i].act_force(&f[i]);
+            f[p] += fp;
+        }
+    }
+}
+
+/// Buffers of the external forces of one evaluation.
+#[derive(Clone, Debug)]
+pub(crate) struct ExternalForces {
+    /// Per link, the applied wrench in link coordinates (scratch of the backward pass).
+    f_link: Vec<Force>,
+    /// Generalised external force τ_ext.
+    pub tau: Vec<f64>,
+    /// Per link, the total external wrench in world axes about the world origin, and the
+    /// link placements, both of the last recorded evaluation.
+    pub wrench_world: Vec<Force>,
+    pub placements: Vec<Se3>,
+}
+
+impl ExternalForces {
+    pub fn new(nv: usize) -> Self {
+        Self {
+            f_link: vec![Force::zero(); nv + 1],
+            tau: vec![0.0; nv],
+            wrench_world: vec![Force::zero(); nv + 1],
+            placements: vec![Se3::identity(); nv + 1],
+        }
+    }
+
+    /// Adds a wrench (world axes) at `point` (link coordinates) of `link`, given the link's
+    /// world placement `o`.
+    #[inline]
+    fn add(&mut self, o: &Se3, link: usize, point: &Vec3, f: &Vec3, n: &Vec3, record: bool) {
+        let fl = o.rot.tr_mul(f);
+        let nl = o.rot.tr_mul(n);
+        self.f_link[link] += Force::new(fl, point.cross(&fl) + nl);
+        if record {
+            let pw = o.act_point(point);
+            self.wrench_world[link] += Force::new(*f, pw.cross(f) + n);
+        }
+    }
+
+    /// τ_ext at the state whose placements and link velocities are in `data` (after
+    /// `forward_kinematics_velocity`). With `record`, also the per-link world wrenches and the
+    /// contact reports.
+    #[allow(clippy::too_many_arguments)]
+    pub fn compute(
+        &mut self,
+        model: &Model,
+        data: &Data,
+        t: f64,
+        disturbances: &[Disturbance],
+        obstacles: &[Obstacle],
+        reports: &mut [ContactReport],
+        record: bool,
+    ) {
+        self.f_link.fill(Force::zero());
+        if record {
+            self.wrench_world.fill(Force::zero());
+            self.placements.copy_from_slice(&data.o_m_i);
+            reports.fill(ContactReport::default());
+        }
+        for d in disturbances.iter().filter(|d| d.is_active(t)) {
+            let o = data.o_m_i[d.link];
+            self.add(&o, d.link, &d.point, &d.wrench.lin, &d.wrench.ang, record);
+        }
+        for (k, obs) in obstacles.iter().enumerate() {
+            for probe in obs.probes() {
+                let o = data.o_m_i[probe.link];
+                let pw = o.act_point(&probe.point);
+                let v = &data.v[probe.link];
+                let vw = o.rot * (v.lin + v.ang.cross(&probe.point));
+                if let Some((f, depth)) = obs.contact_force(&pw, &vw) {
+                    self.add(&o, probe.link, &probe.point, &f, &Vec3::zeros(), record);
+                    if record {
+                        let r = &mut reports[k];
+                        r.force += f;
+                        r.max_depth = r.max_depth.max(depth);
+                        r.active_probes += 1;
+                    }
+                }
+            }
+        }
+        backward_pass(model, data, &mut self.f_link, &mut self.tau);
+    }
+}

@@ -1,0 +1,40 @@
+//! Fixed-step simulation of AMBF robots in reduced coordinates, with AMBF 2.0 / Bullet's
+//! stepping semantics (adf_format.md §5): a 1 ms step, body damping `v ← v·(1 − d)^dt` of each
+//! body's COM twist before the (projected) velocity update, semi-implicit Euler, one step of
+//! command latency, hinge/slider limits as inelastic stops; plus external wrenches, compliant
+//! obstacles with probe points and simulated force/torque sensors.
+//!
+//! ```no_run
+//! # use ambf_simulation::{Simulator, SimOptions};
+//! # fn demo(model: ambf_model::Model) -> Result<(), ambf_simulation::SimError> {
+//! let n = model.nv;
+//! let mut sim = Simulator::new(model, SimOptions::default());
+//! for _ in 0..1000 {
+//!     sim.step(&vec![0.0; n])?;
+//! }
+//! println!("q(1 s) = {:?}, E = {}", sim.q(), sim.energy());
+//! # Ok(()) }
+//! ```
+
+mod contact;
+pub mod damping;
+mod disturbance;
+mod error;
+mod external;
+mod latency;
+mod limits;
+mod options;
+mod plant;
+mod report;
+mod simulator;
+
+pub use contact::{ContactReport, Obstacle, Probe};
+pub use damping::BodyDamping;
+pub use disturbance::Disturbance;
+pub use error::SimError;
+pub use options::{Integrator, SimOptions};
+pub use report::StepReport;
+pub use simulator::Simulator;
+
+pub use ambf_model::Model;
+pub use ambf_spatial::{Force, Se3, Vec3};

@@ -1,0 +1,53 @@
+//! Simulation options.
+
+/// How one step advances (q, q̇).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Integrator {
+    /// Bullet's order within a step: body damping on q̇ₖ, then
+    /// `q̇ₖ₊₁ = q̇_d + dt·q̈(qₖ, q̇_d, τ)`, then `qₖ₊₁ = qₖ + dt·q̇ₖ₊₁`.
+    #[default]
+    SemiImplicitEuler,
+    /// Classical 4th-order Runge–Kutta on `(q̇, q̈)` with τ held over the step; body damping
+    /// (when on) is applied first as a discrete operator (operator splitting, as Bullet does).
+    Rk4,
+}
+
+/// Options of a [`crate::Simulator`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimOptions {
+    /// Fixed step in seconds (AMBF: 1 ms).
+    pub dt: f64,
+    pub integrator: Integrator,
+    /// AMBF/Bullet body damping `v ← v·(1 − d)^dt` of every body's COM twist.
+    pub body_damping: bool,
+    /// Steps between `step(τ)` receiving τ and τ acting: 1 as in AMBF over ROS (a command
+    /// applied after step k acts during step k + 1), 0 for an ideal actuator.
+    pub latency_steps: usize,
+    /// Bullet hinge/slider limits: clamp q and stop the outward velocity (inelastic).
+    pub joint_limits: bool,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        Self {
+            dt: 0.001,
+            integrator: Integrator::SemiImplicitEuler,
+            body_damping: true,
+            latency_steps: 1,
+            joint_limits: true,
+        }
+    }
+}
+
+impl SimOptions {
+    /// The ideal variant: no damping, no latency, no limits (for energy and analytic checks).
+    pub fn ideal(integrator: Integrator) -> Self {
+        Self {
+            integrator,
+            body_damping: false,
+            latency_steps: 0,
+            joint_limits: false,
+            ..Self::default()
+        }
+    }
+}

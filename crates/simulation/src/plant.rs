@@ -1,0 +1,72 @@
+//! The continuous dynamics the integrators sample:
+//! `q̈ = ABA(q, q̇, τ + τ_ext(t, q, q̇)) = M⁻¹ (τ + τ_ext − C q̇ − g)`.
+use crate::contact::{ContactReport, Obstacle};
+use crate::disturbance::Disturbance;
+use crate::error::SimError;
+use crate::external::ExternalForces;
+use ambf_algorithms::{aba, forward_kinematics_velocity, Data};
+use ambf_model::Model;
+
+#[derive(Clone, Debug)]
+pub(crate) struct Plant {
+    pub model: Model,
+    pub data: Data,
+    pub ext: ExternalForces,
+    pub disturbances: Vec<Disturbance>,
+    pub obstacles: Vec<Obstacle>,
+    pub reports: Vec<ContactReport>,
+    tau_total: Vec<f64>,
+}
+
+impl Plant {
+    pub fn new(model: Model) -> Self {
+        let nv = model.nv;
+        Self {
+            data: Data::new(&model),
+            ext: ExternalForces::new(nv),
+            disturbances: Vec::new(),
+            obstacles: Vec::new(),
+            reports: Vec::new(),
+            tau_total: vec![0.0; nv],
+            model,
+        }
+    }
+
+    fn has_external(&self) -> bool {
+        !self.disturbances.is_empty() || !self.obstacles.is_empty()
+    }
+
+    /// q̈ at (t, q, q̇) under the joint effort τ into `qdd`; `record` keeps the contact
+    /// reports and the per-link wrenches of this evaluation.
+    pub fn accel(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        qdd: &mut [f64],
+        record: bool,
+    ) -> Result<(), SimError> {
+        if self.has_external() {
+            forward_kinematics_velocity(&self.model, &mut self.data, q, qd)?;
+            let Plant {
+                model,
+                data,
+                ext,
+                disturbances,
+                obstacles,
+                reports,
+                ..
+            } = self;
+            ext.compute(model, data, t, disturbances, obstacles, reports, record);
+            for ((o, a), b) in self.tau_total.iter_mut().zip(tau).zip(&self.ext.tau) {
+                *o = a + b;
+            }
+        } else {
+            self.tau_total.copy_from_slice(tau);
+        }
+        let a = aba(&self.model, &mut self.data, q, qd, &self.tau_total)?;
+        qdd.copy_from_slice(a.as_slice());
+        Ok(())
+    }
+}

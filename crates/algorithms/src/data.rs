@@ -26,8 +26,11 @@ pub struct Data {
     pub c: DMatrix<f64>,
     /// Frame Jacobian (6 × n).
     pub j: Matrix6xX<f64>,
-    /// Task-space inertia Λ at a frame.
+    /// Task-space inertia Λ at a frame, and its inverse J M⁻¹ Jᵀ.
     pub lambda: Matrix6<f64>,
+    pub lambda_inv: Matrix6<f64>,
+    /// Cholesky factor L of M (M = L Lᵀ, lower triangle) from the task-space functions.
+    pub chol: DMatrix<f64>,
     // --- scratch
     pub(crate) ycrb: Vec<Inertia>,
     pub(crate) ia: Vec<Mat6>,
@@ -39,7 +42,6 @@ pub struct Data {
     pub(crate) mat6_b: Vec<Mat6>,
     pub(crate) axis: Vec<Vec6>,
     pub(crate) axis_dot: Vec<Vec6>,
-    pub(crate) chol: DMatrix<f64>,
     pub(crate) jt: Matrix6xX<f64>,
 }
 
@@ -60,6 +62,7 @@ impl Data {
             c: DMatrix::zeros(n, n),
             j: Matrix6xX::zeros(n),
             lambda: Matrix6::zeros(),
+            lambda_inv: Matrix6::zeros(),
             ycrb: vec![Inertia::zero(); nl],
             ia: vec![Mat6::zeros(); nl],
             pa: vec![Vec6::zeros(); nl],

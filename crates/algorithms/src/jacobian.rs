@@ -90,6 +90,7 @@ pub fn frame_acceleration_bias(
     if link > model.nv {
         return Err(DynamicsError::UnknownLink(link));
     }
+    data.a[0] = Motion::zero(); // no gravity here (RNEA leaves a₀ = −g)
     for i in 1..=model.nv {
         let (p, kind) = (model.parents[i], model.kinds[i]);
         let li = joint_placement(kind, &model.joint_placements[i], q[i - 1]);

@@ -17,7 +17,7 @@ mod error;
 mod gravity;
 mod jacobian;
 mod kinematics;
-mod linalg;
+pub mod linalg;
 mod rnea;
 mod task_space;
 
@@ -33,6 +33,6 @@ pub use jacobian::{
 };
 pub use kinematics::{forward_kinematics, forward_kinematics_velocity, frame_placement};
 pub use rnea::{nonlinear_effects, rnea};
-pub use task_space::task_space_inertia;
+pub use task_space::{task_space_inertia, task_space_inverse_inertia};
 
 pub use ambf_model::Model;

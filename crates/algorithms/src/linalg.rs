@@ -27,7 +27,7 @@ pub(crate) fn inertia_to_parent(x: &Se3, i: &Mat6) -> Mat6 {
 
 /// In-place Cholesky `A = L Lᵀ` of the symmetric matrix in `l` (lower triangle written; the
 /// upper triangle is zeroed). Returns false if A is not positive definite.
-pub(crate) fn cholesky_in_place(l: &mut DMatrix<f64>) -> bool {
+pub fn cholesky_in_place(l: &mut DMatrix<f64>) -> bool {
     let n = l.nrows();
     for j in 0..n {
         let mut d = l[(j, j)];
@@ -54,7 +54,7 @@ pub(crate) fn cholesky_in_place(l: &mut DMatrix<f64>) -> bool {
 }
 
 /// Solves `L y = b` in place (forward substitution) for a lower-triangular L.
-pub(crate) fn forward_substitute(l: &DMatrix<f64>, mut b: DVectorViewMut<f64>) {
+pub fn forward_substitute(l: &DMatrix<f64>, mut b: DVectorViewMut<f64>) {
     let n = l.nrows();
     for i in 0..n {
         let mut s = b[i];
@@ -63,6 +63,46 @@ pub(crate) fn forward_substitute(l: &DMatrix<f64>, mut b: DVectorViewMut<f64>) {
         }
         b[i] = s / l[(i, i)];
     }
+}
+
+/// Solves `Lᵀ x = y` in place (back substitution) for a lower-triangular L.
+pub fn backward_substitute(l: &DMatrix<f64>, mut y: DVectorViewMut<f64>) {
+    let n = l.nrows();
+    for i in (0..n).rev() {
+        let mut s = y[i];
+        for k in (i + 1)..n {
+            s -= l[(k, i)] * y[k];
+        }
+        y[i] = s / l[(i, i)];
+    }
+}
+
+/// Solves `L Lᵀ x = b` in place, with L from [`cholesky_in_place`].
+pub fn cholesky_solve(l: &DMatrix<f64>, b: &mut nalgebra::DVector<f64>) {
+    forward_substitute(l, b.column_mut(0));
+    backward_substitute(l, b.column_mut(0));
+}
+
+/// Inverse of a symmetric positive semi-definite 6×6 matrix by eigen-decomposition, bounded
+/// at singularities: with `damping` μ > 0 each eigenvalue σ becomes σ / (σ² + μ²) (damped
+/// least squares); with μ = 0, eigenvalues below 1e-12 σ_max are dropped (pseudo-inverse).
+pub fn damped_inverse(a: &Mat6, damping: f64) -> Mat6 {
+    let eig = nalgebra::SymmetricEigen::new(*a);
+    let smax = eig.eigenvalues.max().max(0.0);
+    let mut inv = Mat6::zeros();
+    for k in 0..6 {
+        let s = eig.eigenvalues[k];
+        let w = if damping > 0.0 {
+            s.max(0.0) / (s * s + damping * damping)
+        } else if s > 1e-12 * smax && s > 0.0 {
+            1.0 / s
+        } else {
+            0.0
+        };
+        let v = eig.eigenvectors.column(k);
+        inv += v * v.transpose() * w;
+    }
+    inv
 }
 
 #[cfg(test)]
@@ -95,6 +135,10 @@ mod tests {
         let mut l = a.clone();
         assert!(cholesky_in_place(&mut l));
         assert_relative_eq!(&l * l.transpose(), a, epsilon = 1e-13);
+        let b = nalgebra::DVector::from_vec(vec![1.0, -2.0, 0.5]);
+        let mut x = b.clone();
+        cholesky_solve(&l, &mut x);
+        assert_relative_eq!(&a * x, b, epsilon = 1e-13);
         let mut not_pd = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
         assert!(!cholesky_in_place(&mut not_pd));
     }

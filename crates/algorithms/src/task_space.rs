@@ -3,25 +3,21 @@ use crate::crba::crba;
 use crate::error::DynamicsError;
 use crate::jacobian::{frame_jacobian_from_kinematics, ReferenceFrame};
 use crate::kinematics::forward_kinematics;
-use crate::linalg::{cholesky_in_place, forward_substitute};
+use crate::linalg::{cholesky_in_place, damped_inverse, forward_substitute};
 use crate::Data;
 use ambf_model::Model;
 use ambf_spatial::{Mat6, Se3};
-use nalgebra::SymmetricEigen;
 
-/// Λ of a frame into `data.lambda`. `J M⁻¹ Jᵀ = Yᵀ Y` with `L Y = Jᵀ` (M = L Lᵀ). The inverse
-/// is taken by eigen-decomposition: with `damping` μ > 0 each eigenvalue σ becomes
-/// σ / (σ² + μ²) (damped least squares), otherwise directions with σ below 1e-12 σ_max are
-/// dropped, so Λ stays bounded at singular configurations (where a direction cannot be moved).
-/// Also leaves M in `data.m` and the Jacobian in `data.j`.
-pub fn task_space_inertia<'d>(
+/// Λ⁻¹ = J M⁻¹ Jᵀ of a frame into `data.lambda_inv`, as `Yᵀ Y` with `L Y = Jᵀ` (M = L Lᵀ).
+/// Leaves M in `data.m`, its Cholesky factor L in `data.chol`, the placements in
+/// `data.o_m_i` and the Jacobian in `data.j`.
+pub fn task_space_inverse_inertia<'d>(
     model: &Model,
     data: &'d mut Data,
     q: &[f64],
     link: usize,
     placement: &Se3,
     rf: ReferenceFrame,
-    damping: f64,
 ) -> Result<&'d Mat6, DynamicsError> {
     crba(model, data, q)?;
     forward_kinematics(model, data, q)?;
@@ -36,22 +32,23 @@ pub fn task_space_inertia<'d>(
         forward_substitute(&data.chol, row.column_mut(0));
         data.jt.row_mut(r).copy_from(&row.transpose());
     }
-    let a: Mat6 = &data.jt * data.jt.transpose();
-    let eig = SymmetricEigen::new(a);
-    let smax = eig.eigenvalues.max().max(0.0);
-    let mut inv = Mat6::zeros();
-    for k in 0..6 {
-        let s = eig.eigenvalues[k];
-        let w = if damping > 0.0 {
-            s.max(0.0) / (s * s + damping * damping)
-        } else if s > 1e-12 * smax && s > 0.0 {
-            1.0 / s
-        } else {
-            0.0
-        };
-        let v = eig.eigenvectors.column(k);
-        inv += v * v.transpose() * w;
-    }
-    data.lambda = inv;
+    data.lambda_inv = &data.jt * data.jt.transpose();
+    Ok(&data.lambda_inv)
+}
+
+/// Λ of a frame into `data.lambda`, inverted by [`damped_inverse`] so that it stays bounded
+/// at singular configurations (a direction the frame cannot move in gets no inertia, or a
+/// damped one with `damping` > 0). Also leaves what [`task_space_inverse_inertia`] leaves.
+pub fn task_space_inertia<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+    link: usize,
+    placement: &Se3,
+    rf: ReferenceFrame,
+    damping: f64,
+) -> Result<&'d Mat6, DynamicsError> {
+    task_space_inverse_inertia(model, data, q, link, placement, rf)?;
+    data.lambda = damped_inverse(&data.lambda_inv, damping);
     Ok(&data.lambda)
 }

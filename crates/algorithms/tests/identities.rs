@@ -241,6 +241,8 @@ fn jacobian_derivative_bias_matches_finite_differences() {
                     * DVector::from_column_slice(&qd)
             };
             let fd = (jqd(&mut data, h) - jqd(&mut data, -h)) / (2.0 * h);
+            // Whatever ran before (RNEA leaves the gravity trick in the workspace) must not matter.
+            rnea(&model, &mut data, &q, &qd, &qd).unwrap();
             let bias = frame_acceleration_bias(&model, &mut data, &q, &qd, link, &placement, rf)
                 .unwrap()
                 .to_vec6();

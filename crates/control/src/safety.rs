@@ -1,0 +1,104 @@
+//! The safety layer shared by every controller: a safe output when the state is not usable,
+//! and per-joint effort limits.
+use crate::controller::ControlStatus;
+use ambf_algorithms::{gravity, Data};
+use ambf_model::Model;
+
+/// Why the safe output replaced the control law.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SafeReason {
+    /// q or q̇ holds NaN or ±∞.
+    NonFiniteState,
+    /// A joint is outside its limits by more than the margin.
+    OutsideJointLimits { joint: usize },
+    /// The control law produced a non-finite effort (e.g. a singular task).
+    NonFiniteOutput,
+}
+
+/// Effort limits and the joint-limit margin.
+#[derive(Clone, Debug)]
+pub struct Safety {
+    /// |τ_i| ≤ effort_limit[i] (∞ = none).
+    pub effort_limit: Vec<f64>,
+    /// How far (rad or m) beyond a joint limit the state may be before the safe output is used.
+    pub limit_margin: f64,
+}
+
+impl Safety {
+    pub fn new(model: &Model) -> Self {
+        Self {
+            effort_limit: vec![f64::INFINITY; model.nv],
+            limit_margin: 0.05,
+        }
+    }
+
+    /// The reason the state must not be used, if any.
+    pub fn check_state(&self, model: &Model, q: &[f64], qd: &[f64]) -> Option<SafeReason> {
+        if q.iter().chain(qd).any(|x| !x.is_finite()) {
+            return Some(SafeReason::NonFiniteState);
+        }
+        (0..model.nv)
+            .find(|&k| {
+                q[k] < model.lower[k] - self.limit_margin
+                    || q[k] > model.upper[k] + self.limit_margin
+            })
+            .map(|joint| SafeReason::OutsideJointLimits { joint })
+    }
+
+    /// The safe output: g(q) when q is finite, zero otherwise; clamped.
+    pub fn safe_output(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        tau: &mut [f64],
+        reason: SafeReason,
+    ) -> ControlStatus {
+        let finite_q = q.iter().all(|x| x.is_finite());
+        match (finite_q, gravity(model, data, q)) {
+            (true, Ok(g)) if g.iter().all(|x| x.is_finite()) => tau.copy_from_slice(g.as_slice()),
+            _ => tau.fill(0.0),
+        }
+        let saturated = self.clamp(tau);
+        ControlStatus {
+            safe: Some(reason),
+            saturated,
+        }
+    }
+
+    /// Clamps efforts to their limits; true if any was clamped.
+    pub fn clamp(&self, tau: &mut [f64]) -> bool {
+        let mut saturated = false;
+        for (t, &lim) in tau.iter_mut().zip(&self.effort_limit) {
+            if t.abs() > lim {
+                *t = t.clamp(-lim, lim);
+                saturated = true;
+            }
+        }
+        saturated
+    }
+
+    /// Runs a control law behind the checks: the safe output replaces it when the state is
+    /// not usable or the law's output is not finite.
+    pub(crate) fn guard(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        qd: &[f64],
+        tau: &mut [f64],
+        law: impl FnOnce(&mut Data, &mut [f64]),
+    ) -> ControlStatus {
+        if let Some(reason) = self.check_state(model, q, qd) {
+            return self.safe_output(model, data, q, tau, reason);
+        }
+        law(data, tau);
+        if tau.iter().any(|x| !x.is_finite()) {
+            return self.safe_output(model, data, q, tau, SafeReason::NonFiniteOutput);
+        }
+        ControlStatus {
+            safe: None,
+            saturated: self.clamp(tau),
+        }
+    }
+}

@@ -18,6 +18,7 @@
 #   --no-native      skip the -march=native header-only Pinocchio build
 #   --no-report      do not (re)write BENCHMARKS.md
 #   --build-only     set up the venv and compile the harnesses, then stop
+#   --report-only    rewrite BENCHMARKS.md from the results of the last run (no benchmarking)
 #   -h, --help       this text
 #
 # Environment:
@@ -53,6 +54,7 @@ WITH_DYNIBO=1
 WITH_NATIVE=1
 REPORT=1
 BUILD_ONLY=0
+REPORT_ONLY=0
 EXTRA=()
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -63,6 +65,7 @@ while [ $# -gt 0 ]; do
     --no-native) WITH_NATIVE=0; shift ;;
     --no-report) REPORT=0; shift ;;
     --build-only) BUILD_ONLY=1; shift ;;
+    --report-only) REPORT_ONLY=1; shift ;;
     -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "unknown option $1" >&2; exit 2 ;;
     *) EXTRA+=("$1"); shift ;;
@@ -180,12 +183,20 @@ if [ "$WITH_DYNIBO" = 1 ] && [ -f "$DYNIBO_DIR/Cargo.toml" ]; then
 fi
 
 # ---------------------------------------------------------------- 4. run
+RUNLIST="$RES/runlist.txt"
+if [ "$REPORT_ONLY" = 1 ]; then
+  [ -f "$RUNLIST" ] || { log "no previous run in $RES"; exit 1; }
+  if [ -f "$RES/run.env" ]; then . "$RES/run.env"; fi
+  MODELS=()
+fi
 NARGS=()
 OURS_ARGS=(--gravity 0,0,-9.81 --json --runs 3)
 if [ -n "$NCALLS" ]; then NARGS=("$NCALLS"); OURS_ARGS+=(--calls "$NCALLS"); fi
-RUNLIST="$RES/runlist.txt"
-: > "$RUNLIST"
-for MODEL in "${MODELS[@]}"; do
+if [ "$REPORT_ONLY" = 0 ]; then
+  : > "$RUNLIST"
+  printf 'ORIG_ARGS=%q\nPASSES=%q\nNCALLS=%q\nCOMPILE_NOTE=%q\n' "$ORIG_ARGS" "$PASSES" "$NCALLS" "$COMPILE_NOTE" > "$RES/run.env"
+fi
+for MODEL in "${MODELS[@]+"${MODELS[@]}"}"; do
   if [ ! -f "$MODEL" ]; then log "WARNING: $MODEL not found; skipped"; continue; fi
   NAME="$(basename "$MODEL")"; NAME="${NAME%.*}"
   case "$MODEL" in
@@ -202,9 +213,9 @@ for MODEL in "${MODELS[@]}"; do
   rm -f "$RES/$NAME".*.json "$RES/$NAME".*.log
   PINMODEL="$OUT/$NAME.pinmodel"
   rm -f "$PINMODEL"
-  if [ -n "$NAT_BIN" ] && [ -f "$URDF" ]; then
+  if [ -f "$URDF" ]; then
     "$GEN_BIN" --dump "$URDF" > "$PINMODEL" 2> "$RES/$NAME.dump.log" \
-      || { log "WARNING: model dump failed (see $RES/$NAME.dump.log); no native Pinocchio"; rm -f "$PINMODEL"; }
+      || { log "WARNING: model dump failed (see $RES/$NAME.dump.log); no native Pinocchio, no cross-check"; rm -f "$PINMODEL"; }
   fi
   for ((pass = 1; pass <= PASSES; pass++)); do
     if [ "$HAVE_BENCH" = 1 ]; then
@@ -232,6 +243,12 @@ for MODEL in "${MODELS[@]}"; do
       fi
     fi
   done
+  if [ "$HAVE_BENCH" = 1 ] && [ -f "$PINMODEL" ] && [ -f "$RES/$NAME.pinocchio.1.log" ]; then
+    log "$NAME: cross-check ours against Pinocchio (RNEA and g at pool state 0)"
+    "$PY" "$ROOT/scripts/bench/crosscheck.py" "$CLI" "$MODEL" "$RES/$NAME.pinocchio.1.log" "$PINMODEL" \
+      > "$RES/$NAME.crosscheck.json" || true
+    cat "$RES/$NAME.crosscheck.json" | cut -c1-200 >&2
+  fi
   printf '%s\t%s\t%s\n' "$NAME" "$MODEL" "$URDF" >> "$RUNLIST"
 done
 

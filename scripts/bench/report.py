@@ -255,8 +255,22 @@ def main():
                 row.append("**met**" if o <= TARGET * best else "not met")
             p("| " + " | ".join(row) + " |")
         p("")
+        try:
+            with open(os.path.join(res, f"{name}.crosscheck.json")) as f:
+                xc = json.load(f)
+        except (OSError, ValueError):
+            xc = None
+        if xc and xc.get("ok"):
+            p(f"**Same model?** `ambf-force dynamics` on the YAML model against Pinocchio on the exported URDF, at "
+              f"Pinocchio's pool state 0 (joints matched by name, values printed with 12 digits): "
+              f"max |Δτ| = {xc['max_abs_dtau']:.1e} (max |τ| = {xc['max_abs_tau']:.3g}), "
+              f"max |Δg| = {xc['max_abs_dg']:.1e}.")
+            p("")
+        elif xc:
+            p(f"Cross-check ours against Pinocchio: not done ({xc.get('error', 'unknown error')}).")
+            p("")
         if info.get("rnea(q0,v0,a0)"):
-            p("Cross-check (Pinocchio on the exported URDF, pool state 0): "
+            p("Pinocchio's check values (pool state 0): "
               f"q0 = [{info.get('q0', '')}], τ = RNEA(q0, v0, a0) = [{info['rnea(q0,v0,a0)']}], "
               f"g(q0) = [{info.get('g(q0)', '')}]; full values in `target/bench-cpp/results/{name}.pinocchio.1.log`.")
             p("")

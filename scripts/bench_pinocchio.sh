@@ -194,7 +194,8 @@ OURS_ARGS=(--gravity 0,0,-9.81 --json --runs 3)
 if [ -n "$NCALLS" ]; then NARGS=("$NCALLS"); OURS_ARGS+=(--calls "$NCALLS"); fi
 if [ "$REPORT_ONLY" = 0 ]; then
   : > "$RUNLIST"
-  printf 'ORIG_ARGS=%q\nPASSES=%q\nNCALLS=%q\nCOMPILE_NOTE=%q\n' "$ORIG_ARGS" "$PASSES" "$NCALLS" "$COMPILE_NOTE" > "$RES/run.env"
+  RUN_DATE="$(date -u '+%Y-%m-%d %H:%M UTC')"
+  printf 'ORIG_ARGS=%q\nPASSES=%q\nNCALLS=%q\nCOMPILE_NOTE=%q\nRUN_DATE=%q\n' "$ORIG_ARGS" "$PASSES" "$NCALLS" "$COMPILE_NOTE" "$RUN_DATE" > "$RES/run.env"
 fi
 for MODEL in "${MODELS[@]+"${MODELS[@]}"}"; do
   if [ ! -f "$MODEL" ]; then log "WARNING: $MODEL not found; skipped"; continue; fi
@@ -259,6 +260,6 @@ export BENCH_RES="$RES" BENCH_PASSES="$PASSES" BENCH_PIN_VERSION="$PIN_VERSION" 
   BENCH_COMPILE_NOTE="$COMPILE_NOTE" BENCH_PIN_COMPILE_CMD="$PIN_COMPILE_CMD" \
   BENCH_CXX_VERSION="$("$CXX" --version | head -1)" BENCH_RUSTC_VERSION="$(rustc --version)" \
   BENCH_CMDLINE="scripts/bench_pinocchio.sh${ORIG_ARGS:+ $ORIG_ARGS}" BENCH_HAVE_DYNIBO="${DYNIBO_BIN:+1}" BENCH_HAVE_NATIVE="${NAT_BIN:+1}" \
-  BENCH_NCALLS="$NCALLS"
+  BENCH_NCALLS="$NCALLS" BENCH_RUN_DATE="${RUN_DATE:-}"
 "$PY" "$ROOT/scripts/bench/report.py" > "$ROOT/BENCHMARKS.md"
 log "wrote $ROOT/BENCHMARKS.md"

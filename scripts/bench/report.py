@@ -150,7 +150,8 @@ def main():
     p("")
     p("## Machine and run")
     p("")
-    p(f"* Date: {now}; commit `{commit}`{' (work tree had uncommitted changes)' if dirty else ''}")
+    run_date = env("BENCH_RUN_DATE")
+    p(f"* Date: measured {run_date or now}, report written {now}; commit `{commit}`{' (work tree had uncommitted changes)' if dirty else ''}")
     p(f"* CPU (lscpu): {cpu}; {cores} logical CPUs ({cps} cores per socket, {tpc} threads per core)"
       + (f", hypervisor {hyp}" if hyp else "") + (f", cpuinfo {float(mhz):.0f} MHz" if mhz else ""))
     if caches:

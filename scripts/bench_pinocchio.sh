@@ -31,11 +31,13 @@
 #      libpinocchio_*.so) plus Eigen and urdfdom headers (needed only to compile C++);
 #   2. compiles scripts/bench/pinocchio_bench.cpp twice (generic with the wheel's URDF parser;
 #      -march=native header-only), cached under target/bench-cpp/ by a hash of the source, the
-#      flags and the Pinocchio version (a fresh compile takes ~4-7 minutes);
+#      flags and the Pinocchio version (a fresh compile: ~3.5 min per build on an idle machine,
+#      up to ~12 min when the 2 cores are shared; the two builds run in parallel);
 #   3. builds `cargo build --release -p ambf-force` and, if present, the dynibo peer;
 #   4. for each model: exports a URDF with `ambf-force export-urdf` (spanning tree, loops cut),
 #      runs `ambf-force bench MODEL --json`, runs the Pinocchio harness (and dynibo) on the URDF;
-#      raw JSON goes to target/bench-cpp/results/;
+#      raw JSON goes to target/bench-cpp/results/; then cross-checks that both engines see the
+#      same model (`ambf-force dynamics` against Pinocchio's RNEA and g at one random state);
 #   5. writes BENCHMARKS.md.
 #
 # Pitfall: code compiled with -march=native (32/64-byte Eigen alignment) that shares Model/Data

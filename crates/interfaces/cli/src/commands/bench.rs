@@ -22,6 +22,10 @@ pub struct Args {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Time with this thread's CPU clock instead of the wall clock (robust to other processes
+    /// competing for the cores; it does not see cache or frequency effects of the competition).
+    #[arg(long)]
+    pub cpu_clock: bool,
     /// Run only these operations (comma-separated names, e.g. `rnea,crba`).
     #[arg(long, value_delimiter = ',')]
     pub only: Vec<String>,
@@ -72,17 +76,26 @@ fn pool(model: &Model) -> Pool {
     p
 }
 
-fn median_ns(runs: usize, calls: usize, mut f: impl FnMut(usize)) -> f64 {
+/// This thread's CPU time in nanoseconds.
+fn thread_cpu_ns() -> f64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: clock_gettime writes into the timespec we own; the clock id is a constant.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 * 1e9 + ts.tv_nsec as f64
+}
+
+fn median_ns(runs: usize, calls: usize, cpu_clock: bool, mut f: impl FnMut(usize)) -> f64 {
     for k in 0..calls.min(10_000) {
         f(k);
     }
     let mut t: Vec<f64> = (0..runs.max(1))
         .map(|_| {
-            let start = Instant::now();
+            let (wall, cpu) = (Instant::now(), thread_cpu_ns());
             for k in 0..calls {
                 f(k);
             }
-            start.elapsed().as_nanos() as f64 / calls as f64
+            let ns = if cpu_clock { thread_cpu_ns() - cpu } else { wall.elapsed().as_nanos() as f64 };
+            ns / calls as f64
         })
         .collect();
     t.sort_by(|a, b| a.total_cmp(b));
@@ -112,7 +125,7 @@ pub fn run(a: &Args) -> Result<(), String> {
             if wanted($name) {
                 results.push((
                     $name,
-                    median_ns(runs, $calls, |$k| {
+                    median_ns(runs, $calls, a.cpu_clock, |$k| {
                         let _ = black_box($call);
                     }),
                 ));

@@ -34,29 +34,34 @@ pub(crate) fn cross_joint_motion(kind: JointKind, v: &Motion, qd: f64) -> Motion
     }
 }
 
-/// Placements of all links: `data.li_m_i` (in the parent link) and `data.o_m_i` (in the world).
+/// World placements of all links, `data.o_m_i`, composed as `(oM(λ) · X_tree) · X_J(q)`.
+/// (`data.li_m_i` is left as it was: the dynamics passes compute what they need.)
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), DynamicsError> {
     check("q", q, model.nv)?;
     for i in 1..=model.nv {
-        let li = joint_placement(model.kinds[i], &model.joint_placements[i], q[i - 1]);
-        data.o_m_i[i] = data.o_m_i[model.parents[i]] * li;
-        data.li_m_i[i] = li;
+        let base = data.o_m_i[model.parents[i]] * model.joint_placements[i];
+        data.o_m_i[i] = joint_placement(model.kinds[i], &base, q[i - 1]);
     }
     Ok(())
 }
 
-/// Placements and spatial velocities `v_i = iX_λ v_λ + S_i q̇_i` (in link frames).
+/// Placements (`li_m_i`, `o_m_i`) and spatial velocities `v_i = iX_λ v_λ + S_i q̇_i` (in link
+/// frames).
 pub fn forward_kinematics_velocity(
     model: &Model,
     data: &mut Data,
     q: &[f64],
     qd: &[f64],
 ) -> Result<(), DynamicsError> {
-    forward_kinematics(model, data, q)?;
+    check("q", q, model.nv)?;
     check("qd", qd, model.nv)?;
     for i in 1..=model.nv {
-        let vp = data.v[model.parents[i]];
-        data.v[i] = data.li_m_i[i].inv_act_motion(&vp) + joint_motion(model.kinds[i], qd[i - 1]);
+        let p = model.parents[i];
+        let li = joint_placement(model.kinds[i], &model.joint_placements[i], q[i - 1]);
+        data.o_m_i[i] = data.o_m_i[p] * li;
+        data.li_m_i[i] = li;
+        let vp = data.v[p];
+        data.v[i] = li.inv_act_motion(&vp) + joint_motion(model.kinds[i], qd[i - 1]);
     }
     Ok(())
 }

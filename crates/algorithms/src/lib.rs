@@ -4,9 +4,9 @@
 //!
 //! Conventions: motion vectors are `[v; ω]`, force vectors `[f; n]` (Pinocchio's order);
 //! Jacobian rows are (linear xyz, angular xyz); joint i moves about / along the z axis of
-//! link i, coordinate `q[i − 1]`. Every algorithm updates the link placements in their parents
-//! (`data.li_m_i`); only the kinematics functions also update the world placements
-//! (`data.o_m_i`).
+//! link i, coordinate `q[i − 1]`. The dynamics passes update the link placements in their
+//! parents (`data.li_m_i`); the kinematics, Jacobian and task-space functions update the world
+//! placements (`data.o_m_i`).
 
 mod aba;
 mod coriolis;

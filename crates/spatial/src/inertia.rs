@@ -64,7 +64,7 @@ impl Inertia {
     pub fn transformed(&self, x: &Se3) -> Inertia {
         let t = x.trans;
         let hr = x.rot * self.h;
-        let rir = x.rot * self.rot * x.rot.transpose();
+        let rir = sym_congruence(&x.rot, &self.rot);
         let th = t * hr.transpose();
         let rot = rir - th - th.transpose()
             + Mat3::identity() * (2.0 * hr.dot(&t) + self.mass * t.norm_squared())
@@ -90,6 +90,17 @@ impl Inertia {
     pub fn kinetic_energy(&self, v: &Motion) -> f64 {
         0.5 * v.dot(&self.mul_motion(v))
     }
+}
+
+/// `R S Rᵀ` for a symmetric S, computing the 6 distinct entries only.
+#[inline(always)]
+fn sym_congruence(r: &Mat3, s: &Mat3) -> Mat3 {
+    let a = r * s;
+    let (r0, r1, r2) = (r.row(0), r.row(1), r.row(2));
+    let (a0, a1, a2) = (a.row(0), a.row(1), a.row(2));
+    let (m00, m01, m02) = (a0.dot(&r0), a0.dot(&r1), a0.dot(&r2));
+    let (m11, m12, m22) = (a1.dot(&r1), a1.dot(&r2), a2.dot(&r2));
+    Mat3::new(m00, m01, m02, m01, m11, m12, m02, m12, m22)
 }
 
 impl Add for Inertia {

@@ -78,7 +78,10 @@ fn pool(model: &Model) -> Pool {
 
 /// This thread's CPU time in nanoseconds.
 fn thread_cpu_ns() -> f64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
     // SAFETY: clock_gettime writes into the timespec we own; the clock id is a constant.
     unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
     ts.tv_sec as f64 * 1e9 + ts.tv_nsec as f64
@@ -94,7 +97,11 @@ fn median_ns(runs: usize, calls: usize, cpu_clock: bool, mut f: impl FnMut(usize
             for k in 0..calls {
                 f(k);
             }
-            let ns = if cpu_clock { thread_cpu_ns() - cpu } else { wall.elapsed().as_nanos() as f64 };
+            let ns = if cpu_clock {
+                thread_cpu_ns() - cpu
+            } else {
+                wall.elapsed().as_nanos() as f64
+            };
             ns / calls as f64
         })
         .collect();

@@ -83,24 +83,27 @@ pub fn cholesky_solve(l: &DMatrix<f64>, b: &mut nalgebra::DVector<f64>) {
     backward_substitute(l, b.column_mut(0));
 }
 
-/// Inverse of a symmetric positive semi-definite 6×6 matrix by eigen-decomposition, bounded
-/// at singularities: with `damping` μ > 0 each eigenvalue σ becomes σ / (σ² + μ²) (damped
-/// least squares); with μ = 0, eigenvalues below 1e-12 σ_max are dropped (pseudo-inverse).
+/// Inverse of a symmetric positive semi-definite 6×6 matrix that stays bounded at
+/// singularities: `(A + μ² 1)⁻¹` (damped least squares, ‖·‖ ≤ 1/μ²) by Cholesky; when that
+/// fails (μ = 0 and A singular), the pseudo-inverse from the eigen-decomposition, dropping
+/// eigenvalues below 1e-12 σ_max.
 pub fn damped_inverse(a: &Mat6, damping: f64) -> Mat6 {
-    let eig = nalgebra::SymmetricEigen::new(*a);
+    let b = a + Mat6::identity() * (damping * damping);
+    if let Some(chol) = b.cholesky() {
+        let inv = chol.inverse();
+        if inv.iter().all(|x| x.is_finite()) {
+            return inv;
+        }
+    }
+    let eig = nalgebra::SymmetricEigen::new(b);
     let smax = eig.eigenvalues.max().max(0.0);
     let mut inv = Mat6::zeros();
     for k in 0..6 {
         let s = eig.eigenvalues[k];
-        let w = if damping > 0.0 {
-            s.max(0.0) / (s * s + damping * damping)
-        } else if s > 1e-12 * smax && s > 0.0 {
-            1.0 / s
-        } else {
-            0.0
-        };
-        let v = eig.eigenvectors.column(k);
-        inv += v * v.transpose() * w;
+        if s > 1e-12 * smax && s > 0.0 {
+            let v = eig.eigenvectors.column(k);
+            inv += v * v.transpose() * (1.0 / s);
+        }
     }
     inv
 }

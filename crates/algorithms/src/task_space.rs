@@ -37,8 +37,9 @@ pub fn task_space_inverse_inertia<'d>(
 }
 
 /// Λ of a frame into `data.lambda`, inverted by [`damped_inverse`] so that it stays bounded
-/// at singular configurations (a direction the frame cannot move in gets no inertia, or a
-/// damped one with `damping` > 0). Also leaves what [`task_space_inverse_inertia`] leaves.
+/// at singular configurations: `(J M⁻¹ Jᵀ + μ² 1)⁻¹` with `damping` μ > 0, else the exact
+/// inverse, or the pseudo-inverse where the frame cannot move in some direction. Also leaves
+/// what [`task_space_inverse_inertia`] leaves.
 pub fn task_space_inertia<'d>(
     model: &Model,
     data: &'d mut Data,

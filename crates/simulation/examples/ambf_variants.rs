@@ -10,6 +10,9 @@ use ambf_simulation::{SimOptions, Simulator};
 use ambf_spatial::Vec3;
 use std::path::PathBuf;
 
+/// One hand-written step: (workspace, q, q̇) updated in place.
+type StepFn<'a> = dyn Fn(&mut Data, &mut Vec<f64>, &mut Vec<f64>) + 'a;
+
 fn zero_q(n: usize) -> Vec<f64> {
     vec![0.0; n]
 }
@@ -80,7 +83,7 @@ fn main() {
         })
         .collect();
     variants.push(("A damp, then SIE with q̈(q, s q̇)", traj));
-    let manual = |f: &dyn Fn(&mut Data, &mut Vec<f64>, &mut Vec<f64>)| {
+    let manual = |f: &StepFn| {
         let mut data = Data::new(&model);
         let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
         (0..steps)

@@ -160,11 +160,9 @@ impl Obstacle {
         }
         match self {
             Obstacle::Plane { point, normal, .. } => {
-                if !point.iter().all(|x| x.is_finite()) || !(normal.norm() > 0.0) {
+                let len = normal.norm();
+                if !point.iter().all(|x| x.is_finite()) || !len.is_finite() || len == 0.0 {
                     return Err("the plane needs a finite point and a non-zero finite normal");
-                }
-                if !normal.norm().is_finite() {
-                    return Err("the plane normal is not finite");
                 }
             }
             Obstacle::Box {

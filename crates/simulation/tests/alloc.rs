@@ -1,0 +1,79 @@
+//! `step` allocates nothing: a counting global allocator around every configuration
+//! (both integrators, general damping, latency, limits, disturbances, obstacles).
+mod common;
+use ambf_simulation::{Disturbance, Integrator, Obstacle, SimOptions, Simulator};
+use ambf_spatial::{Se3, Vec3};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+struct Counting;
+thread_local! {
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        COUNT.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        COUNT.with(|c| c.set(c.get() + 1));
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+#[global_allocator]
+static A: Counting = Counting;
+
+fn allocations(f: impl FnOnce()) -> usize {
+    let before = COUNT.with(|c| c.get());
+    f();
+    COUNT.with(|c| c.get()) - before
+}
+
+#[test]
+fn step_does_not_allocate() {
+    // The counter works.
+    assert!(
+        allocations(|| {
+            std::hint::black_box(vec![0u8; 16]);
+        }) >= 1
+    );
+    for integrator in [Integrator::SemiImplicitEuler, Integrator::Rk4] {
+        let mut model = common::kuka();
+        model.bodies[3].damping_angular = 0.5; // general damping path
+        let mut sim = Simulator::new(
+            model,
+            SimOptions {
+                integrator,
+                latency_steps: 2,
+                ..SimOptions::default()
+            },
+        );
+        sim.add_disturbance(Disturbance::force(7, Vec3::zeros(), Vec3::x(), 0.0, 1.0))
+            .unwrap();
+        sim.add_obstacle(
+            Obstacle::plane(Vec3::new(0.0, 0.0, -0.5), Vec3::z(), 1e4, 10.0)
+                .with_probe(7, Vec3::zeros())
+                .with_friction(1.0),
+        )
+        .unwrap();
+        sim.add_obstacle(
+            Obstacle::cuboid(Se3::identity(), Vec3::new(0.3, 0.3, 0.3), 1e4, 10.0)
+                .with_probe(5, Vec3::zeros()),
+        )
+        .unwrap();
+        let tau = [0.1; 7];
+        sim.step(&tau).unwrap();
+        let n = allocations(|| {
+            for _ in 0..200 {
+                let r = sim.step(&tau).unwrap();
+                std::hint::black_box(r.contacts);
+            }
+            std::hint::black_box(sim.energy());
+            std::hint::black_box(sim.sensor_wrench(7, &Se3::identity()).unwrap());
+        });
+        assert_eq!(n, 0, "{integrator:?}: {n} allocations in 200 steps");
+    }
+}

@@ -4,6 +4,11 @@
 //! command latency, hinge/slider limits as inelastic stops; plus external wrenches, compliant
 //! obstacles with probe points and simulated force/torque sensors.
 //!
+//! Against AMBF's own recording of the KUKA falling under gravity (tests/data) the default
+//! options stay within 1.5e-4 rad up to 0.1 s and 2.3e-3 rad up to 0.5 s; the remaining
+//! early error is Bullet's warm-started, 10-iteration PGS solver, which reaches the exact
+//! joint-space acceleration only after ~50 steps (`examples/ambf_variants.rs`).
+//!
 //! ```no_run
 //! # use ambf_simulation::{Simulator, SimOptions};
 //! # fn demo(model: ambf_model::Model) -> Result<(), ambf_simulation::SimError> {
@@ -12,7 +17,8 @@
 //! for _ in 0..1000 {
 //!     sim.step(&vec![0.0; n])?;
 //! }
-//! println!("q(1 s) = {:?}, E = {}", sim.q(), sim.energy());
+//! let e = sim.energy(); // T + V (uses the simulator's workspace, hence &mut)
+//! println!("q(1 s) = {:?}, E = {e}", sim.q());
 //! # Ok(()) }
 //! ```
 

@@ -18,6 +18,7 @@ mod gravity;
 mod jacobian;
 mod kinematics;
 pub mod linalg;
+mod loops;
 mod rnea;
 mod task_space;
 
@@ -32,6 +33,10 @@ pub use jacobian::{
     frame_acceleration_bias, frame_jacobian, frame_jacobian_from_kinematics, ReferenceFrame,
 };
 pub use kinematics::{forward_kinematics, forward_kinematics_velocity, frame_placement};
+pub use loops::{
+    actuated_gravity, constraint_rank, loop_constraints, solve_closure, velocity_map,
+    ClosureReport, LoopData, LoopError,
+};
 pub use rnea::{nonlinear_effects, rnea};
 pub use task_space::{task_space_inertia, task_space_inverse_inertia};
 

@@ -12,6 +12,7 @@ mod error;
 mod frame;
 mod joint;
 mod loops;
+mod mjcf;
 mod model;
 mod urdf;
 
@@ -20,5 +21,6 @@ pub use error::ModelError;
 pub use frame::{BodyFrame, FrameId};
 pub use joint::{JointInfo, JointKind};
 pub use loops::{ClosureKind, LoopClosure};
+pub use mjcf::to_mjcf;
 pub use model::{LinkSpec, Model};
 pub use urdf::to_urdf;

@@ -1,0 +1,178 @@
+//! The `inspect` summary (same layout as the CLI's `ambf-force inspect`, which this crate
+//! does not depend on).
+use ambf_description::InertiaSource;
+use ambf_model::{ClosureKind, JointKind, Model};
+use ambf_spatial::{Mat3, Se3};
+use std::fmt::Write;
+
+fn source_name(s: InertiaSource) -> &'static str {
+    match s {
+        InertiaSource::Given => "given",
+        InertiaSource::AmbfEstimate => "AMBF estimate (AABB box)",
+        InertiaSource::MeshVolume => "mesh volume",
+        InertiaSource::Static => "static",
+    }
+}
+
+fn inertia_text(i: &Mat3) -> String {
+    let off = i[(0, 1)].abs() + i[(0, 2)].abs() + i[(1, 2)].abs();
+    if off <= 1e-12 * i.diagonal().amax().max(1e-300) {
+        format!(
+            "diag({:.4e}, {:.4e}, {:.4e})",
+            i[(0, 0)],
+            i[(1, 1)],
+            i[(2, 2)]
+        )
+    } else {
+        format!(
+            "[{:.3e} {:.3e} {:.3e}; {:.3e} {:.3e}; {:.3e}]",
+            i[(0, 0)],
+            i[(0, 1)],
+            i[(0, 2)],
+            i[(1, 1)],
+            i[(1, 2)],
+            i[(2, 2)]
+        )
+    }
+}
+
+fn zero_placements(model: &Model) -> Vec<Se3> {
+    let mut o = vec![Se3::identity(); model.nv + 1];
+    for i in 1..=model.nv {
+        o[i] = o[model.parents[i]] * model.joint_placements[i];
+    }
+    o
+}
+
+fn v3(v: &ambf_spatial::Vec3) -> String {
+    format!("({:+.4}, {:+.4}, {:+.4})", v.x, v.y, v.z)
+}
+
+/// The text of `ambf-force inspect` for a loaded model.
+#[allow(clippy::needless_range_loop)] // link i indexes several per-link arrays
+pub fn inspect_text(model: &Model) -> String {
+    let model = model;
+    let mut s = String::new();
+    let o = zero_placements(model);
+    let _ = writeln!(s, "model      {}", model.source.display());
+    let _ = writeln!(s, "namespace  {}", model.namespace);
+    let _ = writeln!(s, "gravity    {} m/s²", v3(&model.gravity));
+    let _ = writeln!(
+        s,
+        "tree       {} joints, {} loop closures, moving mass {:.4} kg",
+        model.nv,
+        model.loops.len(),
+        model.total_mass()
+    );
+    let _ = writeln!(s);
+    let _ = writeln!(s, "BODIES (COM at q = 0, world frame)");
+    let _ = writeln!(
+        s,
+        "  {:<20} {:>4} {:>8}  {:<40} {:<26} COM",
+        "name", "link", "mass", "inertia about COM (COM axes)", "inertia source"
+    );
+    for b in &model.bodies {
+        let com = (o[b.link] * b.com_placement).trans;
+        let _ = writeln!(
+            s,
+            "  {:<20} {:>4} {:>8.4}  {:<40} {:<26} {}",
+            b.name,
+            b.link,
+            b.mass,
+            if b.mass == 0.0 {
+                "-".into()
+            } else {
+                inertia_text(&b.inertia)
+            },
+            source_name(b.inertia_source),
+            v3(&com)
+        );
+    }
+    if !model.unreached_bodies.is_empty() {
+        let _ = writeln!(
+            s,
+            "  left out (no joint reaches them): {}",
+            model.unreached_bodies.join(", ")
+        );
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(s, "JOINTS (axis in world at q = 0)");
+    let _ = writeln!(
+        s,
+        "  {:<38} {:<9} {:<44} {:<26} {:<17} {:<8} role",
+        "name", "type", "parent -> child", "axis", "limits", "ADF"
+    );
+    let active = |name: &str| model.ambf_active_joints.iter().position(|n| n == name);
+    for i in 1..=model.nv {
+        let j = &model.joints[i];
+        let axis = o[i].rot.column(2).into_owned();
+        let ty = match model.kinds[i] {
+            JointKind::Revolute => "revolute",
+            JointKind::Prismatic => "prismatic",
+        };
+        let lim = if model.lower[i - 1].is_finite() {
+            format!("[{:.4}, {:.4}]", model.lower[i - 1], model.upper[i - 1])
+        } else {
+            "none".into()
+        };
+        let role = match active(&j.name) {
+            Some(k) => format!("tree, actuated (AMBF #{k})"),
+            None => "tree, passive".into(),
+        };
+        let _ = writeln!(
+            s,
+            "  {:<38} {:<9} {:<44} {:<26} {:<17} {:<8} {}",
+            j.name,
+            ty,
+            format!("{} -> {}", j.parent_body, j.child_body),
+            v3(&axis),
+            lim,
+            if j.passive { "passive" } else { "active" },
+            role
+        );
+    }
+    for l in &model.loops {
+        let fa = o[l.parent_link] * l.frame_a;
+        let fb = o[l.child_link] * l.frame_b;
+        let ty = match l.kind {
+            ClosureKind::Revolute => "revolute",
+            ClosureKind::Prismatic => "prismatic",
+            ClosureKind::Fixed => "fixed",
+            ClosureKind::Point => "p2p",
+        };
+        let lim = l
+            .limits
+            .map(|(lo, hi)| format!("[{lo:.4}, {hi:.4}]"))
+            .unwrap_or_else(|| "none".into());
+        let _ =
+            writeln!(s, 
+            "  {:<38} {:<9} {:<44} {:<26} {:<17} {:<8} loop closure (open by {:.2e} m at q = 0)",
+            l.name,
+            ty,
+            format!(
+                "{} -> {}",
+                model.link_names[l.parent_link], model.link_names[l.child_link]
+            ),
+            v3(&fa.rot.column(2).into_owned()),
+            lim,
+            if l.passive { "passive" } else { "active" },
+            (fa.trans - fb.trans).norm()
+        );
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(
+        s,
+        "AMBF active joints of the root, in publish/command order:"
+    );
+    for (k, n) in model.ambf_active_joints.iter().enumerate() {
+        let _ = writeln!(s, "  {k}: {n}");
+    }
+    if !model.warnings.is_empty() {
+        let _ = writeln!(s);
+        let _ = writeln!(s, "WARNINGS");
+        for w in &model.warnings {
+            let _ = writeln!(s, "  {w}");
+        }
+    }
+    s
+}

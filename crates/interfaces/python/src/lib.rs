@@ -1,0 +1,34 @@
+//! `ambf_force`: the Python package of ambf-force — AMBF robot models, rigid-body dynamics,
+//! controllers, trajectories and the simulator, at native speed (PyO3 + numpy).
+//!
+//! Every entry point returns a Python exception instead of panicking: wrong types and
+//! dtypes raise `TypeError`; wrong shapes, NaN/inf and unknown names raise `ValueError`.
+// PyO3's generated glue triggers this lint on `#[pymethods]` returning PyResult.
+#![allow(clippy::useless_conversion)]
+
+mod control;
+mod convert;
+mod inspect;
+mod model;
+mod sim;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+fn ambf_force(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<model::PyModel>()?;
+    m.add_class::<control::PyGravityCompensation>()?;
+    m.add_class::<control::PyJointPd>()?;
+    m.add_class::<control::PyJointImpedance>()?;
+    m.add_class::<control::PyComputedTorque>()?;
+    m.add_class::<control::PyCartesianImpedance>()?;
+    m.add_class::<control::PyJointHold>()?;
+    m.add_class::<control::PyJointQuintic>()?;
+    m.add_class::<control::PyCartesianHold>()?;
+    m.add_class::<control::PyCartesianLine>()?;
+    m.add_class::<control::PyMinimumJerk>()?;
+    m.add_class::<sim::PySimulator>()?;
+    m.add_function(wrap_pyfunction!(control::solve_ik, m)?)?;
+    Ok(())
+}

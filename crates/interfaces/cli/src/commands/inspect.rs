@@ -155,6 +155,10 @@ pub fn run(a: &Args) -> Result<(), String> {
             (fa.trans - fb.trans).norm()
         );
     }
+    if !model.loops.is_empty() {
+        println!();
+        println!("{}", mechanism_summary(&model));
+    }
     println!();
     println!("AMBF active joints of the root, in publish/command order:");
     for (k, n) in model.ambf_active_joints.iter().enumerate() {
@@ -168,4 +172,38 @@ pub fn run(a: &Args) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// Closes the loops from q = 0 and counts the independent constraints and the DOF.
+fn mechanism_summary(model: &Model) -> String {
+    use ambf_algorithms::{constraint_rank, solve_closure, Data, LoopData};
+    let mut data = Data::new(model);
+    let mut ld = LoopData::new(model);
+    let mut q = model.neutral();
+    let closed = match solve_closure(model, &mut data, &mut ld, &mut q, 1e-12, 50) {
+        Ok(r) => format!(
+            "closed from q = 0 in {} Newton steps (primary residual {:.1e} m; what the file's geometry leaves open: {:.1e})",
+            r.iterations, r.pivot_residual, r.secondary_residual
+        ),
+        Err(e) => format!("could not close from q = 0: {e}"),
+    };
+    let rank = constraint_rank(model, &mut data, &mut ld, &q).unwrap_or(0);
+    let names = |idx: &[usize]| {
+        idx.iter()
+            .map(|&k| model.joints[k + 1].name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    format!(
+        "MECHANISM\n  {} tree joints, {} loop closures with {} independent constraints: {} degrees of freedom\n  {}\n  actuated (ADF non-passive tree joints, {}): {}\n  passive (solved by the closure, {}): {}",
+        model.nv,
+        model.loops.len(),
+        rank,
+        model.nv - rank,
+        closed,
+        ld.actuated.len(),
+        names(&ld.actuated),
+        ld.passive.len(),
+        names(&ld.passive)
+    )
 }

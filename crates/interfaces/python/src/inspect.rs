@@ -145,7 +145,7 @@ pub fn inspect_text(model: &Model) -> String {
             .map(|(lo, hi)| format!("[{lo:.4}, {hi:.4}]"))
             .unwrap_or_else(|| "none".into());
         let _ =
-            writeln!(s, 
+            writeln!(s,
             "  {:<38} {:<9} {:<44} {:<26} {:<17} {:<8} loop closure (open by {:.2e} m at q = 0)",
             l.name,
             ty,

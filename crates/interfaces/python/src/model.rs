@@ -516,7 +516,7 @@ impl PyModel {
         out_vec(py, out, h.as_slice())
     }
 
-    /// Coriolis matrix C(q, q̇) (nv × nv) with Ṁ − 2C skew-symmetric (Pinocchio's form).
+    /// A Coriolis matrix C(q, q̇) (nv × nv): C q̇ = h − g and Ṁ = C + Cᵀ (Ṁ − 2C skew).
     #[pyo3(signature = (q, qd, *, out=None))]
     fn coriolis<'py>(
         &mut self,

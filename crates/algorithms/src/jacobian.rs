@@ -51,11 +51,13 @@ pub fn frame_jacobian_from_kinematics<'d>(
         ReferenceFrame::World => Vec3::zeros(),
         _ => o_f.trans,
     };
-    data.j.fill(0.0);
+    // Column-major 6 × n: column j − 1 is the contiguous slice [6(j − 1), 6j).
+    let cols = data.j.as_mut_slice();
+    cols.fill(0.0);
     let mut j = link;
     while j > 0 {
         let oj = &data.o_m_i[j];
-        let z = oj.rot.column(2).into_owned();
+        let z = Vec3::new(oj.rot[(0, 2)], oj.rot[(1, 2)], oj.rot[(2, 2)]);
         let (lin, ang) = match model.kinds[j] {
             JointKind::Revolute => (z.cross(&(point - oj.trans)), z),
             JointKind::Prismatic => (z, Vec3::zeros()),
@@ -64,9 +66,9 @@ pub fn frame_jacobian_from_kinematics<'d>(
             ReferenceFrame::Local => (o_f.rot.tr_mul(&lin), o_f.rot.tr_mul(&ang)),
             _ => (lin, ang),
         };
-        let mut col = data.j.column_mut(j - 1);
-        col.fixed_rows_mut::<3>(0).copy_from(&lin);
-        col.fixed_rows_mut::<3>(3).copy_from(&ang);
+        let c = &mut cols[6 * (j - 1)..6 * j];
+        c[..3].copy_from_slice(lin.as_slice());
+        c[3..].copy_from_slice(ang.as_slice());
         j = model.parents[j];
     }
     Ok(&data.j)

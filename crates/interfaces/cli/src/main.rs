@@ -30,6 +30,11 @@ enum Command {
     ExportUrdf(commands::export::Args),
     /// Nanoseconds per call of each algorithm (median of several runs).
     Bench(commands::bench::Args),
+    /// Closed-loop simulation of a scenario file (controller + built-in simulator): log.csv,
+    /// summary and plots; `--sweep KEY=V1,V2` overlays several runs.
+    Run(commands::run::Args),
+    /// Inverse kinematics of a body frame: q as JSON by AMBF joint name, converged, residual.
+    Ik(commands::ik::Args),
 }
 
 fn main() -> ExitCode {
@@ -40,6 +45,8 @@ fn main() -> ExitCode {
         Command::Eval(a) => commands::eval::run(&a),
         Command::ExportUrdf(a) => commands::export::run(&a),
         Command::Bench(a) => commands::bench::run(&a),
+        Command::Run(a) => commands::run::run(&a),
+        Command::Ik(a) => commands::ik::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

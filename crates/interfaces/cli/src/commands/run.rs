@@ -1,0 +1,87 @@
+//! `ambf-force run SCENARIO`: closed-loop simulation of a scenario file; log.csv, summary and
+//! plots into a folder; optional parameter sweep.
+use ambf_scenario::{execute, execute_sweep, parse_sweep, RunOptions};
+use std::path::PathBuf;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The scenario file (YAML; see scenarios/README.md).
+    pub scenario: PathBuf,
+    /// Output folder (default: out/SCENARIO_NAME).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Parameter sweep KEY=V1,V2,... (a dotted key of the scenario file, e.g.
+    /// controller.stiffness_scale=0.3,0.5,0.7): one run per value in OUT/KEY=V, overlay plots
+    /// in OUT.
+    #[arg(long)]
+    pub sweep: Option<String>,
+    /// Pace the loop to wall-clock time (default: as fast as possible).
+    #[arg(long)]
+    pub realtime: bool,
+    /// Override the scenario's duration (s).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+pub fn run(a: &Args) -> Result<(), String> {
+    if let Some(d) = a.duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(format!(
+                "--duration must be a positive number of seconds, got {d}"
+            ));
+        }
+    }
+    let overrides: Vec<(String, String)> = a
+        .duration
+        .map(|d| ("duration".to_string(), d.to_string()))
+        .into_iter()
+        .collect();
+    let opts = RunOptions {
+        realtime: a.realtime,
+        progress: !a.quiet,
+        duration: None,
+    };
+    let stem = a
+        .scenario
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "run".into());
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(stem));
+    match &a.sweep {
+        None => {
+            let o = execute(&a.scenario, &overrides, &out, &opts).map_err(|e| e.to_string())?;
+            print!("{}", o.result.summary);
+            println!(
+                "  wall-clock                 {:.3} s ({:.2} µs/step)",
+                o.result.elapsed.as_secs_f64(),
+                o.result.elapsed.as_secs_f64() * 1e6 / o.result.summary.steps.max(1) as f64
+            );
+            println!("wrote {}", files(&o.files));
+        }
+        Some(s) => {
+            let sweep = parse_sweep(s)?;
+            let (outcomes, overlay) = execute_sweep(&a.scenario, &overrides, &sweep, &out, &opts)
+                .map_err(|e| e.to_string())?;
+            for o in &outcomes {
+                println!("[{}]", o.label);
+                print!("{}", o.result.summary);
+                println!("  wrote {}", o.dir.display());
+            }
+            println!("overlays: {}", files(&overlay));
+        }
+    }
+    Ok(())
+}
+
+fn files(f: &[PathBuf]) -> String {
+    f.iter()
+        .map(|p| p.display().to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}

@@ -1,0 +1,244 @@
+//! The run log: one row per control step in one preallocated row-major buffer, with named
+//! columns; written as CSV.
+use ambf_spatial::{Vec3, Vec6};
+use std::io::Write;
+use std::path::Path;
+
+/// One step's values.
+pub struct Row<'a> {
+    pub t: f64,
+    pub q: &'a [f64],
+    pub qd: &'a [f64],
+    /// Commanded effort (before latency).
+    pub tau: &'a [f64],
+    pub q_des: &'a [f64],
+    pub x_des: Vec3,
+    pub x: Vec3,
+    pub v_des: Vec3,
+    pub v: Vec3,
+    /// |log(R_desᵀ R)| (rad).
+    pub orientation_error: f64,
+    /// Sum of the active disturbance forces (world).
+    pub f_ext: Vec3,
+    /// Sum of the obstacles' contact forces on the robot (world).
+    pub f_contact: Vec3,
+    /// Simulated F/T sensor at the tool: `[f; n]`, world axes, moment about the tool origin.
+    pub sensor: Vec6,
+    /// Commanded task wrench of Cartesian impedance (zero for joint controllers).
+    pub f_task: Vec6,
+    pub safe: bool,
+    pub saturated: bool,
+}
+
+/// Column offsets of the named groups.
+#[derive(Clone, Debug)]
+pub struct Columns {
+    pub n: usize,
+    pub names: Vec<String>,
+}
+
+impl Columns {
+    pub const T: usize = 0;
+    pub fn q(&self, k: usize) -> usize {
+        1 + k
+    }
+    pub fn qd(&self, k: usize) -> usize {
+        1 + self.n + k
+    }
+    pub fn tau(&self, k: usize) -> usize {
+        1 + 2 * self.n + k
+    }
+    pub fn q_des(&self, k: usize) -> usize {
+        1 + 3 * self.n + k
+    }
+    fn base(&self) -> usize {
+        1 + 4 * self.n
+    }
+    pub fn x_des(&self, a: usize) -> usize {
+        self.base() + a
+    }
+    pub fn x(&self, a: usize) -> usize {
+        self.base() + 3 + a
+    }
+    pub fn v_des(&self, a: usize) -> usize {
+        self.base() + 6 + a
+    }
+    pub fn v(&self, a: usize) -> usize {
+        self.base() + 9 + a
+    }
+    pub fn pos_err(&self) -> usize {
+        self.base() + 12
+    }
+    pub fn orient_err(&self) -> usize {
+        self.base() + 13
+    }
+    pub fn q_err(&self) -> usize {
+        self.base() + 14
+    }
+    pub fn f_ext(&self, a: usize) -> usize {
+        self.base() + 15 + a
+    }
+    pub fn f_contact(&self, a: usize) -> usize {
+        self.base() + 18 + a
+    }
+    pub fn sensor(&self, a: usize) -> usize {
+        self.base() + 21 + a
+    }
+    pub fn f_task(&self, a: usize) -> usize {
+        self.base() + 27 + a
+    }
+    pub fn safe(&self) -> usize {
+        self.base() + 33
+    }
+    pub fn saturated(&self) -> usize {
+        self.base() + 34
+    }
+    pub fn count(&self) -> usize {
+        self.base() + 35
+    }
+}
+
+/// The log of a run.
+#[derive(Clone, Debug)]
+pub struct Log {
+    pub cols: Columns,
+    pub header: Vec<String>,
+    data: Vec<f64>,
+    rows: usize,
+}
+
+impl Log {
+    /// A log for `rows` steps of a model with these joint names (all memory allocated here).
+    pub fn new(joint_names: &[String], rows: usize) -> Log {
+        let n = joint_names.len();
+        let cols = Columns {
+            n,
+            names: joint_names.to_vec(),
+        };
+        let mut header = vec!["t".to_string()];
+        for group in ["q", "qd", "tau", "q_des"] {
+            header.extend(joint_names.iter().map(|j| format!("{group}[{j}]")));
+        }
+        header.extend(
+            [
+                "x_des", "y_des", "z_des", "x", "y", "z", "vx_des", "vy_des", "vz_des", "vx", "vy",
+                "vz",
+            ]
+            .iter()
+            .map(|s| s.to_string()),
+        );
+        header.extend(
+            [
+                "pos_err",
+                "orient_err",
+                "q_err",
+                "fext_x",
+                "fext_y",
+                "fext_z",
+                "fcontact_x",
+                "fcontact_y",
+                "fcontact_z",
+                "sensor_fx",
+                "sensor_fy",
+                "sensor_fz",
+                "sensor_nx",
+                "sensor_ny",
+                "sensor_nz",
+                "ftask_x",
+                "ftask_y",
+                "ftask_z",
+                "ftask_nx",
+                "ftask_ny",
+                "ftask_nz",
+                "safe",
+                "saturated",
+            ]
+            .iter()
+            .map(|s| s.to_string()),
+        );
+        debug_assert_eq!(header.len(), cols.count());
+        let width = cols.count();
+        Log {
+            data: Vec::with_capacity(rows * width),
+            cols,
+            header,
+            rows: 0,
+        }
+    }
+
+    pub fn width(&self) -> usize {
+        self.cols.count()
+    }
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+    pub fn row(&self, r: usize) -> &[f64] {
+        let w = self.width();
+        &self.data[r * w..(r + 1) * w]
+    }
+    /// One column as a vector.
+    pub fn column(&self, c: usize) -> Vec<f64> {
+        (0..self.rows)
+            .map(|r| self.data[r * self.width() + c])
+            .collect()
+    }
+    pub fn get(&self, r: usize, c: usize) -> f64 {
+        self.data[r * self.width() + c]
+    }
+    /// Index of a column by header name.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|h| h == name)
+    }
+
+    /// Appends one row (no allocation while within the preallocated rows).
+    pub fn push(&mut self, r: Row) {
+        let d = &mut self.data;
+        d.push(r.t);
+        d.extend_from_slice(r.q);
+        d.extend_from_slice(r.qd);
+        d.extend_from_slice(r.tau);
+        d.extend_from_slice(r.q_des);
+        d.extend_from_slice(r.x_des.as_slice());
+        d.extend_from_slice(r.x.as_slice());
+        d.extend_from_slice(r.v_des.as_slice());
+        d.extend_from_slice(r.v.as_slice());
+        d.push((r.x_des - r.x).norm());
+        d.push(r.orientation_error);
+        let q_err = r
+            .q_des
+            .iter()
+            .zip(r.q)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        d.push(q_err);
+        d.extend_from_slice(r.f_ext.as_slice());
+        d.extend_from_slice(r.f_contact.as_slice());
+        d.extend_from_slice(r.sensor.as_slice());
+        d.extend_from_slice(r.f_task.as_slice());
+        d.push(f64::from(u8::from(r.safe)));
+        d.push(f64::from(u8::from(r.saturated)));
+        self.rows += 1;
+    }
+
+    /// Writes the log as CSV with a header line.
+    pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {
+        let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+        writeln!(w, "{}", self.header.join(","))?;
+        let width = self.width();
+        for r in 0..self.rows {
+            let row = &self.data[r * width..(r + 1) * width];
+            for (k, v) in row.iter().enumerate() {
+                if k > 0 {
+                    w.write_all(b",")?;
+                }
+                if k + 2 >= width {
+                    write!(w, "{}", *v as u8)?;
+                } else {
+                    write!(w, "{v:e}")?;
+                }
+            }
+            w.write_all(b"\n")?;
+        }
+        w.flush()
+    }
+}

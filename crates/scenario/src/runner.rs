@@ -1,0 +1,381 @@
+//! The closed loop: the controller reads the simulator's state after every step; the
+//! simulator applies the command latency. Everything is built before the first step, and
+//! every row of the log is preallocated.
+use crate::error::ScenarioError;
+use crate::log::Log;
+use crate::spec::{ControllerSpec, Scenario};
+use crate::summary::Summary;
+use ambf_algorithms::{forward_kinematics, frame_jacobian_from_kinematics, Data, ReferenceFrame};
+use ambf_control::trajectory::{CartesianTrajectory, JointTrajectory};
+use ambf_control::{
+    pose_error, CartesianImpedance, ComputedTorque, ControlStatus, Controller, GravityCompensation,
+    JointImpedance, JointPd, RobotState, Safety,
+};
+use ambf_simulation::{Simulator, Vec3};
+use ambf_spatial::{Force, Vec6};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// How to run.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Pace the loop to wall-clock time.
+    pub realtime: bool,
+    /// Show a progress bar (on a terminal).
+    pub progress: bool,
+    /// Replace the scenario's duration.
+    pub duration: Option<f64>,
+}
+
+/// The controller, kept by type so the Cartesian task force can be logged.
+pub enum AnyController {
+    Cartesian(Box<CartesianImpedance>),
+    Other(Box<dyn Controller>),
+}
+
+impl AnyController {
+    pub fn update(
+        &mut self,
+        s: &RobotState,
+        tau: &mut [f64],
+    ) -> Result<ControlStatus, ambf_control::ControlError> {
+        match self {
+            AnyController::Cartesian(c) => c.update(s, tau),
+            AnyController::Other(c) => c.update(s, tau),
+        }
+    }
+    /// The commanded task wrench (Cartesian impedance), else zero.
+    pub fn task_force(&self) -> Vec6 {
+        match self {
+            AnyController::Cartesian(c) => c.last_force,
+            AnyController::Other(_) => Vec6::zeros(),
+        }
+    }
+    pub fn name(&self) -> &str {
+        match self {
+            AnyController::Cartesian(c) => c.name(),
+            AnyController::Other(c) => c.name(),
+        }
+    }
+}
+
+fn safety(s: &Scenario) -> Safety {
+    let mut safety = Safety::new(&s.model);
+    safety.effort_limit.clone_from(&s.effort_limits);
+    safety
+}
+
+/// Builds the controller of a scenario (errors point at the `controller` entry).
+pub fn build_controller(s: &Scenario) -> Result<AnyController, ScenarioError> {
+    let m = Arc::clone(&s.model);
+    let err = |e: ambf_control::ControlError| {
+        ScenarioError::at(&s.path, &s.controller_origin, "controller", e.to_string())
+    };
+    let joint_traj = || -> Result<Box<dyn JointTrajectory>, ScenarioError> {
+        s.reference.joint().ok_or_else(|| {
+            ScenarioError::at(
+                &s.path,
+                &s.controller_origin,
+                "controller",
+                "this controller needs a joint-space trajectory",
+            )
+        })
+    };
+    Ok(match &s.controller {
+        ControllerSpec::GravityCompensation { friction } => {
+            let mut c = GravityCompensation::new(m);
+            if let Some(f) = friction {
+                c = c.with_friction(f.clone()).map_err(err)?;
+            }
+            c.safety = safety(s);
+            AnyController::Other(Box::new(c))
+        }
+        ControllerSpec::JointPd { kp, kd } => {
+            let mut c = JointPd::new(m, joint_traj()?, kp.clone(), kd.clone()).map_err(err)?;
+            c.safety = safety(s);
+            AnyController::Other(Box::new(c))
+        }
+        ControllerSpec::JointImpedance { stiffness, damping } => {
+            let mut c = JointImpedance::new(m, joint_traj()?, stiffness.clone(), damping.clone())
+                .map_err(err)?;
+            c.safety = safety(s);
+            AnyController::Other(Box::new(c))
+        }
+        ControllerSpec::ComputedTorque { kp, kd } => {
+            let mut c =
+                ComputedTorque::new(m, joint_traj()?, kp.clone(), kd.clone()).map_err(err)?;
+            c.safety = safety(s);
+            AnyController::Other(Box::new(c))
+        }
+        ControllerSpec::CartesianImpedance { gains, mode } => {
+            let traj = s.reference.cartesian().ok_or_else(|| {
+                ScenarioError::at(
+                    &s.path,
+                    &s.controller_origin,
+                    "controller",
+                    "Cartesian impedance needs a Cartesian trajectory",
+                )
+            })?;
+            let mut gains = gains.clone();
+            if gains.posture.is_some() {
+                gains.posture = Some(s.q0.clone());
+            }
+            let mut c = CartesianImpedance::new(m, s.tool, *mode, traj, gains).map_err(err)?;
+            c.safety = safety(s);
+            AnyController::Cartesian(Box::new(c))
+        }
+    })
+}
+
+/// Desired motion for the log: a joint or a Cartesian reference.
+enum Desired {
+    Joint {
+        traj: Box<dyn JointTrajectory>,
+        q: Vec<f64>,
+        qd: Vec<f64>,
+        qdd: Vec<f64>,
+    },
+    Cartesian(Box<dyn CartesianTrajectory>),
+}
+
+/// A scenario ready to step: simulator, controller, log, all built.
+pub struct Prepared {
+    pub scenario: Scenario,
+    pub sim: Simulator,
+    pub controller: AnyController,
+    desired: Desired,
+    data: Data,
+    pub log: Log,
+    steps: usize,
+    tau: Vec<f64>,
+    /// Commands in flight (latency_steps of them) and the next slot.
+    queue: Vec<Vec<f64>>,
+    head: usize,
+    applied: Vec<f64>,
+}
+
+/// What a run produced.
+pub struct RunResult {
+    pub log: Log,
+    pub summary: Summary,
+    /// Wall-clock time of the stepping loop.
+    pub elapsed: Duration,
+}
+
+impl Prepared {
+    /// Builds everything a run needs; nothing is stepped.
+    pub fn new(scenario: Scenario, opts: &RunOptions) -> Result<Prepared, ScenarioError> {
+        let s = scenario;
+        let duration = opts.duration.unwrap_or(s.duration);
+        let controller = build_controller(&s)?;
+        // The command latency is applied here, not by the simulator: its queue starts with
+        // zeros (the robot would fall for the first L steps), while a robot at rest at t = 0
+        // has been receiving the initial command; the runner's queue is primed with it.
+        let mut sim_opts = s.sim;
+        sim_opts.latency_steps = 0;
+        let mut sim = Simulator::new((*s.model).clone(), sim_opts);
+        let sim_err = |e: ambf_simulation::SimError| ScenarioError::file(&s.path, e.to_string());
+        sim.reset(&s.q0, &s.qd0).map_err(sim_err)?;
+        for d in &s.disturbances {
+            sim.add_disturbance(*d).map_err(sim_err)?;
+        }
+        for o in &s.obstacles {
+            sim.add_obstacle(o.clone()).map_err(sim_err)?;
+        }
+        let n = s.model.nv;
+        let desired = match (s.reference.joint(), s.reference.cartesian()) {
+            (Some(traj), _) => Desired::Joint {
+                traj,
+                q: vec![0.0; n],
+                qd: vec![0.0; n],
+                qdd: vec![0.0; n],
+            },
+            (None, Some(c)) => Desired::Cartesian(c),
+            (None, None) => unreachable!("a reference is joint or Cartesian"),
+        };
+        let steps = (duration / s.sim.dt).round().max(1.0) as usize;
+        let names: Vec<String> = s.model.joint_names().map(str::to_string).collect();
+        Ok(Prepared {
+            log: Log::new(&names, steps),
+            data: Data::new(&s.model),
+            tau: vec![0.0; n],
+            queue: vec![vec![0.0; n]; s.sim.latency_steps],
+            head: 0,
+            applied: vec![0.0; n],
+            scenario: s,
+            sim,
+            controller,
+            desired,
+            steps,
+        })
+    }
+
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// Runs the closed loop to the end and summarises it.
+    pub fn run(mut self, opts: &RunOptions) -> Result<RunResult, ScenarioError> {
+        let n = self.scenario.model.nv;
+        let dt = self.scenario.sim.dt;
+        let tool = self.scenario.tool;
+        let bar = if opts.progress {
+            let b = indicatif::ProgressBar::new(self.steps as u64);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} steps ({eta})",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            Some(b)
+        } else {
+            None
+        };
+        let mut q = vec![0.0; n];
+        let mut qd = vec![0.0; n];
+        let mut q_des = self.scenario.q0.clone();
+        let mut qd_des = vec![0.0; n];
+        let mut wrench: Option<Force> = self.scenario.force_sensor.then(Force::zero);
+        let mut sensor = Force::zero();
+        let start = Instant::now();
+        let err = |e: String| ScenarioError::file(&self.scenario.path, e);
+        for k in 0..self.steps {
+            let t = self.sim.t();
+            q.copy_from_slice(self.sim.q());
+            qd.copy_from_slice(self.sim.qd());
+            let state = RobotState {
+                t,
+                q: &q,
+                qd: &qd,
+                wrench_ext: wrench,
+            };
+            let status = self
+                .controller
+                .update(&state, &mut self.tau)
+                .map_err(|e| err(format!("controller failed at t = {t} s: {e}")))?;
+            // Desired and actual tool motion.
+            let (x_des, v_des) = match &mut self.desired {
+                Desired::Joint { traj, q, qd, qdd } => {
+                    traj.sample(t, q, qd, qdd);
+                    q_des.copy_from_slice(q);
+                    qd_des.copy_from_slice(qd);
+                    tool_motion(&self.scenario.model, &mut self.data, tool, &q_des, &qd_des)
+                        .map_err(err)?
+                }
+                Desired::Cartesian(c) => {
+                    let smp = c.sample(t);
+                    (smp.pose, smp.vel.lin)
+                }
+            };
+            let (x, v) =
+                tool_motion(&self.scenario.model, &mut self.data, tool, &q, &qd).map_err(err)?;
+            let e = pose_error(&x, &x_des);
+            if k == 0 {
+                for slot in &mut self.queue {
+                    slot.copy_from_slice(&self.tau);
+                }
+            }
+            if self.queue.is_empty() {
+                self.applied.copy_from_slice(&self.tau);
+            } else {
+                let slot = &mut self.queue[self.head];
+                self.applied.copy_from_slice(slot);
+                slot.copy_from_slice(&self.tau);
+                self.head = (self.head + 1) % self.queue.len();
+            }
+            let report = self
+                .sim
+                .step(&self.applied)
+                .map_err(|e| err(format!("simulation failed at t = {t} s: {e}")))?;
+            let mut contact = Vec3::zeros();
+            for c in report.contacts {
+                contact += c.force;
+            }
+            let mut f_ext = Vec3::zeros();
+            for d in self.sim.disturbances() {
+                if d.is_active(t) {
+                    f_ext += d.wrench.lin;
+                }
+            }
+            if self.scenario.force_sensor || !self.scenario.obstacles.is_empty() {
+                sensor = self
+                    .sim
+                    .sensor_wrench(tool.link, &tool.placement)
+                    .map_err(|e| err(e.to_string()))?;
+                if self.scenario.force_sensor {
+                    wrench = Some(sensor);
+                }
+            }
+            self.log.push(crate::log::Row {
+                t,
+                q: &q,
+                qd: &qd,
+                tau: &self.tau,
+                q_des: &q_des,
+                x_des: x_des.trans,
+                x: x.trans,
+                v_des,
+                v,
+                orientation_error: e.fixed_rows::<3>(3).norm(),
+                f_ext,
+                f_contact: contact,
+                sensor: sensor.to_vec6(),
+                f_task: self.controller.task_force(),
+                safe: status.safe.is_some(),
+                saturated: status.saturated,
+            });
+            if let Some(b) = &bar {
+                if k % 200 == 0 {
+                    b.set_position(k as u64);
+                }
+            }
+            if opts.realtime {
+                let target = Duration::from_secs_f64((k + 1) as f64 * dt);
+                let now = start.elapsed();
+                if target > now {
+                    std::thread::sleep(target - now);
+                }
+            }
+        }
+        let elapsed = start.elapsed();
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        }
+        let summary = Summary::compute(&self.scenario, &self.log);
+        Ok(RunResult {
+            log: self.log,
+            summary,
+            elapsed,
+        })
+    }
+}
+
+/// World position and linear velocity of the tool origin.
+fn tool_motion(
+    model: &ambf_model::Model,
+    data: &mut Data,
+    tool: ambf_control::ToolFrame,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<(ambf_spatial::Se3, Vec3), String> {
+    forward_kinematics(model, data, q).map_err(|e| e.to_string())?;
+    let x = data.o_m_i[tool.link] * tool.placement;
+    let j = frame_jacobian_from_kinematics(
+        model,
+        data,
+        tool.link,
+        &tool.placement,
+        ReferenceFrame::LocalWorldAligned,
+    )
+    .map_err(|e| e.to_string())?;
+    let mut v = Vec3::zeros();
+    for (k, qdk) in qd.iter().enumerate() {
+        v += j.fixed_view::<3, 1>(0, k) * *qdk;
+    }
+    Ok((x, v))
+}
+
+/// Loads, builds and runs a scenario.
+pub fn run_scenario(scenario: Scenario, opts: &RunOptions) -> Result<RunResult, ScenarioError> {
+    Prepared::new(scenario, opts)?.run(opts)
+}

@@ -1,0 +1,248 @@
+//! Numbers that summarise a run: tracking errors, drift, settling, forces, and the steady
+//! displacement under a constant force against F/K.
+use crate::log::Log;
+use crate::spec::{ControllerSpec, Scenario};
+use std::fmt;
+
+/// Steady displacement along one axis under a constant disturbance force at the tool.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SteadyState {
+    pub disturbance: usize,
+    /// 0, 1, 2 = x, y, z.
+    pub axis: usize,
+    pub force: f64,
+    pub stiffness: f64,
+    /// F/K (m).
+    pub predicted: f64,
+    /// x − x_des at the end of the force window (m).
+    pub measured: f64,
+    pub error_percent: f64,
+    /// Time at which it was measured.
+    pub t: f64,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Summary {
+    pub name: String,
+    pub controller: String,
+    pub steps: usize,
+    pub duration: f64,
+    /// Joint tracking: the largest per-joint RMS and the largest |q_des − q| (rad or m).
+    pub joint_rms: f64,
+    pub joint_max: f64,
+    /// Tool position tracking: RMS and max of |x_des − x| (m).
+    pub cartesian_rms: f64,
+    pub cartesian_max: f64,
+    pub orientation_max: f64,
+    /// max |q − q0| over joints and time, and per joint.
+    pub drift: f64,
+    pub drift_per_joint: Vec<f64>,
+    /// Hold scenario (the drift is the measure).
+    pub hold: bool,
+    /// Time after the last event (end of the reference or a disturbance switching) until the
+    /// tracking error stays within 2 % of its excursion about its final value.
+    pub settling_time: Option<f64>,
+    pub peak_contact_force: f64,
+    pub final_contact_force: f64,
+    pub peak_external_force: f64,
+    pub peak_task_force: f64,
+    pub peak_sensor_force: f64,
+    pub steady: Vec<SteadyState>,
+    pub safe_steps: usize,
+    pub saturated_steps: usize,
+}
+
+fn norm3(log: &Log, r: usize, c0: usize) -> f64 {
+    (0..3)
+        .map(|a| log.get(r, c0 + a).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+impl Summary {
+    pub fn compute(s: &Scenario, log: &Log) -> Summary {
+        let c = &log.cols;
+        let rows = log.rows();
+        let n = c.n;
+        let mut out = Summary {
+            name: s.name.clone(),
+            controller: s.controller.type_name().into(),
+            steps: rows,
+            duration: rows as f64 * s.sim.dt,
+            hold: s.reference.is_hold(),
+            drift_per_joint: vec![0.0; n],
+            ..Summary::default()
+        };
+        if rows == 0 {
+            return out;
+        }
+        let mut sq = vec![0.0; n];
+        let mut sq_cart = 0.0;
+        for r in 0..rows {
+            for k in 0..n {
+                let e = log.get(r, c.q_des(k)) - log.get(r, c.q(k));
+                sq[k] += e * e;
+                out.joint_max = out.joint_max.max(e.abs());
+                let d = (log.get(r, c.q(k)) - s.q0[k]).abs();
+                out.drift_per_joint[k] = out.drift_per_joint[k].max(d);
+            }
+            let pe = log.get(r, c.pos_err());
+            sq_cart += pe * pe;
+            out.cartesian_max = out.cartesian_max.max(pe);
+            out.orientation_max = out.orientation_max.max(log.get(r, c.orient_err()));
+            out.peak_contact_force = out.peak_contact_force.max(norm3(log, r, c.f_contact(0)));
+            out.peak_external_force = out.peak_external_force.max(norm3(log, r, c.f_ext(0)));
+            out.peak_task_force = out.peak_task_force.max(norm3(log, r, c.f_task(0)));
+            out.peak_sensor_force = out.peak_sensor_force.max(norm3(log, r, c.sensor(0)));
+            out.safe_steps += usize::from(log.get(r, c.safe()) > 0.5);
+            out.saturated_steps += usize::from(log.get(r, c.saturated()) > 0.5);
+        }
+        out.final_contact_force = norm3(log, rows - 1, c.f_contact(0));
+        out.joint_rms = sq
+            .iter()
+            .map(|x| (x / rows as f64).sqrt())
+            .fold(0.0, f64::max);
+        out.cartesian_rms = (sq_cart / rows as f64).sqrt();
+        out.drift = out.drift_per_joint.iter().copied().fold(0.0, f64::max);
+
+        // Settling after the last event.
+        let t_end = rows as f64 * s.sim.dt;
+        let mut event = s.reference.end_time().min(t_end);
+        for d in &s.disturbances {
+            for te in [d.t_start, d.t_end] {
+                if te < t_end && te > event {
+                    event = te;
+                }
+            }
+        }
+        let signal = if s.controller.is_cartesian() {
+            c.pos_err()
+        } else {
+            c.q_err()
+        };
+        let first = (0..rows).find(|&r| log.get(r, Log_T) >= event - 1e-12);
+        if let Some(first) = first {
+            let last = log.get(rows - 1, signal);
+            let excursion = (first..rows)
+                .map(|r| (log.get(r, signal) - last).abs())
+                .fold(0.0, f64::max);
+            let band = (0.02 * excursion).max(1e-9);
+            let settled_from = (first..rows)
+                .rev()
+                .find(|&r| (log.get(r, signal) - last).abs() > band)
+                .map_or(first, |r| r + 1);
+            out.settling_time = Some((settled_from - first) as f64 * s.sim.dt);
+        }
+
+        // Steady displacement under constant forces at the tool vs F/K.
+        if let ControllerSpec::CartesianImpedance { gains, .. } = &s.controller {
+            for (i, d) in s.disturbances.iter().enumerate() {
+                if !s.disturbance_at_tool[i] {
+                    continue;
+                }
+                let te = d.t_end.min(t_end);
+                let Some(r) = (0..rows).rev().find(|&r| log.get(r, Log_T) < te) else {
+                    continue;
+                };
+                let f = d.wrench.lin;
+                for a in 0..3 {
+                    let k = gains.stiffness[a];
+                    if f[a].abs() <= 1e-9 * f.norm() || k <= 0.0 {
+                        continue;
+                    }
+                    let predicted = f[a] / k;
+                    let measured = log.get(r, c.x(a)) - log.get(r, c.x_des(a));
+                    out.steady.push(SteadyState {
+                        disturbance: i,
+                        axis: a,
+                        force: f[a],
+                        stiffness: k,
+                        predicted,
+                        measured,
+                        error_percent: 100.0 * (measured - predicted).abs() / predicted.abs(),
+                        t: log.get(r, Log_T),
+                    });
+                }
+            }
+        }
+        out
+    }
+}
+
+#[allow(non_upper_case_globals)]
+const Log_T: usize = crate::log::Columns::T;
+
+impl fmt::Display for Summary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "{}: {} for {:.3} s ({} steps)",
+            self.name, self.controller, self.duration, self.steps
+        )?;
+        if self.hold {
+            writeln!(f, "  drift max |q - q0|         {:.3e} rad", self.drift)?;
+        }
+        if self.controller == "cartesian_impedance" {
+            writeln!(
+                f,
+                "  tool tracking              RMS {:.3e} m, max {:.3e} m, orientation max {:.3e} rad",
+                self.cartesian_rms, self.cartesian_max, self.orientation_max
+            )?;
+        } else {
+            writeln!(
+                f,
+                "  joint tracking             RMS {:.3e}, max {:.3e} (rad or m)",
+                self.joint_rms, self.joint_max
+            )?;
+            writeln!(
+                f,
+                "  tool tracking              RMS {:.3e} m, max {:.3e} m",
+                self.cartesian_rms, self.cartesian_max
+            )?;
+        }
+        if let Some(ts) = self.settling_time {
+            writeln!(f, "  settling time (2 %)        {ts:.3} s")?;
+        }
+        if self.peak_task_force > 0.0 {
+            writeln!(
+                f,
+                "  peak feedback force        {:.3} N",
+                self.peak_task_force
+            )?;
+        }
+        if self.peak_contact_force > 0.0 {
+            writeln!(
+                f,
+                "  contact force              peak {:.3} N, final {:.3} N",
+                self.peak_contact_force, self.final_contact_force
+            )?;
+        }
+        if self.peak_external_force > 0.0 {
+            writeln!(
+                f,
+                "  peak external force        {:.3} N",
+                self.peak_external_force
+            )?;
+        }
+        for s in &self.steady {
+            writeln!(
+                f,
+                "  steady displacement {}     {:+.4e} m vs F/K = {:.1}/{:.1} = {:+.4e} m ({:.3} %)",
+                ["x", "y", "z"][s.axis],
+                s.measured,
+                s.force,
+                s.stiffness,
+                s.predicted,
+                s.error_percent
+            )?;
+        }
+        if self.safe_steps > 0 || self.saturated_steps > 0 {
+            writeln!(
+                f,
+                "  safety                     {} safe-output steps, {} saturated steps",
+                self.safe_steps, self.saturated_steps
+            )?;
+        }
+        Ok(())
+    }
+}

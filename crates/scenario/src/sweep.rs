@@ -1,0 +1,117 @@
+//! Running a scenario into a folder (CSV, summary, plots), and parameter sweeps.
+use crate::error::ScenarioError;
+use crate::runner::{run_scenario, RunOptions, RunResult};
+use crate::spec::Scenario;
+use std::path::{Path, PathBuf};
+
+/// `key=v1,v2,...` of `--sweep`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sweep {
+    pub key: String,
+    pub values: Vec<String>,
+}
+
+pub fn parse_sweep(s: &str) -> Result<Sweep, String> {
+    let (key, values) = s
+        .split_once('=')
+        .ok_or_else(|| format!("--sweep expects KEY=V1,V2,..., got '{s}'"))?;
+    let key = key.trim();
+    if key.is_empty() || key.split('.').any(str::is_empty) {
+        return Err(format!(
+            "--sweep: '{key}' is not a dotted key such as controller.stiffness_scale"
+        ));
+    }
+    let values: Vec<String> = values.split(',').map(|v| v.trim().to_string()).collect();
+    if values.iter().any(String::is_empty) {
+        return Err(format!("--sweep: empty value in '{s}'"));
+    }
+    Ok(Sweep {
+        key: key.into(),
+        values,
+    })
+}
+
+/// What one run wrote.
+pub struct Outcome {
+    pub label: String,
+    pub dir: PathBuf,
+    pub result: RunResult,
+    pub files: Vec<PathBuf>,
+}
+
+/// Loads `path` with `overrides`, runs it and writes `log.csv`, `summary.txt` and the
+/// scenario's plots into `out`.
+pub fn execute(
+    path: &Path,
+    overrides: &[(String, String)],
+    out: &Path,
+    opts: &RunOptions,
+) -> Result<Outcome, ScenarioError> {
+    let scenario = Scenario::load_with(path, overrides)?;
+    let plots = scenario.plots.clone();
+    let name = scenario.name.clone();
+    // Everything is built (and checked) before the output folder is touched.
+    let result = run_scenario(scenario, opts)?;
+    let io = |e: String| ScenarioError::file(path, e);
+    std::fs::create_dir_all(out).map_err(|e| io(format!("{}: {e}", out.display())))?;
+    let csv = out.join("log.csv");
+    result
+        .log
+        .write_csv(&csv)
+        .map_err(|e| io(format!("{}: {e}", csv.display())))?;
+    let summary = out.join("summary.txt");
+    std::fs::write(&summary, result.summary.to_string())
+        .map_err(|e| io(format!("{}: {e}", summary.display())))?;
+    let mut files = vec![csv, summary];
+    files.extend(crate::plot::plot_run(&result.log, out, &name, &plots).map_err(io)?);
+    Ok(Outcome {
+        label: overrides
+            .iter()
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect::<Vec<_>>()
+            .join(" "),
+        dir: out.to_path_buf(),
+        result,
+        files,
+    })
+}
+
+/// Runs the scenario once per sweep value into `out/KEY=VALUE/`, then overlays the runs in
+/// `out/sweep_*.png|svg`. Every variant is loaded (checked) before the first one runs.
+pub fn execute_sweep(
+    path: &Path,
+    base: &[(String, String)],
+    sweep: &Sweep,
+    out: &Path,
+    opts: &RunOptions,
+) -> Result<(Vec<Outcome>, Vec<PathBuf>), ScenarioError> {
+    let variants: Vec<Vec<(String, String)>> = sweep
+        .values
+        .iter()
+        .map(|v| {
+            let mut o = base.to_vec();
+            o.push((sweep.key.clone(), v.clone()));
+            o
+        })
+        .collect();
+    for v in &variants {
+        Scenario::load_with(path, v)?;
+    }
+    let mut outcomes = Vec::new();
+    for (v, value) in variants.iter().zip(&sweep.values) {
+        let dir = out.join(format!("{}={value}", sweep.key));
+        outcomes.push(execute(path, v, &dir, opts)?);
+    }
+    let runs: Vec<(String, &crate::Log)> = outcomes
+        .iter()
+        .zip(&sweep.values)
+        .map(|(o, v)| (format!("{}={v}", sweep.key), &o.result.log))
+        .collect();
+    let name = outcomes
+        .first()
+        .map(|o| o.result.summary.name.clone())
+        .unwrap_or_default();
+    let files = crate::plot::plot_sweep(&runs, out, &format!("{name} sweep"))
+        .map_err(|e| ScenarioError::file(path, e))?;
+    Ok((outcomes, files))
+}

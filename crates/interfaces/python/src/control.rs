@@ -3,7 +3,7 @@
 //!
 //! A controller keeps what it was built from (trajectory, gains); setting a gain or a target
 //! rebuilds the Rust controller, which re-validates everything (not a per-step operation).
-use crate::convert::{check_finite, out_se3, out_vec, read_vec, se3_of, vec3_of, vec6_of, vec_of};
+use crate::convert::{check_scalar, out_se3, out_vec, read_vec, se3_of, vec3_of, vec6_of, vec_of};
 use crate::model::{resolve_frame, PyModel};
 use ambf_control::trajectory::{
     CartesianHold, CartesianLine, CartesianTrajectory, JointHold, JointQuintic, JointTrajectory,
@@ -103,7 +103,7 @@ impl PyJointQuintic {
                 "duration must be positive and finite, got {duration}"
             )));
         }
-        check_finite("t0", &[t0])?;
+        check_scalar("t0", t0)?;
         Ok(Self {
             inner: JointQuintic {
                 q0,
@@ -128,7 +128,7 @@ fn sample_joint<'py>(
     tr: &dyn JointTrajectory,
     t: f64,
 ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
-    check_finite("t", &[t])?;
+    check_scalar("t", t)?;
     let n = tr.dim();
     let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     tr.sample(t, &mut q, &mut qd, &mut qdd);
@@ -191,7 +191,7 @@ fn sample_cart<'py>(
     tr: &dyn CartesianTrajectory,
     t: f64,
 ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
-    check_finite("t", &[t])?;
+    check_scalar("t", t)?;
     let s = tr.sample(t);
     pyo3::types::PyTuple::new(
         py,
@@ -249,7 +249,7 @@ impl PyCartesianLine {
                 "speed must be positive and finite, got {speed}"
             )));
         }
-        check_finite("t0", &[t0])?;
+        check_scalar("t0", t0)?;
         Ok(Self {
             inner: CartesianLine {
                 start: se3_of(start, "start")?,
@@ -291,7 +291,7 @@ impl PyMinimumJerk {
                 "duration must be positive and finite, got {duration}"
             )));
         }
-        check_finite("t0", &[t0])?;
+        check_scalar("t0", t0)?;
         Ok(Self {
             inner: MinimumJerk {
                 start: se3_of(start, "start")?,
@@ -366,7 +366,7 @@ fn run_update<'py>(
     // (flagged in `status`) — a control loop must not stop on one bad sample.
     read_vec(q, "q", &mut io.q, false)?;
     read_vec(qd, "qd", &mut io.qd, false)?;
-    check_finite("t", &[t])?;
+    check_scalar("t", t)?;
     let wrench_ext = match wrench {
         Some(w) if !w.is_none() => Some(Force::from_vec6(&vec6_of(w, "wrench")?)),
         _ => None,
@@ -400,7 +400,7 @@ fn status_dict<'py>(py: Python<'py>, s: &ControlStatus) -> PyResult<Bound<'py, P
 fn gains_of(model: &Model, obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
     // A scalar applies to every joint.
     if let Ok(x) = obj.extract::<f64>() {
-        check_finite(name, &[x])?;
+        check_scalar(name, x)?;
         return Ok(vec![x; model.nv]);
     }
     vec_of(obj, name, model.nv, true)
@@ -705,7 +705,7 @@ fn opt_vec6(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<Vec6>
 
 fn vec6_or_scalar(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec6> {
     if let Ok(x) = obj.extract::<f64>() {
-        check_finite(name, &[x])?;
+        check_scalar(name, x)?;
         return Ok(Vec6::repeat(x));
     }
     vec6_of(obj, name)
@@ -773,7 +773,7 @@ impl PyCartesianImpedance {
         gains.damping_ratio = damping_ratio;
         gains.inertia = opt_vec6(inertia, "inertia")?;
         gains.compensate_coriolis = compensate_coriolis;
-        check_finite("singularity_damping", &[singularity_damping])?;
+        check_scalar("singularity_damping", singularity_damping)?;
         gains.singularity_damping = singularity_damping;
         if let Some(p) = posture.filter(|p| !p.is_none()) {
             gains.posture = Some(vec_of(p, "posture", m.nv, true)?);
@@ -952,7 +952,7 @@ pub fn solve_ik<'py>(
             )))
         }
     };
-    check_finite("tolerance", &[tolerance])?;
+    check_scalar("tolerance", tolerance)?;
     let opts = ambf_control::IkOptions {
         max_iterations,
         tolerance,

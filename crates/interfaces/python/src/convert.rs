@@ -42,6 +42,17 @@ pub fn check_finite(name: &str, v: &[f64]) -> PyResult<()> {
     Ok(())
 }
 
+/// Checks that a scalar argument is finite.
+pub fn check_scalar(name: &str, x: f64) -> PyResult<()> {
+    if x.is_finite() {
+        Ok(())
+    } else {
+        Err(PyValueError::new_err(format!(
+            "{name} is {x}; {name} must be finite"
+        )))
+    }
+}
+
 /// Reads a 1-D float64 array (or a sequence of floats) of length `buf.len()` into `buf`.
 /// `finite`: reject NaN and ±inf.
 pub fn read_vec(obj: &Bound<'_, PyAny>, name: &str, buf: &mut [f64], finite: bool) -> PyResult<()> {

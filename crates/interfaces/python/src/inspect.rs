@@ -51,7 +51,6 @@ fn v3(v: &ambf_spatial::Vec3) -> String {
 /// The text of `ambf-force inspect` for a loaded model.
 #[allow(clippy::needless_range_loop)] // link i indexes several per-link arrays
 pub fn inspect_text(model: &Model) -> String {
-    let model = model;
     let mut s = String::new();
     let o = zero_placements(model);
     let _ = writeln!(s, "model      {}", model.source.display());

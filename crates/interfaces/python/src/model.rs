@@ -1,7 +1,7 @@
 //! `ambf_force.Model`: the immutable model plus a private `Data` workspace that every
 //! algorithm method reuses (no allocation per call besides the returned arrays).
 use crate::convert::{
-    check_finite, out_dmat, out_mat, out_se3, out_se3_stack, out_vec, read_vec, vec3_of,
+    check_scalar, out_dmat, out_mat, out_se3, out_se3_stack, out_vec, read_vec, vec3_of,
 };
 use crate::inspect::inspect_text;
 use ambf_algorithms::{
@@ -285,18 +285,20 @@ impl PyModel {
     /// (length len(ambf_active_joints)); active joints that are not tree joints (loop
     /// closures) get `fill`.
     #[pyo3(signature = (x, fill=0.0))]
+    #[allow(clippy::wrong_self_convention)]
     fn to_ambf_order<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
         fill: f64,
     ) -> PyResult<Bound<'py, PyUntypedArray>> {
-        read_vec(x, "x", &mut self.x, false)?;
+        let mut v = vec![0.0; self.model.nv];
+        read_vec(x, "x", &mut v, false)?;
         let out: Vec<f64> = self
             .model
             .ambf_active_joints
             .iter()
-            .map(|n| self.model.joint_index(n).map(|k| self.x[k]).unwrap_or(fill))
+            .map(|n| self.model.joint_index(n).map(|k| v[k]).unwrap_or(fill))
             .collect();
         out_vec(py, None, &out)
     }
@@ -304,6 +306,7 @@ impl PyModel {
     /// Reorders an array in AMBF's active-joint order (length len(ambf_active_joints)) into
     /// model order (length nv); tree joints AMBF does not list (passive) get `fill`.
     #[pyo3(signature = (x, fill=0.0))]
+    #[allow(clippy::wrong_self_convention)]
     fn from_ambf_order<'py>(
         &self,
         py: Python<'py>,
@@ -545,7 +548,7 @@ impl PyModel {
         damping: f64,
     ) -> PyResult<Bound<'py, PyUntypedArray>> {
         let rf = parse_frame(frame)?;
-        check_finite("damping", &[damping])?;
+        check_scalar("damping", damping)?;
         if damping < 0.0 {
             return Err(PyValueError::new_err("damping must be non-negative"));
         }

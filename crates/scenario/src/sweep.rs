@@ -21,7 +21,23 @@ pub fn parse_sweep(s: &str) -> Result<Sweep, String> {
             "--sweep: '{key}' is not a dotted key such as controller.stiffness_scale"
         ));
     }
-    let values: Vec<String> = values.split(',').map(|v| v.trim().to_string()).collect();
+    // Split on the commas outside brackets: `[0, 0.5, -0.8],[0, 0.6, -0.8]` is two values.
+    let mut parts = Vec::new();
+    let (mut depth, mut cur) = (0i32, String::new());
+    for ch in values.chars() {
+        match ch {
+            '[' | '{' => depth += 1,
+            ']' | '}' => depth -= 1,
+            ',' if depth == 0 => {
+                parts.push(std::mem::take(&mut cur));
+                continue;
+            }
+            _ => {}
+        }
+        cur.push(ch);
+    }
+    parts.push(cur);
+    let values: Vec<String> = parts.iter().map(|v| v.trim().to_string()).collect();
     if values.iter().any(String::is_empty) {
         return Err(format!("--sweep: empty value in '{s}'"));
     }

@@ -14,8 +14,8 @@ pub struct Args {
     #[arg(long)]
     pub frame: String,
     /// Offset X,Y,Z (m) of the point in the body frame.
-    #[arg(long, value_parser = parse_list::<3>, allow_hyphen_values = true)]
-    pub offset: Option<Vec<f64>>,
+    #[arg(long, allow_hyphen_values = true)]
+    pub offset: Option<String>,
     /// Target X,Y,Z (m) in the world, optionally followed by roll,pitch,yaw (rad, AMBF rpy).
     #[arg(long, allow_hyphen_values = true)]
     pub pose: String,
@@ -28,14 +28,6 @@ pub struct Args {
     /// Convergence tolerance (m and rad).
     #[arg(long, default_value_t = 1e-9)]
     pub tolerance: f64,
-}
-
-fn parse_list<const N: usize>(s: &str) -> Result<Vec<f64>, String> {
-    let v = numbers(s)?;
-    if v.len() != N {
-        return Err(format!("expected {N} comma-separated numbers, got '{s}'"));
-    }
-    Ok(v)
 }
 
 fn numbers(s: &str) -> Result<Vec<f64>, String> {
@@ -68,7 +60,16 @@ pub fn run(a: &Args) -> Result<(), String> {
     if body.link == 0 {
         return Err(format!("body '{}' is fixed to the world", a.frame));
     }
-    let offset = a.offset.clone().unwrap_or_else(|| vec![0.0; 3]);
+    let offset = match &a.offset {
+        None => vec![0.0; 3],
+        Some(o) => {
+            let v = numbers(o).map_err(|e| format!("--offset: {e}"))?;
+            if v.len() != 3 {
+                return Err(format!("--offset expects x,y,z, got '{o}'"));
+            }
+            v
+        }
+    };
     let tool = ToolFrame {
         link: body.link,
         placement: body.body_placement

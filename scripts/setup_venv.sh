@@ -26,13 +26,32 @@ fi
 
 want="$(sha256sum "$REQ" | cut -d' ' -f1)"
 have="$(cat "$STAMP" 2>/dev/null || true)"
-if [[ "$want" == "$have" ]] && "$VENV/bin/python" -c 'import pinocchio, numpy, yaml, pytest' 2>/dev/null; then
-    log "up to date ($VENV)"
-    exit 0
+if [[ "$want" == "$have" ]] && "$VENV/bin/python" -c 'import pinocchio, numpy, yaml, pytest, mujoco' 2>/dev/null; then
+    log "requirements up to date ($VENV)"
+else
+    log "installing $(basename "$REQ") into $VENV"
+    export PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_NO_INPUT=1
+    "$VENV/bin/python" -m pip install -q -r "$REQ"
+    "$VENV/bin/python" -c 'import pinocchio, numpy, yaml, pytest, mujoco; print("[setup_venv] pinocchio", pinocchio.__version__, "numpy", numpy.__version__, "pytest", pytest.__version__, "mujoco", mujoco.__version__)' >&2
+    echo "$want" >"$STAMP"
 fi
 
-log "installing $(basename "$REQ") into $VENV"
-export PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_NO_INPUT=1
-"$VENV/bin/python" -m pip install -q -r "$REQ"
-"$VENV/bin/python" -c 'import pinocchio, numpy, yaml, pytest; print("[setup_venv] pinocchio", pinocchio.__version__, "numpy", numpy.__version__, "pytest", pytest.__version__)' >&2
-echo "$want" >"$STAMP"
+# The Python package ambf_force (crates/interfaces/python, PyO3 + maturin): rebuilt and
+# reinstalled when any Rust source, manifest or the stub changed (stamp: hash of them all).
+# SKIP_PYTHON_PACKAGE=1 skips it.
+PKG="$ROOT/crates/interfaces/python"
+PKG_STAMP="$VENV/.ambf-force-python.sha256"
+if [[ "${SKIP_PYTHON_PACKAGE:-0}" != 1 && -f "$PKG/pyproject.toml" ]]; then
+    pkg_want="$(cd "$ROOT" && find crates \( -name '*.rs' -o -name Cargo.toml -o -name pyproject.toml -o -name '*.pyi' \) -not -path '*/target/*' -print0 | sort -z | xargs -0 sha256sum | cat - Cargo.toml Cargo.lock | sha256sum | cut -d' ' -f1)"
+    if [[ "$pkg_want" == "$(cat "$PKG_STAMP" 2>/dev/null || true)" ]] && "$VENV/bin/python" -c 'import ambf_force' 2>/dev/null; then
+        log "ambf_force up to date"
+    else
+        log "building and installing ambf_force (crates/interfaces/python; release build)"
+        t0=$SECONDS
+        PATH="$VENV/bin:$PATH" PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_NO_INPUT=1 \
+            "$VENV/bin/python" -m pip install -q --no-build-isolation --no-deps --force-reinstall "$PKG"
+        "$VENV/bin/python" -c 'import ambf_force; print("[setup_venv] ambf_force", ambf_force.__version__)' >&2
+        log "ambf_force built in $((SECONDS - t0)) s"
+        echo "$pkg_want" >"$PKG_STAMP"
+    fi
+fi

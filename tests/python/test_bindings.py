@@ -16,10 +16,7 @@ import pytest
 
 import harness
 
-af = pytest.importorskip(
-    "ambf_force",
-    reason="the ambf_force package is not installed (scripts/setup_venv.sh installs it)",
-)
+import ambf_force as af  # installed into .venv by scripts/setup_venv.sh
 
 N_CLI_STATES = 12
 TOL = 1e-9

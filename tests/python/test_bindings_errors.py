@@ -13,7 +13,7 @@ import pytest
 
 import harness
 
-af = pytest.importorskip("ambf_force")
+import ambf_force as af  # installed into .venv by scripts/setup_venv.sh
 
 
 @pytest.fixture(scope="module")

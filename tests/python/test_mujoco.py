@@ -14,8 +14,8 @@ import pytest
 
 import harness
 
-af = pytest.importorskip("ambf_force")
-mujoco = pytest.importorskip("mujoco")
+import ambf_force as af  # installed into .venv by scripts/setup_venv.sh
+import mujoco  # requirements-test.txt
 
 N_STATES = 100
 TOL = 1e-9

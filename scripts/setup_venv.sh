@@ -41,8 +41,11 @@ fi
 # SKIP_PYTHON_PACKAGE=1 skips it.
 PKG="$ROOT/crates/interfaces/python"
 PKG_STAMP="$VENV/.ambf-force-python.sha256"
+pkg_hash() {
+    (cd "$ROOT" && find crates \( -name '*.rs' -o -name Cargo.toml -o -name pyproject.toml -o -name '*.pyi' \) -not -path '*/target/*' -print0 | sort -z | xargs -0 sha256sum | cat - Cargo.toml Cargo.lock | sha256sum | cut -d' ' -f1)
+}
 if [[ "${SKIP_PYTHON_PACKAGE:-0}" != 1 && -f "$PKG/pyproject.toml" ]]; then
-    pkg_want="$(cd "$ROOT" && find crates \( -name '*.rs' -o -name Cargo.toml -o -name pyproject.toml -o -name '*.pyi' \) -not -path '*/target/*' -print0 | sort -z | xargs -0 sha256sum | cat - Cargo.toml Cargo.lock | sha256sum | cut -d' ' -f1)"
+    pkg_want="$(pkg_hash)"
     if [[ "$pkg_want" == "$(cat "$PKG_STAMP" 2>/dev/null || true)" ]] && "$VENV/bin/python" -c 'import ambf_force' 2>/dev/null; then
         log "ambf_force up to date"
     else
@@ -52,6 +55,6 @@ if [[ "${SKIP_PYTHON_PACKAGE:-0}" != 1 && -f "$PKG/pyproject.toml" ]]; then
             "$VENV/bin/python" -m pip install -q --no-build-isolation --no-deps --force-reinstall "$PKG"
         "$VENV/bin/python" -c 'import ambf_force; print("[setup_venv] ambf_force", ambf_force.__version__)' >&2
         log "ambf_force built in $((SECONDS - t0)) s"
-        echo "$pkg_want" >"$PKG_STAMP"
+        pkg_hash >"$PKG_STAMP" # after the build: cargo may have updated Cargo.lock
     fi
 fi

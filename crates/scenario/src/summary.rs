@@ -227,7 +227,7 @@ impl fmt::Display for Summary {
         for s in &self.steady {
             writeln!(
                 f,
-                "  steady displacement {}     {:+.4e} m vs F/K = {:.1}/{:.1} = {:+.4e} m ({:.3} %)",
+                "  displacement {} at force end {:+.6e} m vs F/K = {}/{} = {:+.6e} m (error {:.2e} %)",
                 ["x", "y", "z"][s.axis],
                 s.measured,
                 s.force,

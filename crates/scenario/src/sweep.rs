@@ -115,7 +115,17 @@ pub fn execute_sweep(
     }
     let mut outcomes = Vec::new();
     for (v, value) in variants.iter().zip(&sweep.values) {
-        let dir = out.join(format!("{}={value}", sweep.key));
+        let name: String = format!("{}={value}", sweep.key)
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || "._=-".contains(c) {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        let dir = out.join(name);
         outcomes.push(execute(path, v, &dir, opts)?);
     }
     let runs: Vec<(String, &crate::Log)> = outcomes

@@ -53,10 +53,49 @@ pub fn check_scalar(name: &str, x: f64) -> PyResult<()> {
     }
 }
 
+/// The fast path of [`read_vec`]: a 1-D, native-endian float64 ndarray of length `n` with
+/// unit stride (the common case), read without rust-numpy's generic dtype machinery.
+#[inline]
+fn fast_f64_slice<'a>(obj: &'a Bound<'_, PyAny>, n: usize) -> Option<&'a [f64]> {
+    use numpy::npyffi::{PyArrayObject, PyArray_Check, NPY_TYPES};
+    let ptr = obj.as_ptr();
+    // SAFETY: the type check comes first; the fields of a live ndarray are read while the
+    // GIL is held, and the data is copied out by the caller before any Python code runs.
+    unsafe {
+        if PyArray_Check(obj.py(), ptr) == 0 {
+            return None;
+        }
+        let f = &(*(ptr as *mut PyArrayObject)).fields;
+        if f.nd != 1 || f.descr.is_null() {
+            return None;
+        }
+        let d = &(*f.descr).fields;
+        let native = matches!(d.byteorder as u8, b'=' | b'|')
+            || (cfg!(target_endian = "little") && d.byteorder as u8 == b'<');
+        if d.type_num != NPY_TYPES::NPY_DOUBLE as i32 || !native {
+            return None;
+        }
+        if *f.dimensions as usize != n || (n > 1 && *f.strides != 8) || (f.data as usize) % 8 != 0 {
+            return None;
+        }
+        if n == 0 {
+            return Some(&[]);
+        }
+        Some(std::slice::from_raw_parts(f.data as *const f64, n))
+    }
+}
+
 /// Reads a 1-D float64 array (or a sequence of floats) of length `buf.len()` into `buf`.
 /// `finite`: reject NaN and ±inf.
 pub fn read_vec(obj: &Bound<'_, PyAny>, name: &str, buf: &mut [f64], finite: bool) -> PyResult<()> {
     let n = buf.len();
+    if let Some(s) = fast_f64_slice(obj, n) {
+        buf.copy_from_slice(s);
+        if finite {
+            check_finite(name, buf)?;
+        }
+        return Ok(());
+    }
     if let Ok(a) = obj.cast::<PyArray1<f64>>() {
         let len = a.len();
         if len != n {
@@ -280,23 +319,28 @@ fn fill_out<'py>(
                     shape_text(u.shape())
                 )));
             }
-            macro_rules! with {
-                ($t:ty) => {{
-                    let a = writable_out::<$t>(o, shape)?;
-                    let mut rw = a
-                        .try_readwrite()
-                        .map_err(|e| PyValueError::new_err(format!("out is not writable: {e}")))?;
-                    let s = rw
-                        .as_slice_mut()
-                        .map_err(|_| PyValueError::new_err("out must be C-contiguous"))?;
-                    write(s);
-                }};
-            }
+            // dtype (float64, native byte order) through the typed cast.
             match shape.len() {
-                1 => with!(PyArray1<f64>),
-                2 => with!(PyArray2<f64>),
-                _ => with!(PyArray3<f64>),
+                1 => writable_out::<PyArray1<f64>>(o, shape).map(|_| ())?,
+                2 => writable_out::<PyArray2<f64>>(o, shape).map(|_| ())?,
+                _ => writable_out::<PyArray3<f64>>(o, shape).map(|_| ())?,
             }
+            // SAFETY: a live ndarray object; its fields are read while the GIL is held.
+            let fields = unsafe { &(*u.as_array_ptr()).fields };
+            if fields.flags & numpy::npyffi::NPY_ARRAY_WRITEABLE == 0 {
+                return Err(PyValueError::new_err(
+                    "out is not writable (read-only array)",
+                ));
+            }
+            if !u.is_c_contiguous() {
+                return Err(PyValueError::new_err("out must be C-contiguous"));
+            }
+            let size: usize = shape.iter().product();
+            // SAFETY: float64, C-contiguous, writable, exactly `size` elements (checked
+            // above); the inputs were copied before, so aliasing `out` with an input is fine;
+            // no Python code runs while the slice lives.
+            let s = unsafe { std::slice::from_raw_parts_mut(fields.data as *mut f64, size) };
+            write(s);
             Ok(u.clone())
         }
     }

@@ -9,6 +9,7 @@
 //! placements (`data.o_m_i`).
 
 mod aba;
+mod closed_dynamics;
 mod coriolis;
 mod crba;
 mod data;
@@ -23,6 +24,9 @@ mod rnea;
 mod task_space;
 
 pub use aba::{aba, aba_world};
+pub use closed_dynamics::{
+    closed_forward_dynamics, closed_inverse_dynamics, closed_mass_matrix, closed_motion, loop_bias,
+};
 pub use coriolis::coriolis_matrix;
 pub use crba::crba;
 pub use data::Data;

@@ -271,27 +271,40 @@ fn norm2(a: &DMatrix<f64>) -> f64 {
 }
 
 /// Columns of `k` for the coordinates in `cols`.
-fn columns(k: &DMatrix<f64>, cols: &[usize]) -> DMatrix<f64> {
+pub(crate) fn columns(k: &DMatrix<f64>, cols: &[usize]) -> DMatrix<f64> {
     DMatrix::from_fn(k.nrows(), cols.len(), |r, c| k[(r, cols[c])])
 }
 
-/// The prioritised least-squares step for the passive coordinates:
-/// `Δ₁ = −K₁⁺ φ₁`, then `Δ = Δ₁ + N₁ (K₂ N₁)⁺ (−φ₂ − K₂ Δ₁)` with `N₁ = 1 − K₁⁺ K₁`
-/// (K restricted to the passive columns). Returns also the operator mapping a right-hand side
-/// of the pivot rows to passive velocities, for the velocity map.
+/// The prioritised least-squares solution of `K₁ x = r₁` (first) and `K₂ x = r₂` (in the
+/// null space of the first): `x₁ = K₁⁺ r₁`, `x = x₁ + N₁ (K₂ N₁)⁺ (r₂ − K₂ x₁)`,
+/// `N₁ = 1 − K₁⁺ K₁` (K restricted to the passive columns). `r₁`, `r₂` may have several
+/// columns.
+pub(crate) fn hierarchical_solve(
+    k1: &DMatrix<f64>,
+    k2: &DMatrix<f64>,
+    r1: &DMatrix<f64>,
+    r2: &DMatrix<f64>,
+) -> DMatrix<f64> {
+    let k1p = pinv(k1, norm2(k1));
+    let x1 = &k1p * r1;
+    let np = k1.ncols();
+    let n1 = DMatrix::identity(np, np) - &k1p * k1;
+    let k2n = k2 * &n1;
+    let x2 = &n1 * pinv(&k2n, norm2(k2)) * (r2 - k2 * &x1);
+    x1 + x2
+}
+
+/// Newton step for the passive coordinates: the prioritised solution of `K_p Δ = −φ`.
 fn passive_step(
     k1: &DMatrix<f64>,
     phi1: &DVector<f64>,
     k2: &DMatrix<f64>,
     phi2: &DVector<f64>,
 ) -> DVector<f64> {
-    let k1p = pinv(k1, norm2(k1));
-    let d1 = -(&k1p * phi1);
-    let np = k1.ncols();
-    let n1 = DMatrix::identity(np, np) - &k1p * k1;
-    let k2n = k2 * &n1;
-    let d2 = &n1 * pinv(&k2n, norm2(k2)) * (-(phi2 + k2 * &d1));
-    d1 + d2
+    let r1 = DMatrix::from_column_slice(phi1.len(), 1, (-phi1).as_slice());
+    let r2 = DMatrix::from_column_slice(phi2.len(), 1, (-phi2).as_slice());
+    let x = hierarchical_solve(k1, k2, &r1, &r2);
+    DVector::from_column_slice(x.as_slice())
 }
 
 /// Solves the passive coordinates of `q` (the actuated ones stay) so that the loops close,
@@ -370,16 +383,13 @@ pub fn velocity_map<'l>(
     loop_constraints(model, data, ld, q)?;
     let k1p = columns(&ld.k_pos, &ld.passive);
     let k2p = columns(&ld.k_rot, &ld.passive);
-    let k1a = columns(&ld.k_pos, &ld.actuated);
-    let k2a = columns(&ld.k_rot, &ld.actuated);
-    let k1pinv = pinv(&k1p, norm2(&k1p));
-    let np = ld.passive.len();
-    let n1 = DMatrix::identity(np, np) - &k1pinv * &k1p;
-    let k2n_pinv = pinv(&(&k2p * &n1), norm2(&k2p));
-    // q̇_p = −K₁⁺K₁ₐ q̇ₐ + N₁ (K₂N₁)⁺ (−K₂ₐ q̇ₐ + K₂ₚ K₁⁺ K₁ₐ q̇ₐ)
-    let first = -(&k1pinv * &k1a);
-    let second = &n1 * &k2n_pinv * (-(&k2a) - &k2p * &first);
-    let gp = first + second;
+    // K_p q̇_p = −K_a q̇_a, prioritised.
+    let gp = hierarchical_solve(
+        &k1p,
+        &k2p,
+        &(-columns(&ld.k_pos, &ld.actuated)),
+        &(-columns(&ld.k_rot, &ld.actuated)),
+    );
     ld.g_map.fill(0.0);
     for (c, &k) in ld.actuated.iter().enumerate() {
         ld.g_map[(k, c)] = 1.0;

@@ -174,3 +174,145 @@ fn constraint_jacobian_matches_finite_differences() {
         }
     }
 }
+
+/// Closes the loops at actuated coordinates `qa` (warm start `q`).
+fn closed_at(m: &Model, d: &mut Data, ld: &mut LoopData, q: &[f64], qa: &[f64]) -> Vec<f64> {
+    let mut q = q.to_vec();
+    for (c, &k) in ld.actuated.iter().enumerate() {
+        q[k] = qa[c];
+    }
+    solve_closure(m, d, ld, &mut q, 1e-14, 50).unwrap();
+    q
+}
+
+#[test]
+fn closed_motion_matches_finite_differences_along_a_closed_trajectory() {
+    // q(t) = closure(q_a(t)), q_a(t) = q_a + t q̇_a + ½ t² q̈_a: compare q̇ = G q̇_a and
+    // q̈ = G q̈_a + c with central differences of the solved configurations.
+    for name in ["mtm", "psm", "ecm"] {
+        let m = load(name);
+        let (mut d, mut ld) = (Data::new(&m), LoopData::new(&m));
+        let mut r = Lcg(21);
+        for _ in 0..5 {
+            let pose = random_pose(&m, &ld, &mut r);
+            let start: Vec<f64> = ld.actuated.iter().map(|&k| pose[k]).collect();
+            let q0 = closed_at(&m, &mut d, &mut ld, &vec![0.0; m.nv], &start);
+            let na = ld.actuated.len();
+            let qa: Vec<f64> = ld.actuated.iter().map(|&k| q0[k]).collect();
+            let va: Vec<f64> = (0..na).map(|_| r.u() - 0.5).collect();
+            let aa: Vec<f64> = (0..na).map(|_| r.u() - 0.5).collect();
+            let h = 1e-4;
+            let at = |d: &mut Data, ld: &mut LoopData, t: f64| {
+                let qa_t: Vec<f64> = (0..na)
+                    .map(|c| qa[c] + t * va[c] + 0.5 * t * t * aa[c])
+                    .collect();
+                closed_at(&m, d, ld, &q0, &qa_t)
+            };
+            let (qp, qm) = (at(&mut d, &mut ld, h), at(&mut d, &mut ld, -h));
+            let (qd, c) = closed_motion(&m, &mut d, &mut ld, &q0, &va).unwrap();
+            let qdd = &ld.g_map * nalgebra::DVector::from_column_slice(&aa) + c;
+            for k in 0..m.nv {
+                let fd_v = (qp[k] - qm[k]) / (2.0 * h);
+                let fd_a = (qp[k] - 2.0 * q0[k] + qm[k]) / (h * h);
+                assert!(
+                    (qd[k] - fd_v).abs() < 1e-6,
+                    "{name} q̇[{k}]: {} vs {fd_v}",
+                    qd[k]
+                );
+                assert!(
+                    (qdd[k] - fd_a).abs() < 1e-4 * (1.0 + fd_a.abs()),
+                    "{name} q̈[{k}]: {} vs {fd_a}",
+                    qdd[k]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn closed_dynamics_round_trip_and_statics() {
+    for name in ["mtm", "psm", "ecm"] {
+        let m = load(name);
+        let (mut d, mut ld) = (Data::new(&m), LoopData::new(&m));
+        let mut r = Lcg(31);
+        let na = ld.actuated.len();
+        for _ in 0..10 {
+            let mut q = random_pose(&m, &ld, &mut r);
+            solve_closure(&m, &mut d, &mut ld, &mut q, 1e-13, 50).unwrap();
+            let va: Vec<f64> = (0..na).map(|_| r.u() - 0.5).collect();
+            let aa: Vec<f64> = (0..na).map(|_| r.u() - 0.5).collect();
+            let tau = closed_inverse_dynamics(&m, &mut d, &mut ld, &q, &va, &aa).unwrap();
+            let back =
+                closed_forward_dynamics(&m, &mut d, &mut ld, &q, &va, tau.as_slice()).unwrap();
+            for c in 0..na {
+                assert!(
+                    (back[c] - aa[c]).abs() < 1e-7 * (1.0 + aa[c].abs()),
+                    "{name}: FD(ID) {} vs {}",
+                    back[c],
+                    aa[c]
+                );
+            }
+            let ma = closed_mass_matrix(&m, &mut d, &mut ld, &q).unwrap();
+            assert!(
+                ma.clone().cholesky().is_some(),
+                "{name}: M_a not positive definite"
+            );
+            // At rest the inverse dynamics is the gravity compensation.
+            let zero = vec![0.0; na];
+            let ts = closed_inverse_dynamics(&m, &mut d, &mut ld, &q, &zero, &zero).unwrap();
+            let g = actuated_gravity(&m, &mut d, &mut ld, &q).unwrap();
+            assert!((ts - g).amax() < 1e-10 * (1.0 + g.amax()));
+        }
+    }
+}
+
+#[test]
+fn undamped_closed_loop_conserves_energy() {
+    // RK4 on the actuated coordinates, the passive ones from the closure at every stage.
+    let m = load("mtm");
+    let (mut d, mut ld) = (Data::new(&m), LoopData::new(&m));
+    let na = ld.actuated.len();
+    let mut q = vec![0.0; m.nv];
+    solve_closure(&m, &mut d, &mut ld, &mut q, 1e-14, 50).unwrap();
+    let mut qa: Vec<f64> = ld.actuated.iter().map(|&k| q[k]).collect();
+    let mut va: Vec<f64> = vec![0.4, -0.3, 0.5, 0.2, -0.6, 0.3, 0.8];
+    let zero = vec![0.0; na];
+    let energy = |d: &mut Data, ld: &mut LoopData, q: &[f64], va: &[f64]| {
+        let (qd, _) = closed_motion(&m, d, ld, q, va).unwrap();
+        kinetic_energy(&m, d, q, qd.as_slice()).unwrap() + potential_energy(&m, d, q).unwrap()
+    };
+    let e0 = energy(&mut d, &mut ld, &q, &va);
+    let dt = 1e-3;
+    let steps = if cfg!(debug_assertions) { 2000 } else { 10_000 };
+    let mut worst: f64 = 0.0;
+    for _ in 0..steps {
+        let f = |d: &mut Data, ld: &mut LoopData, qa: &[f64], va: &[f64], q: &mut Vec<f64>| {
+            *q = closed_at(&m, d, ld, q, qa);
+            closed_forward_dynamics(&m, d, ld, q, va, &zero).unwrap()
+        };
+        let (a1, a2, a3, a4);
+        let add = |x: &[f64], y: &[f64], s: f64| -> Vec<f64> {
+            x.iter().zip(y).map(|(a, b)| a + s * b).collect()
+        };
+        let mut qs = q.clone();
+        a1 = f(&mut d, &mut ld, &qa, &va, &mut qs);
+        let (qa2, va2) = (add(&qa, &va, 0.5 * dt), add(&va, a1.as_slice(), 0.5 * dt));
+        a2 = f(&mut d, &mut ld, &qa2, &va2, &mut qs);
+        let (qa3, va3) = (add(&qa, &va2, 0.5 * dt), add(&va, a2.as_slice(), 0.5 * dt));
+        a3 = f(&mut d, &mut ld, &qa3, &va3, &mut qs);
+        let (qa4, va4) = (add(&qa, &va3, dt), add(&va, a3.as_slice(), dt));
+        a4 = f(&mut d, &mut ld, &qa4, &va4, &mut qs);
+        for c in 0..na {
+            qa[c] += dt / 6.0 * (va[c] + 2.0 * va2[c] + 2.0 * va3[c] + va4[c]);
+            va[c] += dt / 6.0 * (a1[c] + 2.0 * a2[c] + 2.0 * a3[c] + a4[c]);
+        }
+        q = closed_at(&m, &mut d, &mut ld, &q, &qa);
+        let e = energy(&mut d, &mut ld, &q, &va);
+        worst = worst.max((e - e0).abs() / e0.abs().max(1e-12));
+    }
+    eprintln!(
+        "closed MTM: worst relative energy drift over {} s: {worst:.2e}",
+        steps as f64 * dt
+    );
+    assert!(worst < 1e-5, "energy drift {worst}");
+}

@@ -1,0 +1,278 @@
+//! Malformed scenarios: every error names the file, the line and the object, and nothing is
+//! run half-configured.
+use ambf_scenario::{Scenario, ScenarioError};
+use std::path::{Path, PathBuf};
+
+fn path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/bad.yaml")
+}
+
+/// A valid scenario; the cases below replace one of its lines.
+const BASE: &str = "\
+name: base
+model: ../models/blender-kuka.yaml
+gravity: [0, 0, -9.81]
+duration: 0.05
+initial:
+  q: {link1-link2: 0.5, link3-link4: -1.2, link5-link6: 0.6}
+tool:
+  body: link7
+  offset: [0, 0, 0.05]
+controller:
+  type: cartesian_impedance
+  stiffness_scale: 0.5
+  posture_stiffness: 5.0
+trajectory:
+  type: hold
+disturbances:
+  - force: [1, 0, 0]
+    start: 0.01
+";
+
+/// BASE with line `line` (1-based) replaced by `text` (may hold several lines).
+fn with_line(line: usize, text: &str) -> String {
+    BASE.lines()
+        .enumerate()
+        .map(|(k, l)| if k + 1 == line { text } else { l })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+fn err(text: &str) -> ScenarioError {
+    match Scenario::from_str_with(text, &path(), &[]) {
+        Ok(_) => panic!("expected an error for:\n{text}"),
+        Err(e) => e,
+    }
+}
+
+fn check(e: &ScenarioError, line: usize, object: &str, needles: &[&str]) {
+    let shown = e.to_string();
+    assert_eq!(e.line, line, "wrong line: {shown}");
+    assert!(
+        e.object.contains(object),
+        "object '{}' is not '{object}': {shown}",
+        e.object
+    );
+    assert!(shown.contains("bad.yaml:"), "{shown}");
+    for n in needles {
+        assert!(shown.contains(n), "'{n}' missing from: {shown}");
+    }
+}
+
+#[test]
+fn the_base_is_valid() {
+    Scenario::from_str_with(BASE, &path(), &[]).unwrap();
+}
+
+#[test]
+fn unknown_top_level_key_lists_the_valid_ones() {
+    let e = err(&with_line(4, "durration: 0.05"));
+    check(
+        &e,
+        4,
+        "scenario",
+        &[
+            "unknown key `durration`",
+            "did you mean `duration`",
+            "valid keys:",
+            "effort_limits",
+        ],
+    );
+}
+
+#[test]
+fn unknown_nested_key() {
+    let e = err(&with_line(12, "  stifness_scale: 0.5"));
+    check(
+        &e,
+        12,
+        "controller",
+        &["`stifness_scale`", "did you mean `stiffness_scale`"],
+    );
+}
+
+#[test]
+fn missing_keys() {
+    let e = err(&with_line(2, "# no model"));
+    check(&e, 1, "scenario", &["missing the required key `model`"]);
+    let e = err(&with_line(4, "# no duration"));
+    check(&e, 1, "scenario", &["`duration`"]);
+    let e = err(&with_line(11, "  mode: pose"));
+    check(&e, 11, "controller", &["missing the required key `type`"]);
+}
+
+#[test]
+fn wrong_types() {
+    let e = err(&with_line(4, "duration: long"));
+    check(
+        &e,
+        4,
+        "scenario",
+        &["`duration` must be a number", "the string 'long'"],
+    );
+    let e = err(&with_line(3, "gravity: [0, 0]"));
+    check(&e, 3, "scenario", &["`gravity` must have 3 numbers"]);
+    let e = err(&with_line(12, "  stiffness_scale: [1, 2]"));
+    check(
+        &e,
+        12,
+        "controller",
+        &["`stiffness_scale` must have 6 numbers"],
+    );
+    let e = err(&with_line(15, "  type: hold\n  offset: yes"));
+    check(&e, 16, "trajectory", &["`offset` must be a list"]);
+}
+
+#[test]
+fn unknown_body_suggests_the_nearest() {
+    let e = err(&with_line(8, "  body: lnik7"));
+    check(
+        &e,
+        8,
+        "tool",
+        &["unknown body `lnik7`", "did you mean `link7`", "link1"],
+    );
+    let e = err(&with_line(8, "  body: base"));
+    check(&e, 8, "tool", &["fixed to the world"]);
+    let e = err(&with_line(17, "  - force: [1, 0, 0]\n    body: lnk3"));
+    check(
+        &e,
+        18,
+        "disturbances[0]",
+        &["unknown body `lnk3`", "did you mean `link3`"],
+    );
+}
+
+#[test]
+fn unknown_joint_suggests_the_nearest() {
+    let e = err(&with_line(6, "  q: {link1-link2: 0.5, link3-lnik4: -1.2}"));
+    check(
+        &e,
+        6,
+        "initial",
+        &[
+            "unknown joint `link3-lnik4`",
+            "did you mean `link3-link4`",
+            "base-link1",
+        ],
+    );
+}
+
+#[test]
+fn gains_of_the_wrong_size() {
+    let text = with_line(11, "  type: joint_pd\n  kp: [100, 100, 100]\n  kd: 2");
+    let e = err(&text.replace("  stiffness_scale: 0.5\n  posture_stiffness: 5.0\n", ""));
+    check(
+        &e,
+        12,
+        "controller (joint_pd)",
+        &["`kp` has 3 gains, the model has 7 joints"],
+    );
+    let text = with_line(11, "  type: joint_pd\n  kp: {base-link1: 10}\n  kd: 2");
+    let e = err(&text.replace("  stiffness_scale: 0.5\n  posture_stiffness: 5.0\n", ""));
+    check(
+        &e,
+        12,
+        "controller (joint_pd)",
+        &["no value for joint `link1-link2`", "default"],
+    );
+}
+
+#[test]
+fn negative_stiffness() {
+    let e = err(&with_line(12, "  stiffness_scale: -0.5"));
+    check(&e, 12, "controller", &["must not be negative", "-0.5"]);
+    let e = err(&with_line(12, "  stiffness: {x: 100, z: -3}"));
+    check(
+        &e,
+        12,
+        "controller",
+        &["`stiffness.z` must not be negative"],
+    );
+    let text = with_line(
+        11,
+        "  type: joint_impedance\n  stiffness: {default: 10, link1-link2: -1}\n  damping: 1",
+    );
+    let e = err(&text.replace("  stiffness_scale: 0.5\n  posture_stiffness: 5.0\n", ""));
+    check(
+        &e,
+        12,
+        "controller",
+        &["`stiffness` of `link1-link2` must not be negative"],
+    );
+}
+
+#[test]
+fn unreadable_model() {
+    let e = err(&with_line(2, "model: ../models/no-such-robot.yaml"));
+    check(&e, 2, "scenario", &["does not exist", "no-such-robot.yaml"]);
+    // A file that exists but is not an ADF robot.
+    let e = err(&with_line(2, "model: kuka_gravity_hold.yaml"));
+    check(&e, 2, "scenario", &["cannot load the model"]);
+}
+
+#[test]
+fn invalid_choices() {
+    let e = err(&with_line(11, "  type: impedance"));
+    check(
+        &e,
+        11,
+        "controller",
+        &["'impedance'", "cartesian_impedance", "valid values"],
+    );
+    let e = err(&with_line(4, "duration: 0.05\nintegrator: euler"));
+    check(&e, 5, "scenario", &["semi_implicit_euler, rk4"]);
+    let e = err(&with_line(
+        15,
+        "  type: joint_quintic\n  to: {link1-link2: 0.1}\n  duration: 1",
+    ));
+    check(&e, 15, "trajectory", &["joint-space trajectory"]);
+}
+
+#[test]
+fn semantic_errors() {
+    let e = err(&with_line(18, "    start: 0.01\n    end: 0.005"));
+    check(&e, 17, "disturbances[0]", &["must be after"]);
+    let e = err(&with_line(6, "  q: {link1-link2: 0.5, link3-link4: -2.5}"));
+    check(&e, 6, "initial", &["outside its limits", "link3-link4"]);
+    let e = err(&with_line(
+        6,
+        "  q: {link1-link2: 0.5}\n  tool_pose: {position: [3, 3, 3]}",
+    ));
+    check(&e, 7, "initial", &["not reachable"]);
+    let e = err(&with_line(4, "duration: -1"));
+    check(&e, 4, "scenario", &["must be positive"]);
+    let e = err(&BASE.replace("  - force: [1, 0, 0]\n    start", "  - start"));
+    check(&e, 17, "disturbances[0]", &["needs a `force`"]);
+}
+
+#[test]
+fn yaml_syntax_error_has_a_line() {
+    let e = err(&with_line(6, "  q: {link1-link2: 0.5, link3-link4: -1.2"));
+    assert!(e.line >= 6, "{e}");
+    assert!(e.to_string().contains("not a valid YAML file"), "{e}");
+}
+
+#[test]
+fn override_errors_name_the_override() {
+    let e = Scenario::from_str_with(
+        BASE,
+        &path(),
+        &[("controller.stiffness_scale".into(), "-1".into())],
+    )
+    .err()
+    .unwrap();
+    assert_eq!(
+        e.from_override.as_deref(),
+        Some("controller.stiffness_scale=-1"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("command-line override"), "{e}");
+    let e = Scenario::from_str_with(BASE, &path(), &[("duration.x".into(), "1".into())])
+        .err()
+        .unwrap();
+    assert!(e.to_string().contains("not a mapping"), "{e}");
+    // An override of an absent key adds it.
+    let s = Scenario::from_str_with(BASE, &path(), &[("dt".into(), "0.002".into())]).unwrap();
+    assert_eq!(s.sim.dt, 0.002);
+}

@@ -336,3 +336,40 @@ def test_solve_ik_reaches_fk_pose():
     r = af.solve_ik(m, "link7", target, q_true + 0.1)
     assert r["converged"], r
     np.testing.assert_allclose(m.body_placement(r["q"], "link7"), target, atol=1e-7)
+
+
+def test_type_stub_matches_the_module():
+    """ambf_force.pyi (shipped in the wheel) names every public class, method and
+    property of the extension, and nothing that does not exist."""
+    import ast
+    import inspect
+
+    stub = harness.REPO / "crates" / "interfaces" / "python" / "ambf_force.pyi"
+    tree = ast.parse(stub.read_text())
+    installed = Path(af.__file__).with_name("__init__.pyi")
+    assert installed.exists(), "the wheel does not ship the type stub"
+    assert installed.read_text() == stub.read_text(), "installed stub is stale"
+    classes = {n.name: n for n in tree.body if isinstance(n, ast.ClassDef)}
+    funcs = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
+    public = {k: v for k, v in vars(af).items() if not k.startswith("_")}
+    for name, obj in public.items():
+        if inspect.isclass(obj):
+            assert name in classes, f"class {name} missing from the stub"
+            members = set()
+            node = classes[name]
+            bases = [b.id for b in node.bases if isinstance(b, ast.Name)]
+            for n in [node] + [classes[b] for b in bases if b in classes]:
+                for item in n.body:
+                    if isinstance(item, ast.FunctionDef):
+                        members.add(item.name)
+                    elif isinstance(item, ast.AnnAssign) and isinstance(item.target, ast.Name):
+                        members.add(item.target.id)
+            actual = {k for k in dir(obj) if not k.startswith("_")}
+            assert actual == members - {"__init__"}, (
+                f"{name}: in the module only {sorted(actual - members)}, "
+                f"in the stub only {sorted(members - actual - {'__init__'})}")
+        elif callable(obj):
+            assert name in funcs, f"function {name} missing from the stub"
+    for name in classes:
+        if not name.startswith("_") and name not in ("LoopInfo", "Status", "IkResult"):
+            assert name in public, f"the stub names {name}, which the module lacks"

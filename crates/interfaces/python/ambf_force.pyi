@@ -1,0 +1,403 @@
+"""ambf_force: rigid-body dynamics and force control of AMBF robots (da Vinci MTM, PSM,
+ECM; KUKA LBR), at native speed.
+
+Conventions
+-----------
+- Units: SI — m, kg, s, rad, N, N·m.
+- Joint arrays (q, qd, qdd, tau, limits, gains) are float64 of length ``nv`` in *model
+  order* (``Model.joint_names``); ``Model.to_ambf_order`` / ``from_ambf_order`` convert to
+  and from AMBF's active-joint order (what AMBF publishes and accepts).
+- q has AMBF's sign and zero (Bullet's hinge angle / slider position).
+- Placements are 4×4 homogeneous transforms ``world ← frame``.
+- Spatial vectors are ``[linear; angular]``: twists ``[v; ω]``, wrenches ``[f; n]``;
+  Jacobians are 6 × nv with rows (linear xyz, angular xyz).
+- Reference frames for Jacobians: ``"local"`` (the frame's own axes, velocity of its
+  origin), ``"world"`` (spatial velocity at the world origin, world axes),
+  ``"local_world_aligned"`` (velocity of the frame origin in world axes).
+- Errors: ``TypeError`` for a wrong type or dtype, ``ValueError`` for a wrong shape,
+  NaN/inf or an unknown name; ``FileNotFoundError`` for a missing model file.
+- Inputs may be float64 arrays (any stride) or sequences of floats; inputs are copied
+  first, so ``out=`` may alias an input. ``out=`` must be a C-contiguous, writable float64
+  array of the result's shape; it is returned.
+"""
+
+from os import PathLike
+from typing import Literal, Optional, Sequence, TypedDict, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+ArrayLike = Union[npt.NDArray[np.float64], Sequence[float]]
+Vec = npt.NDArray[np.float64]
+Mat = npt.NDArray[np.float64]
+Frame = Literal["local", "world", "local_world_aligned"]
+Body = Union[str, int]
+"""An ADF body name (its mesh frame: what AMBF publishes as the body pose), a link name
+(the link/joint frame), or a link index (0 = world)."""
+
+class LoopInfo(TypedDict):
+    name: str
+    kind: Literal["revolute", "prismatic", "fixed", "p2p"]
+    parent_link: str
+    child_link: str
+    passive: bool
+
+class Status(TypedDict):
+    safe: Optional[Literal["non_finite_state", "outside_joint_limits", "non_finite_output"]]
+    joint: Optional[int]
+    saturated: bool
+
+class IkResult(TypedDict):
+    q: Vec
+    converged: bool
+    iterations: int
+    position_error: float
+    orientation_error: float
+
+class Model:
+    """An AMBF robot as a spanning tree of 1-DOF joints (loops cut), with its own reusable
+    workspace: the algorithm methods allocate nothing but their result arrays."""
+
+    @staticmethod
+    def from_adf(
+        path: Union[str, PathLike[str]],
+        gravity: Optional[ArrayLike] = None,
+        inertia: Literal["ambf", "mesh"] = "ambf",
+    ) -> Model:
+        """Loads an ADF (YAML) file. ``gravity``: (gx, gy, gz) in m/s² overriding the file's
+        world/model/body gravity (the shipped files set zero). ``inertia``: ``"ambf"`` —
+        AMBF's AABB-box estimate for bodies without an ``inertia`` key (what AMBF simulates)
+        — or ``"mesh"`` — the volume inertia of the closed collision mesh."""
+    @property
+    def nv(self) -> int:
+        """Number of joint coordinates (moving links)."""
+    @property
+    def joint_names(self) -> list[str]:
+        """Tree joints (AMBF names) in model order: the order of every joint array."""
+    @property
+    def joint_kinds(self) -> list[Literal["revolute", "prismatic"]]: ...
+    @property
+    def link_names(self) -> list[str]:
+        """Link names, index 0 = "world"; link i is moved by joint i − 1."""
+    @property
+    def body_names(self) -> list[str]:
+        """Every ADF body of the model (static ones included)."""
+    @property
+    def parents(self) -> list[int]:
+        """Parent link of each link (entry 0: 0)."""
+    @property
+    def ambf_active_joints(self) -> list[str]:
+        """AMBF's active joints of the root body, in AMBF's publish/command order (tree and
+        loop-closure joints alike)."""
+    @property
+    def lower(self) -> Vec:
+        """Lower joint limits (rad or m; −inf when none)."""
+    @property
+    def upper(self) -> Vec:
+        """Upper joint limits (rad or m; +inf when none)."""
+    @property
+    def gravity_vector(self) -> Vec:
+        """Gravity (m/s²), world frame."""
+    @property
+    def namespace(self) -> str: ...
+    @property
+    def source(self) -> str: ...
+    @property
+    def total_mass(self) -> float:
+        """Mass (kg) of the moving links."""
+    @property
+    def loops(self) -> list[LoopInfo]:
+        """Loop-closing joints (not in the tree dynamics)."""
+    @property
+    def warnings(self) -> list[str]: ...
+    def joint_index(self, name: str) -> int:
+        """Model-order index of a joint (AMBF name, name with spaces, or YAML id)."""
+    def neutral(self) -> Vec:
+        """q = 0 clamped into the limits."""
+    def to_ambf_order(self, x: ArrayLike, fill: float = 0.0) -> Vec:
+        """Model order (nv) → AMBF active order (len(ambf_active_joints)); active joints
+        that are loop closures get ``fill``."""
+    def from_ambf_order(self, x: ArrayLike, fill: float = 0.0) -> Vec:
+        """AMBF active order → model order; tree joints AMBF does not list get ``fill``."""
+    def inspect(self) -> str:
+        """Bodies, inertias and their source, joints, loops, AMBF order, warnings."""
+    def to_urdf(self, name: Optional[str] = None) -> str:
+        """The spanning tree as URDF (one ``<body>__body`` frame per ADF body)."""
+    def to_mjcf(self, name: Optional[str] = None) -> str:
+        """The spanning tree as MuJoCo MJCF: nested bodies, hinge/slide joints along the
+        link z axis, full inertias, gravity, 1 ms step, no contacts, one ``<body>__body``
+        site per ADF body; loop closures as ``connect`` (p2p, revolute) / ``weld``
+        (fixed) equalities."""
+
+    # --- kinematics -----------------------------------------------------------------------
+    def fk(self, q: ArrayLike, *, out: Optional[Mat] = None) -> Mat:
+        """Link placements oMi, shape (nv + 1, 4, 4); entry 0 is the world."""
+    def body_placement(self, q: ArrayLike, body: Body, point: Optional[ArrayLike] = None) -> Mat:
+        """World placement (4×4) of a body's mesh frame / a link frame, optionally offset
+        by ``point`` (m, in that frame)."""
+    def body_placements(self, q: ArrayLike) -> dict[str, Mat]:
+        """World placements (4×4) of every ADF body's mesh frame, by name."""
+    def frame_jacobian(
+        self,
+        q: ArrayLike,
+        body: Body,
+        point: Optional[ArrayLike] = None,
+        frame: Frame = "local",
+        *,
+        out: Optional[Mat] = None,
+    ) -> Mat:
+        """6 × nv Jacobian (rows: linear, angular) of the frame (offset by ``point``)."""
+    def jdot_qd(
+        self,
+        q: ArrayLike,
+        qd: ArrayLike,
+        body: Body,
+        point: Optional[ArrayLike] = None,
+        frame: Frame = "local",
+    ) -> Vec:
+        """J̇q̇ (6): the frame's acceleration at q̈ = 0 — spatial for "local"/"world",
+        classical (origin acceleration, world axes) for "local_world_aligned"."""
+
+    # --- dynamics -------------------------------------------------------------------------
+    def rnea(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, *, out: Optional[Vec] = None) -> Vec:
+        """Inverse dynamics τ = M q̈ + C q̇ + g (N·m or N)."""
+    def crba(self, q: ArrayLike, *, out: Optional[Mat] = None) -> Mat:
+        """Joint-space inertia M(q), nv × nv, symmetric (kg·m², kg)."""
+    def aba(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike, *, out: Optional[Vec] = None) -> Vec:
+        """Forward dynamics q̈ = M⁻¹(τ − C q̇ − g)."""
+    def gravity(self, q: ArrayLike, *, out: Optional[Vec] = None) -> Vec:
+        """Generalized gravity g(q): the effort that holds the robot at q."""
+    def nle(self, q: ArrayLike, qd: ArrayLike, *, out: Optional[Vec] = None) -> Vec:
+        """Nonlinear effects h = C q̇ + g."""
+    def coriolis(self, q: ArrayLike, qd: ArrayLike, *, out: Optional[Mat] = None) -> Mat:
+        """A Coriolis matrix C (nv × nv): C q̇ = h − g, Ṁ = C + Cᵀ."""
+    def task_space_inertia(
+        self,
+        q: ArrayLike,
+        body: Body,
+        point: Optional[ArrayLike] = None,
+        frame: Frame = "local_world_aligned",
+        damping: float = 0.0,
+    ) -> Mat:
+        """Operational-space inertia Λ = (J M⁻¹ Jᵀ)⁻¹ (6 × 6); ``damping`` > 0 regularizes."""
+    def kinetic_energy(self, q: ArrayLike, qd: ArrayLike) -> float:
+        """½ q̇ᵀ M q̇ (J)."""
+    def potential_energy(self, q: ArrayLike) -> float:
+        """Gravity potential (J), zero at the world origin."""
+
+# --- trajectories -------------------------------------------------------------------------
+
+class JointHold:
+    """Hold a posture q (model order)."""
+    def __init__(self, q: ArrayLike) -> None: ...
+    def sample(self, t: float) -> tuple[Vec, Vec, Vec]:
+        """(q, qd, qdd) at time t (s)."""
+    @property
+    def end_time(self) -> float: ...
+
+class JointQuintic:
+    """Rest-to-rest quintic from q0 at t0 to q1 at t0 + duration (s)."""
+    def __init__(self, q0: ArrayLike, q1: ArrayLike, duration: float, t0: float = 0.0) -> None: ...
+    def sample(self, t: float) -> tuple[Vec, Vec, Vec]: ...
+    @property
+    def end_time(self) -> float: ...
+
+class CartesianHold:
+    """Hold a tool pose (4×4, world)."""
+    def __init__(self, pose: ArrayLike) -> None: ...
+    def sample(self, t: float) -> tuple[Mat, Vec, Vec]:
+        """(pose 4×4, velocity [v; ω], acceleration) at t, world axes."""
+
+class CartesianLine:
+    """The tool origin along a straight line from ``start``'s origin to ``end`` (m) at
+    ``speed`` (m/s) from t0, orientation held."""
+    def __init__(self, start: ArrayLike, end: ArrayLike, speed: float, t0: float = 0.0) -> None: ...
+    def sample(self, t: float) -> tuple[Mat, Vec, Vec]: ...
+    @property
+    def end_time(self) -> float: ...
+
+class MinimumJerk:
+    """Minimum-jerk pose motion from ``start`` to ``end`` (4×4) over ``duration`` s."""
+    def __init__(self, start: ArrayLike, end: ArrayLike, duration: float, t0: float = 0.0) -> None: ...
+    def sample(self, t: float) -> tuple[Mat, Vec, Vec]: ...
+    @property
+    def end_time(self) -> float: ...
+
+JointTarget = Union[JointHold, JointQuintic, ArrayLike]
+CartesianTarget = Union[CartesianHold, CartesianLine, MinimumJerk, ArrayLike]
+Gains = Union[float, ArrayLike]
+
+# --- controllers ---------------------------------------------------------------------------
+
+class _Controller:
+    def update(
+        self,
+        q: ArrayLike,
+        qd: ArrayLike,
+        t: float,
+        wrench: Optional[ArrayLike] = None,
+        *,
+        out: Optional[Vec] = None,
+    ) -> Vec:
+        """Joint efforts τ (N·m or N, model order) for the measured q (rad or m), qd, time
+        t (s) and optionally the measured tool wrench [f; n] (N, N·m; world axes, at the
+        tool origin). A non-finite or out-of-limits state gives the safe output (g(q), or
+        zero when q is not finite), flagged in ``status``; efforts are clamped to
+        ``effort_limit``."""
+    @property
+    def status(self) -> Status: ...
+    effort_limit: Vec
+    """|τ_i| ≤ effort_limit[i] (inf: none); a scalar sets all joints."""
+    limit_margin: float
+    """How far (rad or m) beyond a joint limit before the safe output is used."""
+    @property
+    def name(self) -> str: ...
+
+class GravityCompensation(_Controller):
+    """τ = g(q) + viscous·q̇ + coulomb·tanh(q̇/epsilon)."""
+    def __init__(
+        self,
+        model: Model,
+        viscous: Optional[Gains] = None,
+        coulomb: Optional[Gains] = None,
+        epsilon: float = 0.01,
+    ) -> None: ...
+
+class JointPd(_Controller):
+    """τ = kp (q_d − q) + kd (q̇_d − q̇) + g(q); kp in N·m/rad (N/m), kd in N·m·s/rad."""
+    def __init__(self, model: Model, target: JointTarget, kp: Gains, kd: Gains) -> None: ...
+    @property
+    def kp(self) -> Vec: ...
+    @property
+    def kd(self) -> Vec: ...
+    def set_gains(self, kp: Gains, kd: Gains) -> None: ...
+    def set_target(self, target: JointTarget) -> None: ...
+    def target(self, t: float) -> tuple[Vec, Vec, Vec]: ...
+
+class JointImpedance(_Controller):
+    """τ = K (q_d − q) + D (q̇_d − q̇) + RNEA(q, q̇, q̈_d)."""
+    def __init__(self, model: Model, target: JointTarget, stiffness: Gains, damping: Gains) -> None: ...
+    @property
+    def stiffness(self) -> Vec: ...
+    @property
+    def damping(self) -> Vec: ...
+    def set_gains(self, stiffness: Gains, damping: Gains) -> None: ...
+    def set_target(self, target: JointTarget) -> None: ...
+    def target(self, t: float) -> tuple[Vec, Vec, Vec]: ...
+
+class ComputedTorque(_Controller):
+    """τ = M (q̈_d + kd ė + kp e) + C q̇ + g; kp in 1/s², kd in 1/s."""
+    def __init__(self, model: Model, target: JointTarget, kp: Gains, kd: Gains) -> None: ...
+    @property
+    def kp(self) -> Vec: ...
+    @property
+    def kd(self) -> Vec: ...
+    def set_gains(self, kp: Gains, kd: Gains) -> None: ...
+    def set_target(self, target: JointTarget) -> None: ...
+    def target(self, t: float) -> tuple[Vec, Vec, Vec]: ...
+
+class CartesianImpedance(_Controller):
+    """Target dynamics M_d ë + D_d ė + K_d e = F_ext of a tool frame (world axes, tool
+    origin). stiffness K_d (N/m ×3, N·m/rad ×3); damping D_d or None (from
+    ``damping_ratio``); inertia M_d (kg ×3, kg·m² ×3) or None (M_d = Λ, no sensor needed)."""
+    def __init__(
+        self,
+        model: Model,
+        body: Body,
+        target: CartesianTarget,
+        stiffness: Union[float, ArrayLike],
+        *,
+        point: Optional[ArrayLike] = None,
+        mode: Literal["pose", "position"] = "pose",
+        damping: Optional[ArrayLike] = None,
+        damping_ratio: float = 1.0,
+        inertia: Optional[ArrayLike] = None,
+        compensate_coriolis: bool = True,
+        singularity_damping: float = 1e-3,
+        posture: Optional[ArrayLike] = None,
+        posture_stiffness: Optional[Gains] = None,
+        posture_damping: Optional[Gains] = None,
+    ) -> None: ...
+    stiffness: Vec
+    damping: Optional[Vec]
+    damping_ratio: float
+    inertia: Optional[Vec]
+    posture: Optional[Vec]
+    def set_posture_gains(self, stiffness: Gains, damping: Gains) -> None: ...
+    def set_target(self, target: CartesianTarget) -> None: ...
+    def target(self, t: float) -> tuple[Mat, Vec, Vec]: ...
+    @property
+    def tool(self) -> tuple[int, Mat]:
+        """(link index, 4×4 placement of the tool in the link frame)."""
+    @property
+    def last_force(self) -> Vec:
+        """Task wrench F of the last update (world axes, tool origin)."""
+    @property
+    def last_error(self) -> Vec:
+        """Pose error e = x − x_0 (m, rad) of the last update."""
+
+def solve_ik(
+    model: Model,
+    body: Body,
+    target: ArrayLike,
+    q0: ArrayLike,
+    *,
+    point: Optional[ArrayLike] = None,
+    mode: Literal["pose", "position"] = "pose",
+    max_iterations: int = 500,
+    tolerance: float = 1e-9,
+    posture: Optional[ArrayLike] = None,
+) -> IkResult:
+    """Damped-least-squares IK of a frame to a 4×4 target within the joint limits."""
+
+# --- simulation ----------------------------------------------------------------------------
+
+class Simulator:
+    """Fixed-step reduced-coordinate simulation with AMBF/Bullet semantics: body damping,
+    semi-implicit Euler (or RK4), ``latency_steps`` of command latency, inelastic joint
+    limits. Starts at ``q0`` (default: the neutral pose), at rest, t = 0."""
+    def __init__(
+        self,
+        model: Model,
+        dt: float = 0.001,
+        *,
+        integrator: Literal["euler", "rk4"] = "euler",
+        body_damping: bool = True,
+        latency_steps: int = 1,
+        joint_limits: bool = True,
+        ideal: bool = False,
+        q0: Optional[ArrayLike] = None,
+        qd0: Optional[ArrayLike] = None,
+    ) -> None: ...
+    def reset(self, q: Optional[ArrayLike] = None, qd: Optional[ArrayLike] = None) -> None: ...
+    def step(self, tau: ArrayLike) -> None:
+        """One step of dt with joint efforts tau; ArithmeticError (state kept) on divergence."""
+    def run(self, tau: ArrayLike, n: int) -> None:
+        """n steps holding tau."""
+    @property
+    def q(self) -> Vec: ...
+    @property
+    def qd(self) -> Vec: ...
+    @property
+    def t(self) -> float: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def applied_tau(self) -> Vec:
+        """The effort that acted during the last step (after latency)."""
+    @property
+    def limits_hit(self) -> list[bool]: ...
+    def energy(self) -> float:
+        """T + V (J)."""
+    def add_disturbance(
+        self,
+        body: Body,
+        wrench: ArrayLike,
+        t_start: float = 0.0,
+        t_end: float = ...,
+        point: Optional[ArrayLike] = None,
+    ) -> None:
+        """Wrench [f; n] (world axes) at the frame (offset by point) for t_start ≤ t < t_end."""
+    def clear_disturbances(self) -> None: ...

@@ -24,9 +24,17 @@ pub struct Args {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Closed-loop dynamics in actuated coordinates: the passive joints are solved from the
+    /// actuated ones (given values of passive joints are the closure's starting guess) and
+    /// `tau`, `g`, `M` are the actuated efforts, gravity torques and inertia (loop models).
+    #[arg(long)]
+    pub closed: bool,
 }
 
 pub fn run(a: &Args) -> Result<(), String> {
+    if a.closed {
+        return run_closed(a);
+    }
     let model = a.model.load()?;
     let q = joint_values(&model, a.q.as_deref(), "q")?;
     let qd = joint_values(&model, a.qd.as_deref(), "qd")?;
@@ -85,6 +93,97 @@ pub fn run(a: &Args) -> Result<(), String> {
         );
     }
     println!("M(q):");
+    for r in rows {
+        println!(
+            "  {}",
+            r.iter()
+                .map(|x| format!("{x:>11.6}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+    }
+    Ok(())
+}
+
+/// `--closed`: actuated-coordinate dynamics of a loop model.
+fn run_closed(a: &Args) -> Result<(), String> {
+    use ambf_algorithms::{
+        closed_forward_dynamics, closed_inverse_dynamics, closed_mass_matrix, solve_closure,
+        LoopData,
+    };
+    let model = a.model.load()?;
+    let mut q = joint_values(&model, a.q.as_deref(), "q")?;
+    let qd_all = joint_values(&model, a.qd.as_deref(), "qd")?;
+    let qdd_all = joint_values(&model, a.qdd.as_deref(), "qdd")?;
+    let mut data = Data::new(&model);
+    let mut ld = LoopData::new(&model);
+    let report =
+        solve_closure(&model, &mut data, &mut ld, &mut q, 1e-12, 50).map_err(|e| e.to_string())?;
+    let e = |e: ambf_algorithms::DynamicsError| e.to_string();
+    let actuated = ld.actuated.clone();
+    let pick = |v: &[f64]| actuated.iter().map(|&k| v[k]).collect::<Vec<f64>>();
+    let (qd_a, qdd_a) = (pick(&qd_all), pick(&qdd_all));
+    let tau = closed_inverse_dynamics(&model, &mut data, &mut ld, &q, &qd_a, &qdd_a).map_err(e)?;
+    let zero = vec![0.0; ld.actuated.len()];
+    let g = closed_inverse_dynamics(&model, &mut data, &mut ld, &q, &zero, &zero).map_err(e)?;
+    let m = closed_mass_matrix(&model, &mut data, &mut ld, &q).map_err(e)?;
+    let tau_in = match &a.tau {
+        Some(t) => pick(&joint_values(&model, Some(t), "tau")?),
+        None => tau.iter().copied().collect(),
+    };
+    let qdd_fd =
+        closed_forward_dynamics(&model, &mut data, &mut ld, &q, &qd_a, &tau_in).map_err(e)?;
+    let names: Vec<&str> = ld
+        .actuated
+        .iter()
+        .map(|&k| model.joints[k + 1].name.as_str())
+        .collect();
+    let passive: serde_json::Map<String, serde_json::Value> = ld
+        .passive
+        .iter()
+        .map(|&k| (model.joints[k + 1].name.clone(), json!(q[k])))
+        .collect();
+    let rows: Vec<Vec<f64>> = (0..m.nrows())
+        .map(|r| m.row(r).iter().copied().collect())
+        .collect();
+    let loops: Vec<&str> = model.loops.iter().map(|l| l.name.as_str()).collect();
+    let tau: Vec<f64> = tau.iter().copied().collect();
+    let g: Vec<f64> = g.iter().copied().collect();
+    let qdd_fd: Vec<f64> = qdd_fd.iter().copied().collect();
+    if a.json {
+        println!(
+            "{}",
+            json!({"joints": names, "loops": loops, "passive": passive, "closure_residual": report.pivot_residual,
+                   "tau": tau, "g": g, "M": rows, "qdd_fd": qdd_fd})
+        );
+        return Ok(());
+    }
+    println!(
+        "{} — closed-loop dynamics in actuated coordinates ({} DOF; loops: {})",
+        model.source.display(),
+        names.len(),
+        loops.join(", ")
+    );
+    println!(
+        "passive joints solved by the closure (residual {:.1e} m): {}",
+        report.pivot_residual,
+        ld.passive
+            .iter()
+            .map(|&k| format!("{} = {:.6}", model.joints[k + 1].name, q[k]))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    println!(
+        "{:<36} {:>12} {:>12} {:>12} {:>12}",
+        "actuated joint", "q", "tau", "g(q)", "qdd(FD)"
+    );
+    for (c, &k) in ld.actuated.iter().enumerate() {
+        println!(
+            "{:<36} {:>12.6} {:>12.6} {:>12.6} {:>12.6}",
+            names[c], q[k], tau[c], g[c], qdd_fd[c]
+        );
+    }
+    println!("M_a(q):");
     for r in rows {
         println!(
             "  {}",

@@ -126,3 +126,24 @@ def test_without_compensation_the_kuka_falls():
     m = load("blender-kuka")
     drift = _hold_in_mujoco(m, None, False, seconds=0.5)
     assert drift > 0.05, drift
+
+
+@pytest.mark.parametrize("name", ["blender-mtm", "blender-psm", "blender-ecm"])
+def test_mjcf_loop_closures(name):
+    """The loop closures as MuJoCo equalities: at q = 0 their residual is the files' own
+    geometry (≈1e-4 m; the ECM's 7.5 mrad offset insertion stage leaves ≈2 mm), and they
+    keep the parallelograms closed while the arm falls under gravity for 0.5 s."""
+    m = load(name)
+    mm = mujoco.MjModel.from_xml_string(m.to_mjcf())
+    md = mujoco.MjData(mm)
+    assert mm.neq == len(m.loops)
+    mujoco.mj_forward(mm, md)
+    eq = md.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+    assert eq.sum() == 3 * mm.neq  # connect: 3 rows each
+    gap0 = float(np.max(np.abs(md.efc_pos[eq])))
+    for _ in range(500):
+        mujoco.mj_step(mm, md)
+    mujoco.mj_forward(mm, md)
+    gap = float(np.max(np.abs(md.efc_pos[md.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY])))
+    print(f"\n{name}: loop residual at q = 0 {gap0:.1e} m, after 0.5 s under gravity {gap:.1e} m")
+    assert gap0 < 3e-3 and gap < 3e-3

@@ -1,1 +1,83 @@
-fn main() {}
+//! One control step of the Cartesian impedance law on the KUKA (target < 3 µs), and one
+//! simulated second of the KUKA under Cartesian impedance at 1 kHz (target < 5 ms).
+use ambf_control::{Controller, RobotState};
+use ambf_scenario::{build_controller, Scenario};
+use ambf_simulation::Simulator;
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+use std::path::Path;
+
+fn scenario() -> Scenario {
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/kuka_impedance_line.yaml");
+    Scenario::load(&path).expect("the shipped scenario loads")
+}
+
+fn benches(c: &mut Criterion) {
+    // criterion's plots draw text through the plotters font backend this crate selects.
+    ambf_scenario::plot::register_fonts();
+    let s = scenario();
+    let n = s.model.nv;
+    let mut ctrl = build_controller(&s).unwrap();
+    let mut q = s.q0.clone();
+    q[1] += 0.01;
+    let qd = vec![0.1; n];
+    let mut tau = vec![0.0; n];
+    c.bench_function("kuka cartesian impedance: one control step", |b| {
+        b.iter(|| {
+            let st = RobotState {
+                t: black_box(0.6),
+                q: black_box(&q),
+                qd: black_box(&qd),
+                wrench_ext: None,
+            };
+            ctrl.update(&st, &mut tau).unwrap();
+            black_box(&tau);
+        })
+    });
+
+    // The bare loop (controller + simulator step, latency 1 in the simulator), no logging.
+    let mut group = c.benchmark_group("kuka cartesian impedance closed loop");
+    group.sample_size(20);
+    group.bench_function("one simulated second at 1 kHz", |b| {
+        let mut sim = Simulator::new((*s.model).clone(), s.sim);
+        let mut ctrl = build_controller(&s).unwrap();
+        let mut tau = vec![0.0; n];
+        let mut qv = vec![0.0; n];
+        let mut qdv = vec![0.0; n];
+        b.iter(|| {
+            sim.reset(&s.q0, &s.qd0).unwrap();
+            for _ in 0..1000 {
+                qv.copy_from_slice(sim.q());
+                qdv.copy_from_slice(sim.qd());
+                let st = RobotState {
+                    t: sim.t(),
+                    q: &qv,
+                    qd: &qdv,
+                    wrench_ext: None,
+                };
+                ctrl.update(&st, &mut tau).unwrap();
+                sim.step(&tau).unwrap();
+            }
+            black_box(sim.q());
+        })
+    });
+    // The same second through the scenario runner (with its per-step logging).
+    group.bench_function("one simulated second at 1 kHz, runner with log", |b| {
+        b.iter(|| {
+            let r = ambf_scenario::run_scenario(
+                s.clone(),
+                &ambf_scenario::RunOptions {
+                    duration: Some(1.0),
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            black_box(r.summary.cartesian_rms);
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(loop_benches, benches);
+criterion_main!(loop_benches);

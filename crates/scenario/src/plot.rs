@@ -10,6 +10,13 @@ use std::sync::Once;
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
+/// Registers the shipped font as plotters' "sans-serif" (idempotent). With this crate in a
+/// build, plotters has its `ab_glyph` font backend, which knows only registered fonts: other
+/// plotters users in the same build (criterion's HTML reports) need this call too.
+pub fn register_fonts() {
+    register();
+}
+
 fn register() {
     REGISTER.call_once(|| {
         // The font is compiled in; registering it cannot fail for a valid TTF.

@@ -1,6 +1,6 @@
 //! One control step of the Cartesian impedance law on the KUKA (target < 3 µs), and one
 //! simulated second of the KUKA under Cartesian impedance at 1 kHz (target < 5 ms).
-use ambf_control::{Controller, RobotState};
+use ambf_control::RobotState;
 use ambf_scenario::{build_controller, Scenario};
 use ambf_simulation::Simulator;
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -116,7 +116,7 @@ pub fn build_controller(s: &Scenario) -> Result<AnyController, ScenarioError> {
                     "Cartesian impedance needs a Cartesian trajectory",
                 )
             })?;
-            let mut gains = gains.clone();
+            let mut gains = (**gains).clone();
             if gains.posture.is_some() {
                 gains.posture = Some(s.q0.clone());
             }

@@ -77,7 +77,7 @@ pub enum ControllerSpec {
         kd: Vec<f64>,
     },
     CartesianImpedance {
-        gains: CartesianImpedanceGains,
+        gains: Box<CartesianImpedanceGains>,
         mode: TaskMode,
     },
 }
@@ -685,9 +685,8 @@ fn joint_gains(
             Ok(v)
         }
     };
-    if let Some(x) = n.as_number() {
+    if n.as_number().is_some() {
         let v = c.f64(n, what)?;
-        let _ = x;
         return Ok(vec![check(v, n, "every joint")?; nv]);
     }
     if let tree::Value::Str(s) = &n.value {
@@ -816,8 +815,7 @@ fn read_controller(
     )?;
     let obj = format!("controller ({ty})");
     let c = c.with(&obj);
-    let scale = |keys: &[&str]| -> Result<f64, ScenarioError> {
-        let _ = keys;
+    let scale = || -> Result<f64, ScenarioError> {
         node.get("stiffness_scale")
             .map_or(Ok(1.0), |s| c.nonneg(s, "stiffness_scale"))
     };
@@ -847,7 +845,7 @@ fn read_controller(
         }
         "joint_pd" | "computed_torque" => {
             c.map(node, "controller", &["type", "kp", "kd", "stiffness_scale"])?;
-            let s = scale(&[])?;
+            let s = scale()?;
             let kp = joint_gains(&c, c.require(node, "kp", "controller")?, "kp", model, None)?;
             let kd = joint_gains(&c, c.require(node, "kd", "controller")?, "kd", model, None)?;
             let kp = kp.iter().map(|k| k * s).collect();
@@ -863,7 +861,7 @@ fn read_controller(
                 "controller",
                 &["type", "stiffness", "damping", "stiffness_scale"],
             )?;
-            let s = scale(&[])?;
+            let s = scale()?;
             let k = joint_gains(
                 &c,
                 c.require(node, "stiffness", "controller")?,
@@ -958,7 +956,10 @@ fn read_controller(
                 gains.posture_damping = joint_gains(&c, d, "posture_damping", model, None)?;
                 gains.posture.get_or_insert_with(Vec::new);
             }
-            ControllerSpec::CartesianImpedance { gains, mode }
+            ControllerSpec::CartesianImpedance {
+                gains: Box::new(gains),
+                mode,
+            }
         }
     };
     Ok((spec, node.origin.clone()))

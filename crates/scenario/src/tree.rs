@@ -406,8 +406,7 @@ impl<'f> Ctx<'f> {
     /// `[x, y, z]` or `{x, y, z}`.
     pub fn vec3(&self, n: &Node, what: &str) -> Result<nalgebra::Vector3<f64>, ScenarioError> {
         if n.entries().is_some() {
-            let e = self.map(n, what, &["x", "y", "z"])?;
-            let _ = e;
+            self.map(n, what, &["x", "y", "z"])?;
             let mut v = [0.0; 3];
             for (k, key) in ["x", "y", "z"].iter().enumerate() {
                 v[k] = self.f64(self.require(n, key, what)?, &format!("{what}.{key}"))?;

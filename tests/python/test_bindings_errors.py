@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import harness
+from test_bindings import record  # the bindings' summary table
 
 import ambf_force as af  # installed into .venv by scripts/setup_venv.sh
 
@@ -217,6 +218,8 @@ def test_no_memory_growth_over_a_million_calls(kuka):
     print(f"\nRSS before {before} KiB, after {MEMORY_CALLS} calls {after} KiB "
           f"(growth {growth} KiB)")
     MEMORY_RESULT.update(before=before, after=after, growth=growth)
+    record("RSS KiB, 1e6 calls", "blender-kuka", "growth", growth)
+    record("RSS KiB, 1e6 calls", "blender-kuka", "before", before)
     assert growth < MEMORY_MAX_GROWTH_KIB, f"RSS grew by {growth} KiB over {MEMORY_CALLS} calls"
     # Errors do not leak either.
     for _ in range(20_000):

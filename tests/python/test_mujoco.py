@@ -16,6 +16,7 @@ import harness
 
 import ambf_force as af  # installed into .venv by scripts/setup_venv.sh
 import mujoco  # requirements-test.txt
+from test_bindings import record  # the bindings' summary table
 
 N_STATES = 100
 TOL = 1e-9
@@ -74,6 +75,9 @@ def test_mjcf_mass_matrix_and_bias_match(name):
             T[:3, 3] = md.site_xpos[sid]
             e_fk = max(e_fk, harness.elementwise_err(X, T))
     RESULTS[name] = (e_m, e_h, e_fk)
+    record("vs MuJoCo", name, "qM", e_m)
+    record("vs MuJoCo", name, "qfrc_bias", e_h)
+    record("vs MuJoCo", name, "sites (body frames)", e_fk)
     print(f"\n{name}: MuJoCo vs ours: qM {e_m:.2e}, qfrc_bias {e_h:.2e}, sites {e_fk:.2e}")
     assert e_m <= TOL, f"qM differs by {e_m:.2e}"
     assert e_h <= TOL, f"qfrc_bias differs by {e_h:.2e}"
@@ -115,6 +119,8 @@ def test_gravity_compensation_holds_kuka_in_mujoco(actuated):
     gc = af.GravityCompensation(m)
     drift = _hold_in_mujoco(m, lambda q, qd, t: gc.update(q, qd, t), actuated)
     RESULTS[f"drift {'motors' if actuated else 'qfrc_applied'}"] = drift
+    record("MuJoCo 2 s hold, rad", "blender-kuka",
+           f"drift ({'motors' if actuated else 'qfrc_applied'})", drift)
     print(f"\nKUKA in MuJoCo, 2 s at 1 ms under our gravity compensation "
           f"({'motors' if actuated else 'qfrc_applied'}): max |q - q0| = {drift:.3e} rad")
     assert gc.status["safe"] is None
@@ -145,5 +151,7 @@ def test_mjcf_loop_closures(name):
         mujoco.mj_step(mm, md)
     mujoco.mj_forward(mm, md)
     gap = float(np.max(np.abs(md.efc_pos[md.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY])))
+    record("MuJoCo loops, m", name, "residual q=0", gap0)
+    record("MuJoCo loops, m", name, "residual after 0.5 s", gap)
     print(f"\n{name}: loop residual at q = 0 {gap0:.1e} m, after 0.5 s under gravity {gap:.1e} m")
     assert gap0 < 3e-3 and gap < 3e-3

@@ -117,11 +117,14 @@ impl PySimulator {
         self.sim.step(&self.tau).map(|_| ()).map_err(sim_err)
     }
 
-    /// Advances `n` steps holding the same command.
-    fn run(&mut self, tau: &Bound<'_, PyAny>, n: usize) -> PyResult<()> {
+    /// Advances `n` steps holding the same command (Ctrl-C interrupts it).
+    fn run(&mut self, py: Python<'_>, tau: &Bound<'_, PyAny>, n: usize) -> PyResult<()> {
         read_vec(tau, "tau", &mut self.tau, true)?;
-        for _ in 0..n {
+        for k in 0..n {
             self.sim.step(&self.tau).map_err(sim_err)?;
+            if k % 10_000 == 9_999 {
+                py.check_signals()?;
+            }
         }
         Ok(())
     }

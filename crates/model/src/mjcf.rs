@@ -171,3 +171,60 @@ pub fn to_mjcf(model: &Model, name: &str) -> String {
     s.push_str("</mujoco>\n");
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::LinkSpec;
+    use ambf_spatial::{Inertia, Mat3, Vec3};
+
+    fn link(name: &str, parent: usize, kind: JointKind, limits: (f64, f64)) -> LinkSpec {
+        LinkSpec {
+            name: name.into(),
+            parent,
+            kind,
+            joint_placement: Se3::from_translation(Vec3::new(0.0, 0.0, 0.5)),
+            inertia: Inertia::from_com(
+                2.0,
+                Vec3::new(0.1, 0.0, 0.0),
+                Mat3::new(0.3, 0.01, 0.02, 0.01, 0.4, 0.03, 0.02, 0.03, 0.5),
+            ),
+            limits,
+        }
+    }
+
+    #[test]
+    fn tree_joints_inertia_and_options() {
+        let inf = f64::INFINITY;
+        let m = Model::from_links(
+            &[
+                link("a", 0, JointKind::Revolute, (-1.0, 1.0)),
+                link("b", 1, JointKind::Prismatic, (-inf, inf)),
+                link("c", 1, JointKind::Revolute, (-inf, inf)),
+            ],
+            Vec3::new(0.0, 0.0, -9.81),
+        )
+        .unwrap();
+        let x = to_mjcf(&m, "t<1>");
+        assert!(x.starts_with("<mujoco model=\"t&lt;1&gt;\">"));
+        assert!(x.contains("timestep=\"0.001\" gravity=\"0 0 -9.81\""));
+        assert!(x.contains("contype=\"0\" conaffinity=\"0\""));
+        assert_eq!(x.matches("<body ").count(), 3);
+        assert!(x.contains(
+            "<joint name=\"joint_a\" type=\"hinge\" pos=\"0 0 0\" axis=\"0 0 1\" range=\"-1 1\"/>"
+        ));
+        assert!(x.contains("<joint name=\"joint_b\" type=\"slide\" pos=\"0 0 0\" axis=\"0 0 1\"/>"));
+        // fullinertia is ixx iyy izz ixy ixz iyz, about the COM.
+        assert!(x.contains("mass=\"2\" fullinertia=\"0.3 0.4 0.5 0.01 0.02 0.03\""));
+        // b and c are nested in a: a closes after both.
+        let (a, b, c) = (
+            x.find("name=\"a\"").unwrap(),
+            x.find("name=\"b\"").unwrap(),
+            x.find("name=\"c\"").unwrap(),
+        );
+        assert!(a < b && b < c);
+        assert_eq!(x.matches("</body>").count(), 3);
+        assert!(!x.contains("<equality>"));
+        assert!(x.trim_end().ends_with("</mujoco>"));
+    }
+}

@@ -75,7 +75,10 @@ fn fast_f64_slice<'a>(obj: &'a Bound<'_, PyAny>, n: usize) -> Option<&'a [f64]> 
         if d.type_num != NPY_TYPES::NPY_DOUBLE as i32 || !native {
             return None;
         }
-        if *f.dimensions as usize != n || (n > 1 && *f.strides != 8) || (f.data as usize) % 8 != 0 {
+        if *f.dimensions as usize != n
+            || (n > 1 && *f.strides != 8)
+            || !(f.data as *const f64).is_aligned()
+        {
             return None;
         }
         if n == 0 {

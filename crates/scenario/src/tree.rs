@@ -417,3 +417,32 @@ impl<'f> Ctx<'f> {
         Ok(nalgebra::Vector3::new(v[0], v[1], v[2]))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn positions_overrides_and_suggestions() {
+        let mut n = parse("a: 1\nb:\n  c: [1, 2]\n", Path::new("t.yaml")).unwrap();
+        assert_eq!(
+            n.get("b").unwrap().get("c").unwrap().origin,
+            Origin::File { line: 3, column: 6 }
+        );
+        n.set_path("b.c", parse_value("0.5", "b.c=0.5").unwrap())
+            .unwrap();
+        n.set_path("d.e", parse_value("[1, 2]", "d.e=[1, 2]").unwrap())
+            .unwrap();
+        assert_eq!(n.get("b").unwrap().get("c").unwrap().as_number(), Some(0.5));
+        assert!(matches!(
+            n.get("d").unwrap().get("e").unwrap().value,
+            Value::Seq(_)
+        ));
+        assert!(n
+            .set_path("a.x", parse_value("1", "a.x=1").unwrap())
+            .is_err());
+        assert_eq!(edit_distance("durration", "duration"), 1);
+        assert_eq!(nearest("lnik7", ["link1", "link7"]), Some("link7"));
+        assert_eq!(nearest("zzzzzz", ["link1", "link7"]), None);
+    }
+}

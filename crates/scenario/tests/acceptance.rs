@@ -170,3 +170,32 @@ fn contact_force_grows_with_stiffness_pd_and_impedance() {
         last = [f_imp, f_pd];
     }
 }
+
+/// With a desired inertia M_d ≠ Λ the law needs F_ext: fed by the simulated tool sensor the
+/// steady contact force is again the series-spring value; without the sensor it is not.
+#[test]
+fn force_sensor_feeds_the_desired_inertia_law() {
+    let m_d = ("controller.inertia", "{translational: 2, rotational: 0.05}");
+    let with = run(
+        "kuka_press_plane_impedance",
+        &[m_d, ("force_sensor", "true")],
+    );
+    let without = run(
+        "kuka_press_plane_impedance",
+        &[m_d, ("force_sensor", "false")],
+    );
+    let expected = 0.02 * 500.0 * 5000.0 / 5500.0;
+    let (fw, fo) = (
+        with.summary.final_contact_force,
+        without.summary.final_contact_force,
+    );
+    println!(
+        "M_d = 2 kg: with sensor {fw:.4} N, without {fo:.4} N, series springs {expected:.4} N"
+    );
+    assert!((fw - expected).abs() < 0.01 * expected, "{fw}");
+    assert!((fo - expected).abs() > 0.1 * expected, "{fo}");
+    // The sensor reads the contact force (world axes, at the tool).
+    let c = &with.log.cols;
+    let last = with.log.rows() - 1;
+    assert!((with.log.get(last, c.sensor(2)) - with.log.get(last, c.f_contact(2))).abs() < 1e-9);
+}

@@ -158,3 +158,24 @@ fn sweep_values_split_outside_brackets() {
     assert!(parse_sweep("a..b=1").is_err());
     assert!(parse_sweep("a=1,,2").is_err());
 }
+
+#[test]
+fn a_bad_variant_stops_the_sweep_before_anything_runs() {
+    let dir = std::env::temp_dir().join(format!("ambf-scenario-bad-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let sweep = parse_sweep("controller.stiffness_scale=0.3,-1").unwrap();
+    let e = execute_sweep(
+        &scenarios_dir().join("kuka_impedance_line.yaml"),
+        &short(),
+        &sweep,
+        &dir,
+        &RunOptions::default(),
+    )
+    .err()
+    .expect("a negative stiffness is an error");
+    assert!(e.to_string().contains("must not be negative"), "{e}");
+    assert!(
+        !dir.exists(),
+        "nothing is written before every variant is checked"
+    );
+}

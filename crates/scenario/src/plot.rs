@@ -189,7 +189,7 @@ fn draw<DB: DrawingBackend>(
 
 fn format_tick(v: f64) -> String {
     let a = v.abs();
-    if a == 0.0 {
+    if a < 1e-12 {
         "0".into()
     } else if !(1e-3..1e4).contains(&a) {
         format!("{v:.2e}")

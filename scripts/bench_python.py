@@ -87,7 +87,7 @@ def main() -> int:
     }
 
     # A 1 kHz Cartesian-impedance loop in pure Python against our simulator.
-    q0 = np.array([0.3, 0.5, -0.2, -1.0, 0.4, 0.6, 0.1])[:n] if n >= 7 else m.neutral()
+    q0 = np.array([0.3, 0.5, -0.2, -1.0, 0.4, 0.6, 0.1]) if n == 7 else m.neutral()
     tool = m.link_names[-1]
     start = m.body_placement(q0, tool)
     end = start[:3, 3] + np.array([0.05, 0.0, 0.0])
@@ -122,7 +122,8 @@ def main() -> int:
     print(f"1 kHz Cartesian impedance + simulator in Python, {loop['simulated_s']:.1f} s "
           f"simulated: {loop['us_per_step']:.1f} us per step, "
           f"{100 * loop['cpu_s_per_simulated_s']:.1f} % of one core "
-          f"(target < 10 %); final tracking error {loop['tracking_error_m'] * 1e3:.2f} mm")
+          f"(target < 10 %); final tracking error {loop['tracking_error_m'] * 1e3:.2f} mm"
+          + ("" if n == 7 else " (from the neutral pose, loops cut: timing only)"))
     return 0
 
 

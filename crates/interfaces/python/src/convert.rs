@@ -53,29 +53,39 @@ pub fn check_scalar(name: &str, x: f64) -> PyResult<()> {
     }
 }
 
-/// The fast path of [`read_vec`]: a 1-D, native-endian float64 ndarray of length `n` with
-/// unit stride (the common case), read without rust-numpy's generic dtype machinery.
+/// The fields of `obj` when it is an ndarray of native-endian float64 (no copy, no
+/// rust-numpy machinery): the fast path of every array argument.
 #[inline]
-fn fast_f64_slice<'a>(obj: &'a Bound<'_, PyAny>, n: usize) -> Option<&'a [f64]> {
+fn raw_f64_fields<'a>(
+    obj: &'a Bound<'_, PyAny>,
+) -> Option<&'a numpy::npyffi::PyArrayObject_fields> {
     use numpy::npyffi::{PyArrayObject, PyArray_Check, NPY_TYPES};
     let ptr = obj.as_ptr();
-    // SAFETY: the type check comes first; the fields of a live ndarray are read while the
-    // GIL is held, and the data is copied out by the caller before any Python code runs.
+    // SAFETY: the type check comes first; the fields of a live ndarray (kept alive by
+    // `obj`) are read while the GIL is held.
     unsafe {
         if PyArray_Check(obj.py(), ptr) == 0 {
             return None;
         }
         let f = &(*(ptr as *mut PyArrayObject)).fields;
-        if f.nd != 1 || f.descr.is_null() {
+        if f.descr.is_null() {
             return None;
         }
         let d = &(*f.descr).fields;
         let native = matches!(d.byteorder as u8, b'=' | b'|')
             || (cfg!(target_endian = "little") && d.byteorder as u8 == b'<');
-        if d.type_num != NPY_TYPES::NPY_DOUBLE as i32 || !native {
-            return None;
-        }
-        if *f.dimensions as usize != n
+        (d.type_num == NPY_TYPES::NPY_DOUBLE as i32 && native).then_some(f)
+    }
+}
+
+/// The fast path of [`read_vec`]: a 1-D float64 ndarray of length `n` with unit stride.
+#[inline]
+fn fast_f64_slice<'a>(obj: &'a Bound<'_, PyAny>, n: usize) -> Option<&'a [f64]> {
+    let f = raw_f64_fields(obj)?;
+    // SAFETY: as above; the data is copied out by the caller before any Python code runs.
+    unsafe {
+        if f.nd != 1
+            || *f.dimensions as usize != n
             || (n > 1 && *f.strides != 8)
             || !(f.data as *const f64).is_aligned()
         {
@@ -252,31 +262,25 @@ pub fn se3_of(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Se3> {
     Ok(Se3::from_homogeneous(&m))
 }
 
-fn writable_out<'py, T>(out: &Bound<'py, PyAny>, shape: &[usize]) -> PyResult<Bound<'py, T>>
-where
-    T: pyo3::PyTypeCheck,
-{
-    let Ok(a) = out.cast::<T>() else {
-        if let Ok(u) = out.cast::<PyUntypedArray>() {
-            if u.shape() != shape {
-                return Err(PyValueError::new_err(format!(
-                    "out must have shape {}, got {}",
-                    shape_text(shape),
-                    shape_text(u.shape())
-                )));
-            }
-            return Err(PyTypeError::new_err(format!(
-                "out must be a float64 array, got dtype {}",
-                u.dtype()
-            )));
+fn out_type_error(out: &Bound<'_, PyAny>, shape: &[usize]) -> PyErr {
+    if let Ok(u) = out.cast::<PyUntypedArray>() {
+        if u.shape() != shape {
+            return PyValueError::new_err(format!(
+                "out must have shape {}, got {}",
+                shape_text(shape),
+                shape_text(u.shape())
+            ));
         }
-        return Err(PyTypeError::new_err(format!(
-            "out must be a float64 numpy array of shape {}, got {}",
-            shape_text(shape),
-            type_name(out)
-        )));
-    };
-    Ok(a.clone())
+        return PyTypeError::new_err(format!(
+            "out must be a float64 array, got dtype {}",
+            u.dtype()
+        ));
+    }
+    PyTypeError::new_err(format!(
+        "out must be a float64 numpy array of shape {}, got {}",
+        shape_text(shape),
+        type_name(out)
+    ))
 }
 
 /// Copies `data` (row-major, `shape`) into `out` (checked: float64, that shape, C-contiguous,
@@ -289,18 +293,19 @@ fn fill_out<'py>(
 ) -> PyResult<Bound<'py, PyUntypedArray>> {
     match out {
         None => {
-            // SAFETY (as_slice_mut): a new C-contiguous array that nothing else references.
+            // SAFETY: a new uninitialized C-contiguous array that nothing else references;
+            // every `write` closure of this module writes all of its elements.
             macro_rules! fresh {
                 ($a:expr) => {{
-                    let a = $a;
+                    let a = unsafe { $a };
                     write(unsafe { a.as_slice_mut() }.expect("a new array is contiguous"));
                     a.into_any().cast_into::<PyUntypedArray>()?
                 }};
             }
             Ok(match shape.len() {
-                1 => fresh!(PyArray1::<f64>::zeros(py, shape[0], false)),
-                2 => fresh!(PyArray2::<f64>::zeros(py, [shape[0], shape[1]], false)),
-                _ => fresh!(PyArray3::<f64>::zeros(
+                1 => fresh!(PyArray1::<f64>::new(py, shape[0], false)),
+                2 => fresh!(PyArray2::<f64>::new(py, [shape[0], shape[1]], false)),
+                _ => fresh!(PyArray3::<f64>::new(
                     py,
                     [shape[0], shape[1], shape[2]],
                     false
@@ -308,43 +313,38 @@ fn fill_out<'py>(
             })
         }
         Some(o) => {
-            let u = o.cast::<PyUntypedArray>().map_err(|_| {
-                PyTypeError::new_err(format!(
-                    "out must be a float64 numpy array of shape {}, got {}",
-                    shape_text(shape),
-                    type_name(o)
-                ))
-            })?;
-            if u.shape() != shape {
+            let Some(f) = raw_f64_fields(o) else {
+                return Err(out_type_error(o, shape));
+            };
+            // SAFETY: `f` describes a live float64 ndarray; `dimensions` has `nd` entries.
+            let dims = unsafe { std::slice::from_raw_parts(f.dimensions, f.nd.max(0) as usize) };
+            if dims.len() != shape.len() || dims.iter().zip(shape).any(|(d, s)| *d as usize != *s) {
                 return Err(PyValueError::new_err(format!(
                     "out must have shape {}, got {}",
                     shape_text(shape),
-                    shape_text(u.shape())
+                    shape_text(&dims.iter().map(|d| *d as usize).collect::<Vec<_>>())
                 )));
             }
-            // dtype (float64, native byte order) through the typed cast.
-            match shape.len() {
-                1 => writable_out::<PyArray1<f64>>(o, shape).map(|_| ())?,
-                2 => writable_out::<PyArray2<f64>>(o, shape).map(|_| ())?,
-                _ => writable_out::<PyArray3<f64>>(o, shape).map(|_| ())?,
-            }
-            // SAFETY: a live ndarray object; its fields are read while the GIL is held.
-            let fields = unsafe { &(*u.as_array_ptr()).fields };
-            if fields.flags & numpy::npyffi::NPY_ARRAY_WRITEABLE == 0 {
+            if f.flags & numpy::npyffi::NPY_ARRAY_WRITEABLE == 0 {
                 return Err(PyValueError::new_err(
                     "out is not writable (read-only array)",
                 ));
             }
-            if !u.is_c_contiguous() {
-                return Err(PyValueError::new_err("out must be C-contiguous"));
+            if f.flags & numpy::npyffi::NPY_ARRAY_C_CONTIGUOUS == 0
+                || !(f.data as *const f64).is_aligned()
+            {
+                return Err(PyValueError::new_err(
+                    "out must be C-contiguous (and aligned)",
+                ));
             }
             let size: usize = shape.iter().product();
-            // SAFETY: float64, C-contiguous, writable, exactly `size` elements (checked
-            // above); the inputs were copied before, so aliasing `out` with an input is fine;
+            // SAFETY: float64, C-contiguous, aligned, writable, exactly `size` elements
+            // (checked above); the inputs were copied before, so `out` may alias an input;
             // no Python code runs while the slice lives.
-            let s = unsafe { std::slice::from_raw_parts_mut(fields.data as *mut f64, size) };
+            let s = unsafe { std::slice::from_raw_parts_mut(f.data as *mut f64, size) };
             write(s);
-            Ok(u.clone())
+            // SAFETY: `o` passed PyArray_Check.
+            Ok(unsafe { o.clone().cast_into_unchecked::<PyUntypedArray>() })
         }
     }
 }

@@ -283,7 +283,7 @@ fn undamped_closed_loop_conserves_energy() {
     };
     let e0 = energy(&mut d, &mut ld, &q, &va);
     let dt = 1e-3;
-    let steps = if cfg!(debug_assertions) { 2000 } else { 10_000 };
+    let steps = 10_000;
     let mut worst: f64 = 0.0;
     for _ in 0..steps {
         let f = |d: &mut Data, ld: &mut LoopData, qa: &[f64], va: &[f64], q: &mut Vec<f64>| {

@@ -11,6 +11,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod cartesian_impedance;
+mod closed_gravity;
 mod computed_torque;
 mod controller;
 mod gravity_compensation;
@@ -21,6 +22,7 @@ mod safety;
 pub mod trajectory;
 
 pub use cartesian_impedance::{CartesianImpedance, CartesianImpedanceGains, TaskMode};
+pub use closed_gravity::ClosedGravityCompensation;
 pub use computed_torque::ComputedTorque;
 pub use controller::{ControlError, ControlStatus, Controller, RobotState};
 pub use gravity_compensation::{Friction, GravityCompensation};

@@ -27,6 +27,9 @@ pub enum SimError {
     Diverged { t: f64 },
     #[error(transparent)]
     Dynamics(#[from] DynamicsError),
+    /// The loops of a closed-loop mechanism could not be closed.
+    #[error("loop closure: {0}")]
+    Closure(String),
 }
 
 pub(crate) fn check_len(what: &'static str, v: &[f64], n: usize) -> Result<(), SimError> {

@@ -22,6 +22,7 @@
 //! # Ok(()) }
 //! ```
 
+mod closed;
 mod contact;
 pub mod damping;
 mod disturbance;
@@ -34,6 +35,7 @@ mod plant;
 mod report;
 mod simulator;
 
+pub use closed::ClosedLoopSimulator;
 pub use contact::{ContactReport, Obstacle, Probe};
 pub use damping::BodyDamping;
 pub use disturbance::Disturbance;

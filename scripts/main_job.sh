@@ -1,14 +1,11 @@
 #!/usr/bin/env bash
-# The main job: build the CLI, inspect the shipped MTM (tree, loop closure, AMBF joint order)
-# and evaluate the KUKA LWR's dynamics under gravity at a non-trivial pose.
+# The main job: the poster's experiment on the shipped KUKA LWR — Cartesian impedance tracking
+# the line along X (−0.4 m → +0.35 m at 0.5 m/s) in the built-in simulator, stiffness sweep
+# 0.3 / 0.5 / 0.7 (× 1000 N/m), with plots (PNG + SVG), the CSV logs and a summary in out/.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 cargo build --release -p ambf-force
-bin=target/release/ambf-force
-"$bin" inspect models/blender-mtm.yaml
+target/release/ambf-force run scenarios/kuka_impedance_line.yaml \
+    --sweep controller.stiffness_scale=0.3,0.5,0.7 --out out/kuka_impedance_line "$@"
 echo
-"$bin" dynamics models/blender-kuka.yaml --gravity 0,0,-9.81 \
-    --q '{"link1-link2": 0.6, "link3-link4": -1.1, "link5-link6": 0.8}' \
-    --qd '{"base-link1": 0.3, "link1-link2": -0.2}'
-echo
-"$bin" bench models/blender-kuka.yaml --gravity 0,0,-9.81
+echo "plots: out/kuka_impedance_line/sweep_{position,velocity,force,errors_efforts}.png"

@@ -1,0 +1,104 @@
+//! A planar parallelogram four-bar in closed form (the loop RBDL's documentation uses): crank
+//! 1 (actuated) and crank 2 of length L, coupler of length a, gravity along −y. With the
+//! cranks at angle π/2 + q from the x axis, V = g L (m₁/2 + m₂ + m₃/2) cos q, so the actuated
+//! gravity torque is −g L (m₁/2 + m₂ + m₃/2) sin q, the passive joints read (−q, q), and the
+//! actuated inertia is I₁ + m₁L²/4 + I₃ + m₃L²/4 + m₂L² (the coupler translates).
+use ambf_algorithms::*;
+use ambf_description::{load_adf_str, LoadOptions};
+use ambf_model::{build_model, BuildOptions};
+use std::path::Path;
+
+const L: f64 = 0.4;
+const A: f64 = 0.3;
+const M: [f64; 3] = [1.2, 0.7, 0.9];
+const IZZ: [f64; 3] = [0.011, 0.006, 0.008];
+
+fn four_bar() -> ambf_model::Model {
+    let body = |id: &str, mass: f64, izz: f64, loc: (f64, f64), com: (f64, f64)| {
+        format!(
+            "BODY {id}:\n  name: {id}\n  mass: {mass}\n  inertia: {{ix: {izz}, iy: {izz}, iz: {izz}}}\n  inertial offset: {{position: {{x: {}, y: {}, z: 0}}}}\n  location: {{position: {{x: {}, y: {}, z: 0}}, orientation: {{r: 0, p: 0, y: 0}}}}\n",
+            com.0, com.1, loc.0, loc.1
+        )
+    };
+    let joint = |id: &str, p: &str, c: &str, pp: (f64, f64), cp: (f64, f64), passive: bool| {
+        format!(
+            "JOINT {id}:\n  name: {id}\n  parent: BODY {p}\n  child: BODY {c}\n  parent pivot: {{x: {}, y: {}, z: 0}}\n  parent axis: {{x: 0, y: 0, z: 1}}\n  child pivot: {{x: {}, y: {}, z: 0}}\n  child axis: {{x: 0, y: 0, z: 1}}\n  type: revolute\n  passive: {passive}\n",
+            pp.0, pp.1, cp.0, cp.1
+        )
+    };
+    let mut s = String::from("bodies: [BODY ground, BODY crank1, BODY coupler, BODY crank2]\njoints: [JOINT ground-crank1, JOINT ground-crank2, JOINT crank1-coupler, JOINT coupler-crank2]\n");
+    s += &body("ground", 0.0, 0.0, (0.0, 0.0), (0.0, 0.0));
+    s += &body("crank1", M[0], IZZ[0], (0.0, 0.0), (0.0, L / 2.0));
+    s += &body("coupler", M[1], IZZ[1], (0.0, L), (A / 2.0, 0.0));
+    s += &body("crank2", M[2], IZZ[2], (A, 0.0), (0.0, L / 2.0));
+    s += &joint(
+        "ground-crank1",
+        "ground",
+        "crank1",
+        (0.0, 0.0),
+        (0.0, 0.0),
+        false,
+    );
+    s += &joint(
+        "ground-crank2",
+        "ground",
+        "crank2",
+        (A, 0.0),
+        (0.0, 0.0),
+        true,
+    );
+    s += &joint(
+        "crank1-coupler",
+        "crank1",
+        "coupler",
+        (0.0, L),
+        (0.0, 0.0),
+        true,
+    );
+    s += &joint(
+        "coupler-crank2",
+        "coupler",
+        "crank2",
+        (A, 0.0),
+        (0.0, L),
+        true,
+    );
+    let opts = LoadOptions {
+        gravity: Some(ambf_spatial::Vec3::new(0.0, -9.81, 0.0)),
+        ..Default::default()
+    };
+    let adf = load_adf_str(&s, Path::new("four_bar.yaml"), &opts).unwrap();
+    build_model(&adf, &BuildOptions::default()).unwrap()
+}
+
+#[test]
+fn parallelogram_four_bar_in_closed_form() {
+    let m = four_bar();
+    assert_eq!(m.nv, 3);
+    assert_eq!(m.loops.len(), 1);
+    let (mut d, mut ld) = (Data::new(&m), LoopData::new(&m));
+    assert_eq!(ld.actuated.len(), 1);
+    let crank1 = m.joint_index("ground-crank1").unwrap();
+    let crank2 = m.joint_index("ground-crank2").unwrap();
+    let coupler = m.joint_index("crank1-coupler").unwrap();
+    let gl = 9.81 * L * (M[0] / 2.0 + M[1] + M[2] / 2.0);
+    for q1 in [-0.9, -0.3, 0.0, 0.4, 1.1] {
+        let mut q = vec![0.0; 3];
+        q[crank1] = q1;
+        solve_closure(&m, &mut d, &mut ld, &mut q, 1e-14, 50).unwrap();
+        assert!(
+            (q[crank2] - q1).abs() < 1e-12 && (q[coupler] + q1).abs() < 1e-12,
+            "passive joints {q:?}"
+        );
+        assert_eq!(constraint_rank(&m, &mut d, &mut ld, &q).unwrap(), 2);
+        let g = actuated_gravity(&m, &mut d, &mut ld, &q).unwrap()[0];
+        assert!(
+            (g - (-gl * q1.sin())).abs() < 1e-12,
+            "gravity {g} vs {}",
+            -gl * q1.sin()
+        );
+        let ma = closed_mass_matrix(&m, &mut d, &mut ld, &q).unwrap()[(0, 0)];
+        let expected = IZZ[0] + M[0] * L * L / 4.0 + IZZ[2] + M[2] * L * L / 4.0 + M[1] * L * L;
+        assert!((ma - expected).abs() < 1e-12, "M_a {ma} vs {expected}");
+    }
+}

@@ -21,6 +21,7 @@ mod kinematics;
 pub mod linalg;
 mod loops;
 mod rnea;
+mod summary;
 mod task_space;
 
 pub use aba::{aba, aba_world};
@@ -42,6 +43,9 @@ pub use loops::{
     ClosureReport, LoopData, LoopError,
 };
 pub use rnea::{nonlinear_effects, rnea};
-pub use task_space::{task_space_inertia, task_space_inverse_inertia};
+pub use summary::model_summary;
+pub use task_space::{
+    task_space_inertia, task_space_inverse_inertia, task_space_inverse_inertia_from_kinematics,
+};
 
 pub use ambf_model::Model;

@@ -21,6 +21,18 @@ pub fn task_space_inverse_inertia<'d>(
 ) -> Result<&'d Mat6, DynamicsError> {
     crba(model, data, q)?;
     forward_kinematics(model, data, q)?;
+    task_space_inverse_inertia_from_kinematics(model, data, link, placement, rf)
+}
+
+/// As [`task_space_inverse_inertia`], using the M in `data.m` and the placements in
+/// `data.o_m_i` already computed at the same q (a control step that has them saves a pass).
+pub fn task_space_inverse_inertia_from_kinematics<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    link: usize,
+    placement: &Se3,
+    rf: ReferenceFrame,
+) -> Result<&'d Mat6, DynamicsError> {
     frame_jacobian_from_kinematics(model, data, link, placement, rf)?;
     data.chol.copy_from(&data.m);
     if !cholesky_in_place(&mut data.chol) {

@@ -18,8 +18,8 @@ use crate::trajectory::CartesianTrajectory;
 use crate::ToolFrame;
 use ambf_algorithms::linalg::{cholesky_solve, damped_inverse};
 use ambf_algorithms::{
-    frame_acceleration_bias, nonlinear_effects, task_space_inverse_inertia, Data, DynamicsError,
-    ReferenceFrame,
+    frame_acceleration_bias, nonlinear_effects, task_space_inverse_inertia_from_kinematics, Data,
+    DynamicsError, ReferenceFrame,
 };
 use ambf_model::Model;
 use ambf_spatial::{Mat6, Vec6};
@@ -177,10 +177,11 @@ impl CartesianImpedance {
             let gq = ambf_algorithms::gravity(model, d, s.q)?;
             self.h.copy_from(gq);
         }
-        let a = *task_space_inverse_inertia(
+        // frame_acceleration_bias left the world placements at q; CRBA adds M.
+        ambf_algorithms::crba(model, d, s.q)?;
+        let a = *task_space_inverse_inertia_from_kinematics(
             model,
             d,
-            s.q,
             tool.link,
             &tool.placement,
             ReferenceFrame::LocalWorldAligned,

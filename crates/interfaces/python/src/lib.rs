@@ -8,7 +8,6 @@
 
 mod control;
 mod convert;
-mod inspect;
 mod model;
 mod sim;
 

@@ -3,7 +3,7 @@
 use crate::convert::{
     check_scalar, out_dmat, out_mat, out_se3, out_se3_stack, out_vec, read_vec, vec3_of,
 };
-use crate::inspect::inspect_text;
+use ambf_algorithms::model_summary as inspect_text;
 use ambf_algorithms::{
     aba, coriolis_matrix, crba, forward_kinematics, frame_acceleration_bias,
     frame_jacobian_from_kinematics, gravity, kinetic_energy, nonlinear_effects, potential_energy,

@@ -1,5 +1,7 @@
-//! The `inspect` summary (same layout as the CLI's `ambf-force inspect`, which this crate
-//! does not depend on).
+//! A human-readable summary of a model: what `ambf-force inspect` and the Python
+//! `Model.inspect()` print — bodies with their inertia source, joints (tree or loop
+//! closure, actuated or passive), the closed mechanism's DOF, AMBF's joint order, warnings.
+use crate::{constraint_rank, solve_closure, Data, LoopData};
 use ambf_description::InertiaSource;
 use ambf_model::{ClosureKind, JointKind, Model};
 use ambf_spatial::{Mat3, Se3};
@@ -48,9 +50,9 @@ fn v3(v: &ambf_spatial::Vec3) -> String {
     format!("({:+.4}, {:+.4}, {:+.4})", v.x, v.y, v.z)
 }
 
-/// The text of `ambf-force inspect` for a loaded model.
+/// The summary text (ends with a newline).
 #[allow(clippy::needless_range_loop)] // link i indexes several per-link arrays
-pub fn inspect_text(model: &Model) -> String {
+pub fn model_summary(model: &Model) -> String {
     let mut s = String::new();
     let o = zero_placements(model);
     let _ = writeln!(s, "model      {}", model.source.display());
@@ -158,6 +160,10 @@ pub fn inspect_text(model: &Model) -> String {
             (fa.trans - fb.trans).norm()
         );
     }
+    if !model.loops.is_empty() {
+        let _ = writeln!(s);
+        let _ = writeln!(s, "{}", mechanism_summary(model));
+    }
     let _ = writeln!(s);
     let _ = writeln!(
         s,
@@ -174,4 +180,37 @@ pub fn inspect_text(model: &Model) -> String {
         }
     }
     s
+}
+
+/// Closes the loops from q = 0 and counts the independent constraints and the DOF.
+fn mechanism_summary(model: &Model) -> String {
+    let mut data = Data::new(model);
+    let mut ld = LoopData::new(model);
+    let mut q = model.neutral();
+    let closed = match solve_closure(model, &mut data, &mut ld, &mut q, 1e-12, 50) {
+        Ok(r) => format!(
+            "closed from q = 0 in {} Newton steps (primary residual {:.1e} m; what the file's geometry leaves open: {:.1e})",
+            r.iterations, r.pivot_residual, r.secondary_residual
+        ),
+        Err(e) => format!("could not close from q = 0: {e}"),
+    };
+    let rank = constraint_rank(model, &mut data, &mut ld, &q).unwrap_or(0);
+    let names = |idx: &[usize]| {
+        idx.iter()
+            .map(|&k| model.joints[k + 1].name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    format!(
+        "MECHANISM\n  {} tree joints, {} loop closures with {} independent constraints: {} degrees of freedom\n  {}\n  actuated (ADF non-passive tree joints, {}): {}\n  passive (solved by the closure, {}): {}",
+        model.nv,
+        model.loops.len(),
+        rank,
+        model.nv - rank,
+        closed,
+        ld.actuated.len(),
+        names(&ld.actuated),
+        ld.passive.len(),
+        names(&ld.passive)
+    )
 }

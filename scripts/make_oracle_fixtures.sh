@@ -5,4 +5,6 @@
 #   python3 -m venv /tmp/oracle-venv && /tmp/oracle-venv/bin/pip install pyyaml numpy
 set -euo pipefail
 cd "$(dirname "$0")/.."
-/tmp/oracle-venv/bin/python /work/shared/tools/adf_oracle.py --json models/*.yaml > crates/description/tests/fixtures/oracle.json
+# The oracle lives in the team's shared folder beside the repository (../shared/tools).
+ORACLE="${ORACLE:-../shared/tools/adf_oracle.py}"
+/tmp/oracle-venv/bin/python "$ORACLE" --json models/*.yaml > crates/description/tests/fixtures/oracle.json

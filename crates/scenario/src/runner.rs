@@ -148,10 +148,6 @@ pub struct Prepared {
     pub log: Log,
     steps: usize,
     tau: Vec<f64>,
-    /// Commands in flight (latency_steps of them) and the next slot.
-    queue: Vec<Vec<f64>>,
-    head: usize,
-    applied: Vec<f64>,
 }
 
 /// What a run produced.
@@ -168,11 +164,9 @@ impl Prepared {
         let s = scenario;
         let duration = opts.duration.unwrap_or(s.duration);
         let controller = build_controller(&s)?;
-        // The command latency is applied here, not by the simulator: its queue starts with
-        // zeros (the robot would fall for the first L steps), while a robot at rest at t = 0
-        // has been receiving the initial command; the runner's queue is primed with it.
-        let mut sim_opts = s.sim;
-        sim_opts.latency_steps = 0;
+        // The simulator applies the command latency; the run primes its pipeline with the
+        // first command (a robot at rest at t = 0 has been receiving it), see `hold_command`.
+        let sim_opts = s.sim;
         let mut sim = Simulator::new((*s.model).clone(), sim_opts);
         let sim_err = |e: ambf_simulation::SimError| ScenarioError::file(&s.path, e.to_string());
         sim.reset(&s.q0, &s.qd0).map_err(sim_err)?;
@@ -199,9 +193,6 @@ impl Prepared {
             log: Log::new(&names, steps),
             data: Data::new(&s.model),
             tau: vec![0.0; n],
-            queue: vec![vec![0.0; n]; s.sim.latency_steps],
-            head: 0,
-            applied: vec![0.0; n],
             scenario: s,
             sim,
             controller,
@@ -271,21 +262,13 @@ impl Prepared {
                 tool_motion(&self.scenario.model, &mut self.data, tool, &q, &qd).map_err(err)?;
             let e = pose_error(&x, &x_des);
             if k == 0 {
-                for slot in &mut self.queue {
-                    slot.copy_from_slice(&self.tau);
-                }
-            }
-            if self.queue.is_empty() {
-                self.applied.copy_from_slice(&self.tau);
-            } else {
-                let slot = &mut self.queue[self.head];
-                self.applied.copy_from_slice(slot);
-                slot.copy_from_slice(&self.tau);
-                self.head = (self.head + 1) % self.queue.len();
+                self.sim
+                    .hold_command(&self.tau)
+                    .map_err(|e| err(e.to_string()))?;
             }
             let report = self
                 .sim
-                .step(&self.applied)
+                .step(&self.tau)
                 .map_err(|e| err(format!("simulation failed at t = {t} s: {e}")))?;
             let mut contact = Vec3::zeros();
             for c in report.contacts {

@@ -27,6 +27,12 @@ impl CommandQueue {
         slot.copy_from_slice(cmd);
         self.head = (self.head + 1) % self.slots.len();
     }
+    /// Fills every slot with `cmd`: the command that was acting before the first step.
+    pub fn fill(&mut self, cmd: &[f64]) {
+        for s in &mut self.slots {
+            s.copy_from_slice(cmd);
+        }
+    }
     pub fn clear(&mut self) {
         for s in &mut self.slots {
             s.fill(0.0);

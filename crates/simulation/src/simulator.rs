@@ -128,6 +128,16 @@ impl Simulator {
         }
     }
 
+    /// Primes the latency pipeline with `tau`, the command the robot has been receiving while
+    /// at rest before t = 0 (as a controller streaming to AMBF does): the first `latency_steps`
+    /// steps then apply it instead of zero.
+    pub fn hold_command(&mut self, tau: &[f64]) -> Result<(), SimError> {
+        check_len("tau", tau, self.plant.model.nv)?;
+        check_finite("tau", tau)?;
+        self.queue.fill(tau);
+        Ok(())
+    }
+
     /// Advances one step of `dt` with the joint-effort command `tau` (which acts
     /// `latency_steps` steps later). On a non-finite result the state is left unchanged.
     pub fn step(&mut self, tau: &[f64]) -> Result<StepReport<'_>, SimError> {

@@ -192,3 +192,15 @@ fn divergence_keeps_the_last_finite_state() {
     sim.step(&[0.0; 7]).unwrap();
     assert!(sim.q().iter().all(|x| x.is_finite()));
 }
+
+/// A primed pipeline applies the held command for the first `latency_steps` steps.
+#[test]
+fn held_command_fills_the_latency_pipeline() {
+    let mut sim = slider_sim(2);
+    sim.hold_command(&[3.0]).unwrap();
+    assert_eq!(sim.step(&[5.0]).unwrap().applied_tau, &[3.0]);
+    assert_eq!(sim.step(&[6.0]).unwrap().applied_tau, &[3.0]);
+    assert_eq!(sim.step(&[7.0]).unwrap().applied_tau, &[5.0]);
+    assert!(sim.hold_command(&[1.0, 2.0]).is_err());
+    assert!(sim.hold_command(&[f64::NAN]).is_err());
+}

@@ -10,7 +10,7 @@
 //! (M_d = Λ), and the law needs no F_ext: `F = Λ (ẍ_0 − J̇ q̇) − D_d ė − K_d e`.
 //! Redundant arms add a posture torque through the dynamically consistent null-space
 //! projector `Nᵀ = I − Jᵀ J̄ᵀ`, `J̄ = M⁻¹ Jᵀ Λ`, which leaves the task dynamics untouched.
-use crate::controller::{check_len, ControlError, ControlStatus, Controller, RobotState};
+use crate::controller::{check_io, check_len, ControlError, ControlStatus, Controller, RobotState};
 use crate::joint_pd::check_gains;
 use crate::pose_error::pose_error;
 use crate::safety::Safety;
@@ -258,9 +258,7 @@ impl CartesianImpedance {
 impl Controller for CartesianImpedance {
     fn update(&mut self, s: &RobotState, tau: &mut [f64]) -> Result<ControlStatus, ControlError> {
         let n = self.model.nv;
-        check_len("q", s.q, n)?;
-        check_len("qd", s.qd, n)?;
-        check_len("tau", tau, n)?;
+        check_io(s, tau, n)?;
         if let Some(reason) = self.safety.check_state(&self.model, s.q, s.qd) {
             return Ok(self
                 .safety

@@ -1,7 +1,7 @@
 //! Gravity compensation of a closed-loop mechanism (the full MTM, PSM, ECM): the actuated
 //! efforts `u = Gᵀ g_tree(q)` at the closed configuration — the virtual-work projection that
 //! holds every link, the loop links included, with only the actuated joints.
-use crate::controller::{check_len, ControlError, ControlStatus, Controller, RobotState};
+use crate::controller::{check_io, ControlError, ControlStatus, Controller, RobotState};
 use crate::safety::Safety;
 use ambf_algorithms::{actuated_gravity, solve_closure, Data, LoopData};
 use ambf_model::Model;
@@ -37,9 +37,7 @@ impl Controller for ClosedGravityCompensation {
     /// are a guess (AMBF does not publish them); the passive joints get zero effort.
     fn update(&mut self, s: &RobotState, tau: &mut [f64]) -> Result<ControlStatus, ControlError> {
         let n = self.model.nv;
-        check_len("q", s.q, n)?;
-        check_len("qd", s.qd, n)?;
-        check_len("tau", tau, n)?;
+        check_io(s, tau, n)?;
         if let Some(reason) = self.safety.check_state(&self.model, s.q, s.qd) {
             return Ok(self
                 .safety

@@ -1,6 +1,6 @@
 //! Computed torque (inverse-dynamics control): `τ = M(q)(q̈_d + K_d ė + K_p e) + C(q, q̇) q̇ + g(q)`
 //! with e = q_d − q, evaluated as one RNEA pass at the commanded acceleration.
-use crate::controller::{check_len, ControlError, ControlStatus, Controller, RobotState};
+use crate::controller::{check_io, ControlError, ControlStatus, Controller, RobotState};
 use crate::joint_pd::{check_gains, JointTarget};
 use crate::safety::Safety;
 use crate::trajectory::JointTrajectory;
@@ -44,9 +44,7 @@ impl ComputedTorque {
 impl Controller for ComputedTorque {
     fn update(&mut self, s: &RobotState, tau: &mut [f64]) -> Result<ControlStatus, ControlError> {
         let n = self.model.nv;
-        check_len("q", s.q, n)?;
-        check_len("qd", s.qd, n)?;
-        check_len("tau", tau, n)?;
+        check_io(s, tau, n)?;
         self.target.sample(s.t);
         for k in 0..n {
             self.acc[k] = self.target.qdd[k]

@@ -64,6 +64,13 @@ pub(crate) fn check_len(what: &'static str, v: &[f64], n: usize) -> Result<(), C
     }
 }
 
+/// The sizes every `update` checks: q, q̇ and the effort buffer all of length n.
+pub(crate) fn check_io(s: &RobotState, tau: &[f64], n: usize) -> Result<(), ControlError> {
+    check_len("q", s.q, n)?;
+    check_len("qd", s.qd, n)?;
+    check_len("tau", tau, n)
+}
+
 /// A feedback law `τ = u(state, t)`.
 pub trait Controller {
     /// Writes the joint efforts for `state` into `tau` (length nv).

@@ -1,6 +1,6 @@
 //! Gravity compensation τ = g(q), with q̇ = 0 in the model (not RNEA(q, q̇, 0), which would
 //! also cancel Coriolis forces), plus an optional friction feed-forward.
-use crate::controller::{check_len, ControlError, ControlStatus, Controller, RobotState};
+use crate::controller::{check_io, check_len, ControlError, ControlStatus, Controller, RobotState};
 use crate::safety::Safety;
 use ambf_algorithms::{gravity, Data};
 use ambf_model::Model;
@@ -55,9 +55,7 @@ impl GravityCompensation {
 impl Controller for GravityCompensation {
     fn update(&mut self, s: &RobotState, tau: &mut [f64]) -> Result<ControlStatus, ControlError> {
         let n = self.model.nv;
-        check_len("q", s.q, n)?;
-        check_len("qd", s.qd, n)?;
-        check_len("tau", tau, n)?;
+        check_io(s, tau, n)?;
         let (model, friction) = (&self.model, &self.friction);
         Ok(self
             .safety

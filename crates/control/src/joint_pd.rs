@@ -1,6 +1,6 @@
 //! Joint-space PD with gravity compensation, and joint impedance with an inverse-dynamics
 //! feed-forward.
-use crate::controller::{check_len, ControlError, ControlStatus, Controller, RobotState};
+use crate::controller::{check_io, check_len, ControlError, ControlStatus, Controller, RobotState};
 use crate::safety::Safety;
 use crate::trajectory::JointTrajectory;
 use ambf_algorithms::{gravity, rnea, Data};
@@ -86,9 +86,7 @@ impl JointPd {
 impl Controller for JointPd {
     fn update(&mut self, s: &RobotState, tau: &mut [f64]) -> Result<ControlStatus, ControlError> {
         let n = self.model.nv;
-        check_len("q", s.q, n)?;
-        check_len("qd", s.qd, n)?;
-        check_len("tau", tau, n)?;
+        check_io(s, tau, n)?;
         self.target.sample(s.t);
         let (model, target, kp, kd) = (&self.model, &self.target, &self.kp, &self.kd);
         Ok(self
@@ -143,9 +141,7 @@ impl JointImpedance {
 impl Controller for JointImpedance {
     fn update(&mut self, s: &RobotState, tau: &mut [f64]) -> Result<ControlStatus, ControlError> {
         let n = self.model.nv;
-        check_len("q", s.q, n)?;
-        check_len("qd", s.qd, n)?;
-        check_len("tau", tau, n)?;
+        check_io(s, tau, n)?;
         self.target.sample(s.t);
         let (model, target, k_, d_) = (&self.model, &self.target, &self.stiffness, &self.damping);
         Ok(self

@@ -6,11 +6,12 @@
 //! `q̈_a = M_a⁻¹ (τ_a − Gᵀ RNEA(q, q̇, c))`. Call at closed configurations.
 use crate::error::DynamicsError;
 use crate::jacobian::frame_acceleration_bias;
-use crate::loops::{columns, hierarchical_solve, loop_constraints, velocity_map, LoopData};
+use crate::linalg::{cholesky_in_place, cholesky_solve};
+use crate::loops::{pivot_axes, prepare, LoopData};
 use crate::{crba, rnea, Data};
 use ambf_model::{ClosureKind, Model};
 use ambf_spatial::{Se3, Vec3};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, DVectorView};
 
 /// World position, orientation, velocity, angular velocity, classical acceleration at q̈ = 0
 /// and angular acceleration at q̈ = 0 of a frame (after the bias pass in `data`).
@@ -78,20 +79,14 @@ pub fn loop_bias(
             let edd = fa.alpha.cross(&e) + fa.w.cross(&fa.w.cross(&e));
             edd.dot(&d) + 2.0 * ed.dot(&dd) + e.dot(&ddd)
         };
-        let axis = |c: usize| fa.x.rot.column(c).into_owned();
-        let (prim, sec): (Vec<Vec3>, Vec<Vec3>) = match l.kind {
-            ClosureKind::Revolute | ClosureKind::Prismatic => {
-                (vec![axis(0), axis(1)], vec![axis(2)])
-            }
-            ClosureKind::Fixed => (vec![axis(0), axis(1), axis(2)], vec![]),
-            ClosureKind::Point => (vec![], vec![]),
-        };
-        for e in prim {
-            b1[r1] = body_row(e);
+        let axis = |c: usize| -> Vec3 { fa.x.rot.column(c).into_owned() };
+        let (prim, sec) = pivot_axes(l.kind);
+        for &c in prim {
+            b1[r1] = body_row(axis(c));
             r1 += 1;
         }
-        for e in sec {
-            b2[r2] = body_row(e);
+        for &c in sec {
+            b2[r2] = body_row(axis(c));
             r2 += 1;
         }
         match l.kind {
@@ -102,7 +97,7 @@ pub fn loop_bias(
                 }
             }
             ClosureKind::Revolute => {
-                let f = fb.x.rot.column(2).into_owned();
+                let f: Vec3 = fb.x.rot.column(2).into_owned();
                 let fd = fb.w.cross(&f);
                 let fdd = fb.alpha.cross(&f) + fb.w.cross(&fb.w.cross(&f));
                 for c in 0..2 {
@@ -125,83 +120,99 @@ pub fn loop_bias(
     Ok(())
 }
 
-/// Tree velocities and the acceleration offset of a closed motion: `q̇ = G q̇_a`, and `c` with
-/// `q̈ = G q̈_a + c`. Leaves G in `ld.g_map`.
-pub fn closed_motion(
+/// Tree velocities and the acceleration offset of a closed motion: `q̇ = G q̇_a` into
+/// `ld.qd`, and `c` with `q̈ = G q̈_a + c`, `K_p c = −K̇ q̇` (prioritised), into `ld.c`.
+pub fn closed_motion<'l>(
     model: &Model,
     data: &mut Data,
-    ld: &mut LoopData,
+    ld: &'l mut LoopData,
     q: &[f64],
     qd_a: &[f64],
-) -> Result<(DVector<f64>, DVector<f64>), DynamicsError> {
+) -> Result<(&'l DVector<f64>, &'l DVector<f64>), DynamicsError> {
     crate::error::check("qd_a", qd_a, ld.actuated.len())?;
-    velocity_map(model, data, ld, q)?;
-    let qd = &ld.g_map * DVector::from_column_slice(qd_a);
-    let (mut b1, mut b2) = (
-        DVector::zeros(ld.k_pos.nrows()),
-        DVector::zeros(ld.k_rot.nrows()),
-    );
-    loop_bias(model, data, q, qd.as_slice(), &mut b1, &mut b2)?;
-    loop_constraints(model, data, ld, q)?;
-    let k1p = columns(&ld.k_pos, &ld.passive);
-    let k2p = columns(&ld.k_rot, &ld.passive);
-    let cp = hierarchical_solve(
-        &k1p,
-        &k2p,
-        &DMatrix::from_column_slice(b1.len(), 1, (-b1).as_slice()),
-        &DMatrix::from_column_slice(b2.len(), 1, (-b2).as_slice()),
-    );
-    let mut c = DVector::zeros(model.nv);
-    for (r, &k) in ld.passive.iter().enumerate() {
-        c[k] = cp[(r, 0)];
+    prepare(model, data, ld, q)?;
+    let qd_a = DVectorView::from_slice(qd_a, qd_a.len());
+    ld.qd.gemv(1.0, &ld.g_map, &qd_a, 0.0);
+    loop_bias(
+        model,
+        data,
+        q,
+        ld.qd.as_slice(),
+        &mut ld.bias_pos,
+        &mut ld.bias_rot,
+    )?;
+    for r in 0..ld.rhs1.len() {
+        ld.rhs1[r] = -ld.bias_pos[r];
     }
-    Ok((qd, c))
+    for r in 0..ld.rhs2.len() {
+        ld.rhs2[r] = -ld.bias_rot[r];
+    }
+    let (r1, r2, x) = (&ld.rhs1, &ld.rhs2, &mut ld.x);
+    ld.solver.solve(r1, r2, x);
+    ld.c.fill(0.0);
+    for (r, &k) in ld.passive.iter().enumerate() {
+        ld.c[k] = ld.x[r];
+    }
+    Ok((&ld.qd, &ld.c))
 }
 
-/// Joint-space inertia in actuated coordinates, `M_a = Gᵀ M G`.
-pub fn closed_mass_matrix(
+/// Joint-space inertia in actuated coordinates, `M_a = Gᵀ M G`, into `ld.mass_actuated`.
+pub fn closed_mass_matrix<'l>(
     model: &Model,
     data: &mut Data,
-    ld: &mut LoopData,
+    ld: &'l mut LoopData,
     q: &[f64],
-) -> Result<DMatrix<f64>, DynamicsError> {
-    velocity_map(model, data, ld, q)?;
+) -> Result<&'l DMatrix<f64>, DynamicsError> {
+    prepare(model, data, ld, q)?;
     let m = crba(model, data, q)?;
-    Ok(ld.g_map.transpose() * m * &ld.g_map)
+    ld.mg.gemm(1.0, m, &ld.g_map, 0.0);
+    ld.mass_actuated.gemm_tr(1.0, &ld.g_map, &ld.mg, 0.0);
+    Ok(&ld.mass_actuated)
 }
 
 /// Inverse dynamics in actuated coordinates: the actuated efforts that produce the closed
-/// motion (q̇_a, q̈_a) with the loops in equilibrium, `τ_a = Gᵀ RNEA(q, G q̇_a, G q̈_a + c)`.
-pub fn closed_inverse_dynamics(
+/// motion (q̇_a, q̈_a) with the loops in equilibrium, `τ_a = Gᵀ RNEA(q, G q̇_a, G q̈_a + c)`,
+/// into `ld.tau_actuated`.
+pub fn closed_inverse_dynamics<'l>(
     model: &Model,
     data: &mut Data,
-    ld: &mut LoopData,
+    ld: &'l mut LoopData,
     q: &[f64],
     qd_a: &[f64],
     qdd_a: &[f64],
-) -> Result<DVector<f64>, DynamicsError> {
+) -> Result<&'l DVector<f64>, DynamicsError> {
     crate::error::check("qdd_a", qdd_a, ld.actuated.len())?;
-    let (qd, c) = closed_motion(model, data, ld, q, qd_a)?;
-    let qdd = &ld.g_map * DVector::from_column_slice(qdd_a) + c;
-    let tau = rnea(model, data, q, qd.as_slice(), qdd.as_slice())?;
-    Ok(ld.g_map.transpose() * tau)
+    closed_motion(model, data, ld, q, qd_a)?;
+    ld.qdd.copy_from(&ld.c);
+    let qdd_a = DVectorView::from_slice(qdd_a, qdd_a.len());
+    ld.qdd.gemv(1.0, &ld.g_map, &qdd_a, 1.0);
+    let tau = rnea(model, data, q, ld.qd.as_slice(), ld.qdd.as_slice())?;
+    ld.tau_actuated.gemv_tr(1.0, &ld.g_map, tau, 0.0);
+    Ok(&ld.tau_actuated)
 }
 
-/// Forward dynamics in actuated coordinates: `q̈_a = M_a⁻¹ (τ_a − Gᵀ RNEA(q, q̇, c))`.
-pub fn closed_forward_dynamics(
+/// Forward dynamics in actuated coordinates, `q̈_a = M_a⁻¹ (τ_a − h_a)` with
+/// `h_a = Gᵀ RNEA(q, q̇, c)` (Cholesky), into `ld.qdd_actuated`.
+pub fn closed_forward_dynamics<'l>(
     model: &Model,
     data: &mut Data,
-    ld: &mut LoopData,
+    ld: &'l mut LoopData,
     q: &[f64],
     qd_a: &[f64],
     tau_a: &[f64],
-) -> Result<DVector<f64>, DynamicsError> {
+) -> Result<&'l DVector<f64>, DynamicsError> {
     crate::error::check("tau_a", tau_a, ld.actuated.len())?;
-    let (qd, c) = closed_motion(model, data, ld, q, qd_a)?;
-    let bias = ld.g_map.transpose() * rnea(model, data, q, qd.as_slice(), c.as_slice())?;
-    let ma = ld.g_map.transpose() * crba(model, data, q)? * &ld.g_map;
-    let rhs = DVector::from_column_slice(tau_a) - bias;
-    ma.cholesky()
-        .map(|ch| ch.solve(&rhs))
-        .ok_or(DynamicsError::NotPositiveDefinite)
+    closed_motion(model, data, ld, q, qd_a)?;
+    let h = rnea(model, data, q, ld.qd.as_slice(), ld.c.as_slice())?;
+    ld.bias_actuated.gemv_tr(1.0, &ld.g_map, h, 0.0);
+    closed_mass_matrix(model, data, ld, q)?;
+    ld.chol.copy_from(&ld.mass_actuated);
+    if !cholesky_in_place(&mut ld.chol) {
+        return Err(DynamicsError::NotPositiveDefinite);
+    }
+    for (k, t) in tau_a.iter().enumerate() {
+        ld.qdd_actuated[k] = t - ld.bias_actuated[k];
+    }
+    cholesky_solve(&ld.chol, &mut ld.qdd_actuated);
+    Ok(&ld.qdd_actuated)
 }

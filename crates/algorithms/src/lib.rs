@@ -18,6 +18,7 @@ mod error;
 mod gravity;
 mod jacobian;
 mod kinematics;
+mod least_squares;
 pub mod linalg;
 mod loops;
 mod rnea;

@@ -16,13 +16,15 @@
 //! `u_g = Gᵀ g_tree(q)` (virtual work).
 use crate::error::DynamicsError;
 use crate::jacobian::{frame_jacobian_from_kinematics, ReferenceFrame};
-use crate::kinematics::forward_kinematics;
+use crate::kinematics::{forward_kinematics, joint_placement};
+use crate::least_squares::{PivotedQr, PrioritySolver, RANK_TOL};
 use crate::{gravity, Data};
 use ambf_model::{ClosureKind, Model};
 use ambf_spatial::Vec3;
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Matrix6xX};
 
-/// The workspace of the loop algorithms for one model.
+/// The workspace of the loop algorithms for one model, allocated once: the rows, their
+/// factorisation and every result, so that no call allocates.
 #[derive(Clone, Debug)]
 pub struct LoopData {
     /// Coordinates held fixed by the closure (actuated) and solved for (passive).
@@ -34,19 +36,45 @@ pub struct LoopData {
     /// Secondary rows (m₂ × n).
     pub phi_rot: DVector<f64>,
     pub k_rot: DMatrix<f64>,
-    /// Velocity map G (n × n_a) and the actuated gravity torques from the last calls.
+    /// Velocity map G (n × n_a).
     pub g_map: DMatrix<f64>,
+    /// Actuated gravity torques `Gᵀ g`.
     pub gravity_actuated: DVector<f64>,
-}
-
-/// Rows per closure: (primary, secondary).
-fn rows(kind: ClosureKind) -> (usize, usize) {
-    match kind {
-        ClosureKind::Point => (0, 3),
-        ClosureKind::Revolute => (2, 3),
-        ClosureKind::Prismatic => (2, 3),
-        ClosureKind::Fixed => (3, 3),
-    }
+    /// Tree velocities `G q̇_a` and the acceleration offset c (`q̈ = G q̈_a + c`) of the last
+    /// closed motion.
+    pub qd: DVector<f64>,
+    pub c: DVector<f64>,
+    /// Tree accelerations `G q̈_a + c` of the last inverse dynamics.
+    pub qdd: DVector<f64>,
+    /// `M_a = Gᵀ M G`, the actuated efforts of the last inverse dynamics, the bias
+    /// `h_a = Gᵀ RNEA(q, q̇, c)` and the accelerations of the last forward dynamics.
+    pub mass_actuated: DMatrix<f64>,
+    pub tau_actuated: DVector<f64>,
+    pub bias_actuated: DVector<f64>,
+    pub qdd_actuated: DVector<f64>,
+    /// K̇ q̇ of the primary and secondary rows (from [`crate::loop_bias`]).
+    pub bias_pos: DVector<f64>,
+    pub bias_rot: DVector<f64>,
+    // --- scratch
+    pub(crate) ja: Matrix6xX<f64>,
+    pub(crate) jb: Matrix6xX<f64>,
+    pub(crate) solver: PrioritySolver,
+    rank_qr: PivotedQr,
+    /// The configuration the factorisation (and G, when `g_valid`) belongs to.
+    factored_at: Vec<f64>,
+    factored: bool,
+    g_valid: bool,
+    pub(crate) rhs1: Vec<f64>,
+    pub(crate) rhs2: Vec<f64>,
+    pub(crate) x: Vec<f64>,
+    pub(crate) mg: DMatrix<f64>,
+    pub(crate) chol: DMatrix<f64>,
+    /// The links the closures depend on (ancestors of every closure link, ascending): only
+    /// their placements and coordinates enter φ and K.
+    support: Vec<usize>,
+    /// The passive columns of K₁ and K₂ (column-major).
+    kp1: Vec<f64>,
+    kp2: Vec<f64>,
 }
 
 /// Outcome of the position-level closure.
@@ -121,6 +149,7 @@ impl LoopData {
             .iter()
             .map(|l| rows(l.kind))
             .fold((0, 0), |a, r| (a.0 + r.0, a.1 + r.1));
+        let (na, np) = (actuated.len(), passive.len());
         Ok(Self {
             actuated: actuated.to_vec(),
             passive,
@@ -128,9 +157,93 @@ impl LoopData {
             k_pos: DMatrix::zeros(m1, n),
             phi_rot: DVector::zeros(m2),
             k_rot: DMatrix::zeros(m2, n),
-            g_map: DMatrix::zeros(n, actuated.len()),
-            gravity_actuated: DVector::zeros(actuated.len()),
+            g_map: DMatrix::zeros(n, na),
+            gravity_actuated: DVector::zeros(na),
+            qd: DVector::zeros(n),
+            c: DVector::zeros(n),
+            qdd: DVector::zeros(n),
+            mass_actuated: DMatrix::zeros(na, na),
+            tau_actuated: DVector::zeros(na),
+            bias_actuated: DVector::zeros(na),
+            qdd_actuated: DVector::zeros(na),
+            bias_pos: DVector::zeros(m1),
+            bias_rot: DVector::zeros(m2),
+            ja: Matrix6xX::zeros(n),
+            jb: Matrix6xX::zeros(n),
+            solver: PrioritySolver::with_capacity(m1, m2, np),
+            rank_qr: PivotedQr::with_capacity(n, m1),
+            factored_at: vec![f64::NAN; n],
+            factored: false,
+            g_valid: false,
+            rhs1: vec![0.0; m1],
+            rhs2: vec![0.0; m2],
+            x: vec![0.0; np],
+            mg: DMatrix::zeros(n, na),
+            chol: DMatrix::zeros(na, na),
+            support: closure_support(model),
+            kp1: vec![0.0; m1 * np],
+            kp2: vec![0.0; m2 * np],
         })
+    }
+
+    /// The number of primary and secondary rows.
+    pub fn rows(&self) -> (usize, usize) {
+        (self.phi_pos.len(), self.phi_rot.len())
+    }
+
+    /// Factors the passive columns of the rows in `k_pos`, `k_rot` (computed at `q`).
+    fn factor(&mut self, q: &[f64]) {
+        let (m1, m2) = self.rows();
+        for (c, &k) in self.passive.iter().enumerate() {
+            self.kp1[c * m1..(c + 1) * m1].copy_from_slice(self.k_pos.column(k).as_slice());
+            self.kp2[c * m2..(c + 1) * m2].copy_from_slice(self.k_rot.column(k).as_slice());
+        }
+        let np = self.passive.len();
+        self.solver
+            .factor(m1, m2, np, &self.kp1[..m1 * np], &self.kp2[..m2 * np]);
+        self.factored_at.copy_from_slice(q);
+        self.factored = true;
+        self.g_valid = false;
+    }
+
+    /// The prioritised passive solution of `K_p x = (r₁, r₂)` into `self.x`.
+    fn solve_passive(&mut self) {
+        let (r1, r2, x) = (&self.rhs1, &self.rhs2, &mut self.x);
+        self.solver.solve(r1, r2, x);
+    }
+}
+
+/// Ancestors of the closure links (themselves included, the world excluded), ascending.
+fn closure_support(model: &Model) -> Vec<usize> {
+    let mut inside = vec![false; model.nv + 1];
+    for l in &model.loops {
+        for mut j in [l.parent_link, l.child_link] {
+            while j > 0 && !inside[j] {
+                inside[j] = true;
+                j = model.parents[j];
+            }
+        }
+    }
+    (1..=model.nv).filter(|&j| inside[j]).collect()
+}
+
+/// Rows per closure: (primary, secondary).
+fn rows(kind: ClosureKind) -> (usize, usize) {
+    match kind {
+        ClosureKind::Point => (0, 3),
+        ClosureKind::Revolute => (2, 3),
+        ClosureKind::Prismatic => (2, 3),
+        ClosureKind::Fixed => (3, 3),
+    }
+}
+
+/// The frame-A axes whose pivot rows are primary and secondary for a closure kind (as
+/// column indices of R_A; p2p rows are world axes, handled apart).
+pub(crate) fn pivot_axes(kind: ClosureKind) -> (&'static [usize], &'static [usize]) {
+    match kind {
+        ClosureKind::Revolute | ClosureKind::Prismatic => (&[0, 1], &[2]),
+        ClosureKind::Fixed => (&[0, 1, 2], &[]),
+        ClosureKind::Point => (&[], &[]),
     }
 }
 
@@ -139,7 +252,7 @@ impl LoopData {
 /// rows `z_A·d`, `x_A·z_B`, `y_A·z_B` (hinge), the rotation vector of `R_Aᵀ R_B` (slider,
 /// fixed) or `d` (p2p). Exact derivatives: d/dt(e·d) = eᵀ(v_B − v_A) + (e × d)ᵀ ω_A for e
 /// fixed in A; d/dt(x_A·z_B) = (z_B × x_A)ᵀ(ω_B − ω_A); the rotation vector's derivative at
-/// the closed configuration is `R_Aᵀ(ω_B − ω_A)`.
+/// the closed configuration is `R_Aᵀ(ω_B − ω_A)`. Runs forward kinematics.
 pub fn loop_constraints(
     model: &Model,
     data: &mut Data,
@@ -147,85 +260,60 @@ pub fn loop_constraints(
     q: &[f64],
 ) -> Result<(), DynamicsError> {
     forward_kinematics(model, data, q)?;
-    let n = model.nv;
+    loop_residuals(model, data, ld, q)?;
+    loop_jacobian(model, data, ld)
+}
+
+/// The world frames A and B of closure `l` from the placements in `data.o_m_i`.
+fn closure_frames(
+    data: &Data,
+    l: &ambf_model::LoopClosure,
+) -> (ambf_spatial::Se3, ambf_spatial::Se3) {
+    (
+        data.o_m_i[l.parent_link] * l.frame_a,
+        data.o_m_i[l.child_link] * l.frame_b,
+    )
+}
+
+/// φ(q) only, as in [`loop_constraints`]; updates `data.o_m_i` of the links the closures
+/// depend on.
+pub(crate) fn loop_residuals(
+    model: &Model,
+    data: &mut Data,
+    ld: &mut LoopData,
+    q: &[f64],
+) -> Result<(), DynamicsError> {
+    crate::error::check("q", q, model.nv)?;
+    // Forward kinematics of the closures' support only (parents precede children).
+    for &i in &ld.support {
+        let base = data.o_m_i[model.parents[i]] * model.joint_placements[i];
+        data.o_m_i[i] = joint_placement(model.kinds[i], &base, q[i - 1]);
+    }
+    ld.factored = false;
+    ld.g_valid = false;
     let (mut r1, mut r2) = (0, 0);
     for l in &model.loops {
-        let a = data.o_m_i[l.parent_link] * l.frame_a;
-        let b = data.o_m_i[l.child_link] * l.frame_b;
-        let jacobian = |data: &mut Data,
-                        link: usize,
-                        placement|
-         -> Result<nalgebra::Matrix6xX<f64>, DynamicsError> {
-            if link == 0 {
-                return Ok(nalgebra::Matrix6xX::zeros(n));
-            }
-            Ok(frame_jacobian_from_kinematics(
-                model,
-                data,
-                link,
-                placement,
-                ReferenceFrame::LocalWorldAligned,
-            )?
-            .clone())
-        };
-        let ja = jacobian(data, l.parent_link, &l.frame_a)?;
-        let jb = jacobian(data, l.child_link, &l.frame_b)?;
+        let (a, b) = closure_frames(data, l);
         let d = b.trans - a.trans;
-        let axis = |c: usize| a.rot.column(c).into_owned();
-        let zb = b.rot.column(2).into_owned();
-        let lin =
-            |j: &nalgebra::Matrix6xX<f64>, k: usize| Vec3::new(j[(0, k)], j[(1, k)], j[(2, k)]);
-        let ang =
-            |j: &nalgebra::Matrix6xX<f64>, k: usize| Vec3::new(j[(3, k)], j[(4, k)], j[(5, k)]);
-        // A pivot row along e (fixed in frame A): value e·d, derivative row.
-        let pivot_row = |e: &Vec3, phi: &mut f64, row: &mut dyn FnMut(usize, f64)| {
-            *phi = e.dot(&d);
-            let exd = e.cross(&d);
-            for k in 0..n {
-                row(
-                    k,
-                    e.dot(&(lin(&jb, k) - lin(&ja, k))) + exd.dot(&ang(&ja, k)),
-                );
-            }
-        };
-        let world = [Vec3::x(), Vec3::y(), Vec3::z()];
-        let (prim, sec): (Vec<Vec3>, Vec<Vec3>) = match l.kind {
-            ClosureKind::Revolute | ClosureKind::Prismatic => {
-                (vec![axis(0), axis(1)], vec![axis(2)])
-            }
-            ClosureKind::Fixed => (vec![axis(0), axis(1), axis(2)], vec![]),
-            ClosureKind::Point => (vec![], world.to_vec()),
-        };
-        for e in &prim {
-            let mut phi = 0.0;
-            pivot_row(e, &mut phi, &mut |k, v| ld.k_pos[(r1, k)] = v);
-            ld.phi_pos[r1] = phi;
+        let (prim, sec) = pivot_axes(l.kind);
+        for &c in prim {
+            ld.phi_pos[r1] = a.rot.column(c).dot(&d);
             r1 += 1;
         }
-        for e in &sec {
-            // p2p pivots are world-axis rows: e fixed in the world, no ω_A term.
-            let mut phi = 0.0;
-            if l.kind == ClosureKind::Point {
-                phi = e.dot(&d);
-                for k in 0..n {
-                    ld.k_rot[(r2, k)] = e.dot(&(lin(&jb, k) - lin(&ja, k)));
-                }
-            } else {
-                pivot_row(e, &mut phi, &mut |k, v| ld.k_rot[(r2, k)] = v);
-            }
-            ld.phi_rot[r2] = phi;
+        for &c in sec {
+            ld.phi_rot[r2] = a.rot.column(c).dot(&d);
             r2 += 1;
         }
         match l.kind {
-            ClosureKind::Point => {}
+            ClosureKind::Point => {
+                for c in 0..3 {
+                    ld.phi_rot[r2] = d[c];
+                    r2 += 1;
+                }
+            }
             ClosureKind::Revolute => {
                 for c in 0..2 {
-                    let e = axis(c);
-                    ld.phi_rot[r2] = e.dot(&zb);
-                    let nrm = zb.cross(&e);
-                    for k in 0..n {
-                        ld.k_rot[(r2, k)] = nrm.dot(&(ang(&jb, k) - ang(&ja, k)));
-                    }
+                    ld.phi_rot[r2] = a.rot.column(c).dot(&b.rot.column(2));
                     r2 += 1;
                 }
             }
@@ -238,10 +326,6 @@ pub fn loop_constraints(
                 ) * 0.5;
                 for c in 0..3 {
                     ld.phi_rot[r2] = w[c];
-                    let e = axis(c);
-                    for k in 0..n {
-                        ld.k_rot[(r2, k)] = e.dot(&(ang(&jb, k) - ang(&ja, k)));
-                    }
                     r2 += 1;
                 }
             }
@@ -250,66 +334,119 @@ pub fn loop_constraints(
     Ok(())
 }
 
-/// Pseudo-inverse by SVD (rank-revealing): singular values below `1e-9 · scale` are dropped,
-/// with `scale` the size of the matrix the rows come from (so that a projected block that is
-/// numerically zero stays zero instead of having its round-off inverted).
-fn pinv(a: &DMatrix<f64>, scale: f64) -> DMatrix<f64> {
-    if a.nrows() == 0 || a.ncols() == 0 {
-        return DMatrix::zeros(a.ncols(), a.nrows());
+/// K(q) at the placements of the last [`loop_residuals`] call.
+fn loop_jacobian(model: &Model, data: &mut Data, ld: &mut LoopData) -> Result<(), DynamicsError> {
+    let (mut r1, mut r2) = (0, 0);
+    for l in &model.loops {
+        let (a, b) = closure_frames(data, l);
+        for (link, placement, out) in [
+            (l.parent_link, &l.frame_a, &mut ld.ja),
+            (l.child_link, &l.frame_b, &mut ld.jb),
+        ] {
+            if link == 0 {
+                out.fill(0.0);
+            } else {
+                out.copy_from(frame_jacobian_from_kinematics(
+                    model,
+                    data,
+                    link,
+                    placement,
+                    ReferenceFrame::LocalWorldAligned,
+                )?);
+            }
+        }
+        let (ja, jb) = (ld.ja.as_slice(), ld.jb.as_slice());
+        // Column k of a 6 × n Jacobian is [6k, 6k + 6): linear, then angular rows.
+        let lin = |j: &[f64], k: usize| Vec3::new(j[6 * k], j[6 * k + 1], j[6 * k + 2]);
+        let ang = |j: &[f64], k: usize| Vec3::new(j[6 * k + 3], j[6 * k + 4], j[6 * k + 5]);
+        let d = b.trans - a.trans;
+        let zb: Vec3 = b.rot.column(2).into_owned();
+        // Row `u·(v_B − v_A) + w·ω_A + s·(ω_B − ω_A)` into `out`: the coordinates of the
+        // support (the other entries stay zero).
+        let support = &ld.support;
+        let row = |u: Vec3, w: Vec3, s: Vec3, out: &mut DMatrix<f64>, r: usize| {
+            for k in support.iter().map(|j| j - 1) {
+                out[(r, k)] = u.dot(&(lin(jb, k) - lin(ja, k)))
+                    + w.dot(&ang(ja, k))
+                    + s.dot(&(ang(jb, k) - ang(ja, k)));
+            }
+        };
+        let zero = Vec3::zeros();
+        let (prim, sec) = pivot_axes(l.kind);
+        for &c in prim {
+            let e: Vec3 = a.rot.column(c).into_owned();
+            row(e, e.cross(&d), zero, &mut ld.k_pos, r1);
+            r1 += 1;
+        }
+        for &c in sec {
+            let e: Vec3 = a.rot.column(c).into_owned();
+            row(e, e.cross(&d), zero, &mut ld.k_rot, r2);
+            r2 += 1;
+        }
+        match l.kind {
+            // p2p pivots are world-axis rows: e fixed in the world, no ω_A term.
+            ClosureKind::Point => {
+                for c in 0..3 {
+                    row(Vec3::ith(c, 1.0), zero, zero, &mut ld.k_rot, r2);
+                    r2 += 1;
+                }
+            }
+            ClosureKind::Revolute => {
+                for c in 0..2 {
+                    let e: Vec3 = a.rot.column(c).into_owned();
+                    row(zero, zero, zb.cross(&e), &mut ld.k_rot, r2);
+                    r2 += 1;
+                }
+            }
+            ClosureKind::Prismatic | ClosureKind::Fixed => {
+                for c in 0..3 {
+                    row(zero, zero, a.rot.column(c).into_owned(), &mut ld.k_rot, r2);
+                    r2 += 1;
+                }
+            }
+        }
     }
-    let svd = a.clone().svd(true, true);
-    svd.pseudo_inverse(1e-9 * scale.max(1e-300))
-        .unwrap_or_else(|_| DMatrix::zeros(a.ncols(), a.nrows()))
+    Ok(())
 }
 
-/// Largest singular value (0 for an empty matrix).
-fn norm2(a: &DMatrix<f64>) -> f64 {
-    if a.nrows() == 0 || a.ncols() == 0 {
-        return 0.0;
+/// Rows, factorisation and velocity map at `q`, reusing what was computed at the same `q`.
+pub(crate) fn prepare(
+    model: &Model,
+    data: &mut Data,
+    ld: &mut LoopData,
+    q: &[f64],
+) -> Result<(), DynamicsError> {
+    crate::error::check("q", q, model.nv)?;
+    if !(ld.factored && ld.factored_at.as_slice() == q) {
+        loop_constraints(model, data, ld, q)?;
+        ld.factor(q);
     }
-    a.clone().svd(false, false).singular_values.max()
-}
-
-/// Columns of `k` for the coordinates in `cols`.
-pub(crate) fn columns(k: &DMatrix<f64>, cols: &[usize]) -> DMatrix<f64> {
-    DMatrix::from_fn(k.nrows(), cols.len(), |r, c| k[(r, cols[c])])
-}
-
-/// The prioritised least-squares solution of `K₁ x = r₁` (first) and `K₂ x = r₂` (in the
-/// null space of the first): `x₁ = K₁⁺ r₁`, `x = x₁ + N₁ (K₂ N₁)⁺ (r₂ − K₂ x₁)`,
-/// `N₁ = 1 − K₁⁺ K₁` (K restricted to the passive columns). `r₁`, `r₂` may have several
-/// columns.
-pub(crate) fn hierarchical_solve(
-    k1: &DMatrix<f64>,
-    k2: &DMatrix<f64>,
-    r1: &DMatrix<f64>,
-    r2: &DMatrix<f64>,
-) -> DMatrix<f64> {
-    let k1p = pinv(k1, norm2(k1));
-    let x1 = &k1p * r1;
-    let np = k1.ncols();
-    let n1 = DMatrix::identity(np, np) - &k1p * k1;
-    let k2n = k2 * &n1;
-    let x2 = &n1 * pinv(&k2n, norm2(k2)) * (r2 - k2 * &x1);
-    x1 + x2
-}
-
-/// Newton step for the passive coordinates: the prioritised solution of `K_p Δ = −φ`.
-fn passive_step(
-    k1: &DMatrix<f64>,
-    phi1: &DVector<f64>,
-    k2: &DMatrix<f64>,
-    phi2: &DVector<f64>,
-) -> DVector<f64> {
-    let r1 = DMatrix::from_column_slice(phi1.len(), 1, (-phi1).as_slice());
-    let r2 = DMatrix::from_column_slice(phi2.len(), 1, (-phi2).as_slice());
-    let x = hierarchical_solve(k1, k2, &r1, &r2);
-    DVector::from_column_slice(x.as_slice())
+    if !ld.g_valid {
+        // K_p q̇_p = −K_a q̇_a, prioritised, one actuated column at a time.
+        ld.g_map.fill(0.0);
+        for c in 0..ld.actuated.len() {
+            let k = ld.actuated[c];
+            ld.g_map[(k, c)] = 1.0;
+            for r in 0..ld.rhs1.len() {
+                ld.rhs1[r] = -ld.k_pos[(r, k)];
+            }
+            for r in 0..ld.rhs2.len() {
+                ld.rhs2[r] = -ld.k_rot[(r, k)];
+            }
+            ld.solve_passive();
+            for (r, &p) in ld.passive.iter().enumerate() {
+                ld.g_map[(p, c)] = ld.x[r];
+            }
+        }
+        ld.g_valid = true;
+    }
+    Ok(())
 }
 
 /// Solves the passive coordinates of `q` (the actuated ones stay) so that the loops close,
-/// by Newton's method on the prioritised rows. Fails, leaving `q` at the best iterate, when the
-/// pivot residual does not fall below `tol` (m) within `max_iter` iterations.
+/// by Newton's method on the prioritised rows, `K_p Δq_p = −φ`. Fails, leaving `q` at the
+/// best iterate, when the pivot residual does not fall below `tol` (m) within `max_iter`
+/// iterations. On success `ld.phi_pos`, `ld.phi_rot` are the residuals of the returned `q`.
 pub fn solve_closure(
     model: &Model,
     data: &mut Data,
@@ -318,55 +455,56 @@ pub fn solve_closure(
     tol: f64,
     max_iter: usize,
 ) -> Result<ClosureReport, LoopError> {
-    let passive = ld.passive.clone();
+    let amax = |v: &DVector<f64>| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
     let mut it = 0;
     let mut last_step = f64::INFINITY;
+    // Whether the secondary rows can still move the passive coordinates (their level's rank
+    // at the last factorisation); when they cannot, the primary residual alone decides.
+    let mut secondary_free = true;
     loop {
-        loop_constraints(model, data, ld, q)?;
-        let res = if ld.phi_pos.is_empty() {
-            0.0
-        } else {
-            ld.phi_pos.amax()
-        };
+        loop_residuals(model, data, ld, q)?;
+        let res = amax(&ld.phi_pos);
         if !res.is_finite() || q.iter().any(|x| !x.is_finite()) {
             return Err(LoopError::NotClosed {
                 iterations: it,
                 pivot_residual: res,
             });
         }
-        let k1 = columns(&ld.k_pos, &passive);
-        let k2 = columns(&ld.k_rot, &passive);
-        let step = passive_step(&k1, &ld.phi_pos, &k2, &ld.phi_rot);
+        let report = |ld: &LoopData| ClosureReport {
+            iterations: it,
+            pivot_residual: res,
+            secondary_residual: amax(&ld.phi_rot),
+        };
         // Closed when the primary rows hold and Newton no longer moves (the secondary rows
         // are then at their least-squares optimum).
-        let converged =
-            res < tol && (step.is_empty() || step.amax() < tol.max(1e-12) || last_step < tol);
-        if converged || it >= max_iter {
-            let sec = if ld.phi_rot.is_empty() {
-                0.0
-            } else {
-                ld.phi_rot.amax()
-            };
-            let report = ClosureReport {
-                iterations: it,
-                pivot_residual: res,
-                secondary_residual: sec,
-            };
-            return if converged {
-                Ok(report)
-            } else {
-                Err(LoopError::NotClosed {
-                    iterations: it,
-                    pivot_residual: res.max(sec),
-                })
-            };
+        if res < tol && (!secondary_free || last_step < tol) {
+            return Ok(report(ld));
         }
-        last_step = if step.is_empty() { 0.0 } else { step.amax() };
+        loop_jacobian(model, data, ld)?;
+        ld.factor(q);
+        secondary_free = ld.solver.ranks().1 > 0;
+        for r in 0..ld.rhs1.len() {
+            ld.rhs1[r] = -ld.phi_pos[r];
+        }
+        for r in 0..ld.rhs2.len() {
+            ld.rhs2[r] = -ld.phi_rot[r];
+        }
+        ld.solve_passive();
+        let step = ld.x.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        if res < tol && (step < tol.max(1e-12) || !secondary_free) {
+            return Ok(report(ld));
+        }
+        if it >= max_iter || !step.is_finite() {
+            return Err(LoopError::NotClosed {
+                iterations: it,
+                pivot_residual: res.max(amax(&ld.phi_rot)),
+            });
+        }
+        last_step = step;
         // Limit the step so that a start far away does not jump across the workspace.
-        let big = step.amax();
-        let scale = if big > 0.5 { 0.5 / big } else { 1.0 };
-        for (c, &k) in passive.iter().enumerate() {
-            q[k] += scale * step[c];
+        let scale = if step > 0.5 { 0.5 / step } else { 1.0 };
+        for (c, &k) in ld.passive.iter().enumerate() {
+            q[k] += scale * ld.x[c];
         }
         it += 1;
     }
@@ -380,25 +518,7 @@ pub fn velocity_map<'l>(
     ld: &'l mut LoopData,
     q: &[f64],
 ) -> Result<&'l DMatrix<f64>, DynamicsError> {
-    loop_constraints(model, data, ld, q)?;
-    let k1p = columns(&ld.k_pos, &ld.passive);
-    let k2p = columns(&ld.k_rot, &ld.passive);
-    // K_p q̇_p = −K_a q̇_a, prioritised.
-    let gp = hierarchical_solve(
-        &k1p,
-        &k2p,
-        &(-columns(&ld.k_pos, &ld.actuated)),
-        &(-columns(&ld.k_rot, &ld.actuated)),
-    );
-    ld.g_map.fill(0.0);
-    for (c, &k) in ld.actuated.iter().enumerate() {
-        ld.g_map[(k, c)] = 1.0;
-    }
-    for (r, &k) in ld.passive.iter().enumerate() {
-        for c in 0..ld.actuated.len() {
-            ld.g_map[(k, c)] = gp[(r, c)];
-        }
-    }
+    prepare(model, data, ld, q)?;
     Ok(&ld.g_map)
 }
 
@@ -410,9 +530,9 @@ pub fn actuated_gravity<'l>(
     ld: &'l mut LoopData,
     q: &[f64],
 ) -> Result<&'l DVector<f64>, DynamicsError> {
-    velocity_map(model, data, ld, q)?;
+    prepare(model, data, ld, q)?;
     let g = gravity(model, data, q)?;
-    ld.gravity_actuated = ld.g_map.transpose() * g;
+    ld.gravity_actuated.gemv_tr(1.0, &ld.g_map, g, 0.0);
     Ok(&ld.gravity_actuated)
 }
 
@@ -427,21 +547,14 @@ pub fn constraint_rank(
     ld: &mut LoopData,
     q: &[f64],
 ) -> Result<usize, DynamicsError> {
-    loop_constraints(model, data, ld, q)?;
-    let rank = |a: &DMatrix<f64>, scale: f64| -> usize {
-        if a.nrows() == 0 || a.ncols() == 0 {
-            return 0;
-        }
-        a.clone()
-            .svd(false, false)
-            .singular_values
-            .iter()
-            .filter(|s| **s > 1e-9 * scale.max(1e-300))
-            .count()
-    };
-    let k1 = columns(&ld.k_pos, &ld.passive);
-    let k2 = columns(&ld.k_rot, &ld.passive);
-    let np = ld.passive.len();
-    let n1 = DMatrix::identity(np, np) - pinv(&k1, norm2(&k1)) * &k1;
-    Ok(rank(&ld.k_pos, norm2(&ld.k_pos)) + rank(&(&k2 * n1), norm2(&k2)))
+    prepare(model, data, ld, q)?;
+    let (m1, n) = (ld.phi_pos.len(), model.nv);
+    let k1 = &ld.k_pos;
+    let scale = (0..m1)
+        .map(|i| k1.row(i).norm())
+        .fold(0.0_f64, f64::max)
+        .max(1e-300);
+    ld.rank_qr
+        .factor(n, m1, |i, j| k1[(j, i)], true, RANK_TOL * scale);
+    Ok(ld.rank_qr.rank + ld.solver.ranks().1)
 }

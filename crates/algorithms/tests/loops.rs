@@ -210,6 +210,7 @@ fn closed_motion_matches_finite_differences_along_a_closed_trajectory() {
             };
             let (qp, qm) = (at(&mut d, &mut ld, h), at(&mut d, &mut ld, -h));
             let (qd, c) = closed_motion(&m, &mut d, &mut ld, &q0, &va).unwrap();
+            let (qd, c) = (qd.clone(), c.clone());
             let qdd = &ld.g_map * nalgebra::DVector::from_column_slice(&aa) + c;
             for k in 0..m.nv {
                 let fd_v = (qp[k] - qm[k]) / (2.0 * h);
@@ -241,7 +242,9 @@ fn closed_dynamics_round_trip_and_statics() {
             solve_closure(&m, &mut d, &mut ld, &mut q, 1e-13, 50).unwrap();
             let va: Vec<f64> = (0..na).map(|_| r.u() - 0.5).collect();
             let aa: Vec<f64> = (0..na).map(|_| r.u() - 0.5).collect();
-            let tau = closed_inverse_dynamics(&m, &mut d, &mut ld, &q, &va, &aa).unwrap();
+            let tau = closed_inverse_dynamics(&m, &mut d, &mut ld, &q, &va, &aa)
+                .unwrap()
+                .clone();
             let back =
                 closed_forward_dynamics(&m, &mut d, &mut ld, &q, &va, tau.as_slice()).unwrap();
             for c in 0..na {
@@ -259,7 +262,9 @@ fn closed_dynamics_round_trip_and_statics() {
             );
             // At rest the inverse dynamics is the gravity compensation.
             let zero = vec![0.0; na];
-            let ts = closed_inverse_dynamics(&m, &mut d, &mut ld, &q, &zero, &zero).unwrap();
+            let ts = closed_inverse_dynamics(&m, &mut d, &mut ld, &q, &zero, &zero)
+                .unwrap()
+                .clone();
             let g = actuated_gravity(&m, &mut d, &mut ld, &q).unwrap();
             assert!((ts - g).amax() < 1e-10 * (1.0 + g.amax()));
         }
@@ -288,7 +293,9 @@ fn undamped_closed_loop_conserves_energy() {
     for _ in 0..steps {
         let f = |d: &mut Data, ld: &mut LoopData, qa: &[f64], va: &[f64], q: &mut Vec<f64>| {
             *q = closed_at(&m, d, ld, q, qa);
-            closed_forward_dynamics(&m, d, ld, q, va, &zero).unwrap()
+            closed_forward_dynamics(&m, d, ld, q, va, &zero)
+                .unwrap()
+                .clone()
         };
         let (a1, a2, a3, a4);
         let add = |x: &[f64], y: &[f64], s: f64| -> Vec<f64> {

@@ -205,6 +205,9 @@ pub fn run(a: &Args) -> Result<(), String> {
         )
         .map(|l| l[(0, 0)])
     });
+    if !model.loops.is_empty() {
+        closed_benches(&model, &p, runs, calls, a, &wanted, &mut results);
+    }
     if a.json {
         let map: serde_json::Map<String, serde_json::Value> = results
             .iter()
@@ -227,4 +230,83 @@ pub fn run(a: &Args) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// The loop algorithms at closed configurations (actuated coordinates at half of the pool's
+/// values, passive ones solved; states that do not close are skipped): the closure from a warm
+/// start (the previous closed pose, actuated joints moved by 1 mrad, as between two 1 kHz
+/// steps at 1 rad/s), actuated gravity, M_a, forward dynamics, and one forward-dynamics step
+/// of the simulator (warm closure + forward dynamics).
+fn closed_benches<'n>(
+    model: &Model,
+    p: &Pool,
+    runs: usize,
+    calls: usize,
+    a: &Args,
+    wanted: &dyn Fn(&str) -> bool,
+    results: &mut Vec<(&'n str, f64)>,
+) {
+    let mut d = Data::new(model);
+    let mut ld = LoopData::new(model);
+    let mut closed: Vec<Vec<f64>> = Vec::new();
+    for q in &p.q {
+        let mut c = model.neutral();
+        for &k in &ld.actuated {
+            c[k] = 0.5 * q[k];
+        }
+        if solve_closure(model, &mut d, &mut ld, &mut c, 1e-12, 50).is_ok() {
+            closed.push(c);
+        }
+    }
+    if closed.is_empty() {
+        return;
+    }
+    let nc = closed.len();
+    let na = ld.actuated.len();
+    let starts: Vec<Vec<f64>> = closed
+        .iter()
+        .map(|c| {
+            let mut s = c.clone();
+            for &k in &ld.actuated {
+                s[k] += 1e-3;
+            }
+            s
+        })
+        .collect();
+    let at = |k: usize| k % nc;
+    let mut scratch = vec![0.0; model.nv];
+    let (va, ta): (Vec<f64>, Vec<f64>) = (
+        (0..na).map(|c| p.v[0][c]).collect(),
+        (0..na).map(|c| p.a[0][c]).collect(),
+    );
+    macro_rules! bench {
+        ($name:literal, $calls:expr, |$k:ident| $call:expr) => {
+            if wanted($name) {
+                results.push((
+                    $name,
+                    median_ns(runs, $calls, a.cpu_clock, |$k| {
+                        let _ = black_box($call);
+                    }),
+                ));
+            }
+        };
+    }
+    bench!("closure_warm", calls / 4, |k| {
+        scratch.copy_from_slice(&starts[at(k)]);
+        solve_closure(model, &mut d, &mut ld, &mut scratch, 1e-12, 50).map(|r| r.iterations)
+    });
+    bench!("actuated_gravity", calls / 4, |k| {
+        actuated_gravity(model, &mut d, &mut ld, &closed[at(k)]).map(|g| g[0])
+    });
+    bench!("closed_mass_matrix", calls / 4, |k| {
+        closed_mass_matrix(model, &mut d, &mut ld, &closed[at(k)]).map(|m| m[(0, 0)])
+    });
+    bench!("closed_fd", calls / 4, |k| {
+        closed_forward_dynamics(model, &mut d, &mut ld, &closed[at(k)], &va, &ta).map(|x| x[0])
+    });
+    bench!("closed_fd_step", calls / 4, |k| {
+        scratch.copy_from_slice(&starts[at(k)]);
+        let _ = solve_closure(model, &mut d, &mut ld, &mut scratch, 1e-12, 50);
+        closed_forward_dynamics(model, &mut d, &mut ld, &scratch, &va, &ta).map(|x| x[0])
+    });
 }

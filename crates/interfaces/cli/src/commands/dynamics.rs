@@ -123,16 +123,29 @@ fn run_closed(a: &Args) -> Result<(), String> {
     let actuated = ld.actuated.clone();
     let pick = |v: &[f64]| actuated.iter().map(|&k| v[k]).collect::<Vec<f64>>();
     let (qd_a, qdd_a) = (pick(&qd_all), pick(&qdd_all));
-    let tau = closed_inverse_dynamics(&model, &mut data, &mut ld, &q, &qd_a, &qdd_a).map_err(e)?;
+    let tau: Vec<f64> = closed_inverse_dynamics(&model, &mut data, &mut ld, &q, &qd_a, &qdd_a)
+        .map_err(e)?
+        .iter()
+        .copied()
+        .collect();
     let zero = vec![0.0; ld.actuated.len()];
-    let g = closed_inverse_dynamics(&model, &mut data, &mut ld, &q, &zero, &zero).map_err(e)?;
-    let m = closed_mass_matrix(&model, &mut data, &mut ld, &q).map_err(e)?;
+    let g: Vec<f64> = closed_inverse_dynamics(&model, &mut data, &mut ld, &q, &zero, &zero)
+        .map_err(e)?
+        .iter()
+        .copied()
+        .collect();
+    let m = closed_mass_matrix(&model, &mut data, &mut ld, &q)
+        .map_err(e)?
+        .clone();
     let tau_in = match &a.tau {
         Some(t) => pick(&joint_values(&model, Some(t), "tau")?),
-        None => tau.iter().copied().collect(),
+        None => tau.clone(),
     };
-    let qdd_fd =
-        closed_forward_dynamics(&model, &mut data, &mut ld, &q, &qd_a, &tau_in).map_err(e)?;
+    let qdd_fd: Vec<f64> = closed_forward_dynamics(&model, &mut data, &mut ld, &q, &qd_a, &tau_in)
+        .map_err(e)?
+        .iter()
+        .copied()
+        .collect();
     let names: Vec<&str> = ld
         .actuated
         .iter()
@@ -147,9 +160,6 @@ fn run_closed(a: &Args) -> Result<(), String> {
         .map(|r| m.row(r).iter().copied().collect())
         .collect();
     let loops: Vec<&str> = model.loops.iter().map(|l| l.name.as_str()).collect();
-    let tau: Vec<f64> = tau.iter().copied().collect();
-    let g: Vec<f64> = g.iter().copied().collect();
-    let qdd_fd: Vec<f64> = qdd_fd.iter().copied().collect();
     if a.json {
         println!(
             "{}",

@@ -16,7 +16,10 @@ fn joint_type(ctx: &Ctx, n: &Node) -> Result<JointType, AdfError> {
         "p2p" => Ok(JointType::P2p),
         "spring" | "linear spring" | "torsion spring" | "torsional spring" | "angular spring"
         | "cone twist" | "six dof" | "six dof spring" => {
-            Err(ctx.err(n, format!("joint type '{s}' is not supported yet")))
+            Err(ctx.err(
+            n,
+            format!("joint type '{s}' is not supported yet, neither in the tree nor as a loop closure (supported: {VALID_TYPES})"),
+        ))
         }
         _ => Err(ctx.err(
             n,

@@ -21,6 +21,6 @@ pub use error::ModelError;
 pub use frame::{BodyFrame, FrameId};
 pub use joint::{JointInfo, JointKind};
 pub use loops::{ClosureKind, LoopClosure};
-pub use mjcf::to_mjcf;
+pub use mjcf::{to_mjcf, to_mjcf_closed, MJCF_MAX_CLOSURE_GAP};
 pub use model::{LinkSpec, Model};
 pub use urdf::to_urdf;

@@ -26,7 +26,8 @@ pub struct Args {
     pub json: bool,
     /// Closed-loop dynamics in actuated coordinates: the passive joints are solved from the
     /// actuated ones (given values of passive joints are the closure's starting guess) and
-    /// `tau`, `g`, `M` are the actuated efforts, gravity torques and inertia (loop models).
+    /// `tau`, `g`, `M` are the actuated efforts, gravity torques and inertia (loop models);
+    /// the JSON also holds the closed configuration `q` (every joint by name).
     #[arg(long)]
     pub closed: bool,
 }
@@ -143,6 +144,10 @@ fn run_closed(a: &Args) -> Result<(), String> {
         .iter()
         .map(|&k| (model.joints[k + 1].name.clone(), json!(q[k])))
         .collect();
+    // The closed configuration, every tree joint by name.
+    let q_closed: serde_json::Map<String, serde_json::Value> = (0..model.nv)
+        .map(|k| (model.joints[k + 1].name.clone(), json!(q[k])))
+        .collect();
     let rows: Vec<Vec<f64>> = (0..m.nrows())
         .map(|r| m.row(r).iter().copied().collect())
         .collect();
@@ -153,7 +158,7 @@ fn run_closed(a: &Args) -> Result<(), String> {
     if a.json {
         println!(
             "{}",
-            json!({"joints": names, "loops": loops, "passive": passive, "closure_residual": report.pivot_residual,
+            json!({"joints": names, "loops": loops, "passive": passive, "q": q_closed, "closure_residual": report.pivot_residual,
                    "tau": tau, "g": g, "M": rows, "qdd_fd": qdd_fd})
         );
         return Ok(());

@@ -56,6 +56,7 @@ pub fn model_summary(model: &Model) -> String {
     let mut s = String::new();
     let o = zero_placements(model);
     let _ = writeln!(s, "model      {}", model.source.display());
+    let _ = writeln!(s, "format     {}", model.source_format.name());
     let _ = writeln!(s, "namespace  {}", model.namespace);
     let _ = writeln!(s, "gravity    {} m/s²", v3(&model.gravity));
     let _ = writeln!(

@@ -26,7 +26,7 @@ fn joint_type(ctx: &Ctx, n: &Node) -> Result<JointType, AdfError> {
 }
 
 /// Levenshtein distance (for "did you mean" suggestions).
-fn edit_distance(a: &str, b: &str) -> usize {
+pub(crate) fn edit_distance(a: &str, b: &str) -> usize {
     let b: Vec<char> = b.chars().collect();
     let mut prev: Vec<usize> = (0..=b.len()).collect();
     for (i, ca) in a.chars().enumerate() {

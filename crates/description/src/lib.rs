@@ -2,7 +2,8 @@
 //! reads it (see `docs/adf_format.md`), turned into typed bodies and joints whose frames are
 //! the ones AMBF hands to Bullet. Nothing here knows about dynamics.
 //!
-//! Entry points: [`load_adf`] and [`load_adf_str`].
+//! Entry points: [`load_adf`] and [`load_adf_str`]; URDF files: [`load_urdf`] and
+//! [`load_urdf_str`].
 
 mod types;
 pub use types::*;
@@ -14,6 +15,11 @@ mod joint;
 mod load;
 pub mod mesh;
 pub mod paths;
+mod urdf;
 mod yaml;
 
 pub use load::{load_adf, load_adf_str};
+pub use urdf::{
+    load_urdf, load_urdf_str, UrdfDynamics, UrdfError, UrdfInertial, UrdfJoint, UrdfJointType,
+    UrdfLimit, UrdfLink, UrdfMimic, UrdfOrigin, UrdfRobot,
+};

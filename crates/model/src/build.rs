@@ -264,6 +264,7 @@ pub fn build_model(adf: &AdfModel, _opts: &BuildOptions) -> Result<Model, ModelE
 
     let mut model = Model {
         source: adf.path.clone(),
+        source_format: crate::SourceFormat::Adf,
         namespace: adf.namespace.clone(),
         nv: nlinks - 1,
         parents,

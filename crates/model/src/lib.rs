@@ -5,11 +5,13 @@
 //! whose motion is a rotation about (revolute) or a translation along (prismatic) the local
 //! z axis of the link frame; fixed joints are merged into their parent link; the joints left
 //! out of the tree are loop closures. Joint coordinates follow AMBF's sign and zero.
+//! URDF files build the same kind of model ([`Model::from_urdf`]).
 
 mod active;
 mod build;
 mod error;
 mod frame;
+mod from_urdf;
 mod joint;
 mod loops;
 mod mjcf;
@@ -19,8 +21,9 @@ mod urdf;
 pub use build::{build_model, BuildOptions};
 pub use error::ModelError;
 pub use frame::{BodyFrame, FrameId};
+pub use from_urdf::{build_from_urdf, UrdfOptions};
 pub use joint::{JointInfo, JointKind};
 pub use loops::{ClosureKind, LoopClosure};
 pub use mjcf::to_mjcf;
-pub use model::{LinkSpec, Model};
+pub use model::{LinkSpec, Model, SourceFormat};
 pub use urdf::to_urdf;

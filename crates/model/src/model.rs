@@ -4,6 +4,28 @@ use ambf_description::Warning;
 use ambf_spatial::{Inertia, Se3, Vec3};
 use std::path::PathBuf;
 
+/// The kind of description a [`Model`] was built from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SourceFormat {
+    /// An AMBF Description Format (YAML) file.
+    Adf,
+    /// A URDF file.
+    Urdf,
+    /// Explicit links ([`Model::from_links`]).
+    Links,
+}
+
+impl SourceFormat {
+    /// A short name for messages (`ADF`, `URDF`, `links`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Adf => "ADF",
+            Self::Urdf => "URDF",
+            Self::Links => "links",
+        }
+    }
+}
+
 /// A rigid-body tree with loop closures (Pinocchio's `Model`): index 0 is the world; link
 /// `i ≥ 1` hangs from `parents[i] < i` through a 1-DOF joint whose coordinate is `q[i − 1]`.
 /// Arrays indexed by link have length `n + 1` (entry 0 unused for joint data).
@@ -11,6 +33,8 @@ use std::path::PathBuf;
 pub struct Model {
     /// The file the model was built from.
     pub source: PathBuf,
+    /// The kind of that file.
+    pub source_format: SourceFormat,
     /// The ADF namespace (e.g. `/ambf/env/mtm/`).
     pub namespace: String,
     /// Number of joint coordinates (= number of moving links).
@@ -113,6 +137,7 @@ impl Model {
         let n = links.len();
         let mut m = Model {
             source: PathBuf::new(),
+            source_format: SourceFormat::Links,
             namespace: String::new(),
             nv: n,
             parents: vec![0],

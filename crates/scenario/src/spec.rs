@@ -241,14 +241,21 @@ fn read(root: &Node, path: &Path) -> Result<Scenario, ScenarioError> {
             format!("the model file {} does not exist", model_path.display()),
         ));
     }
-    let model = Model::from_adf(
-        &model_path,
-        &LoadOptions {
-            inertia: InertiaMode::Ambf,
-            gravity,
-        },
-    )
-    .map_err(|e| top.err(model_node, format!("cannot load the model: {e}")))?;
+    let is_urdf = model_path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
+    let loaded = if is_urdf {
+        Model::from_urdf(&model_path, &ambf_model::UrdfOptions { gravity })
+    } else {
+        Model::from_adf(
+            &model_path,
+            &LoadOptions {
+                inertia: InertiaMode::Ambf,
+                gravity,
+            },
+        )
+    };
+    let model = loaded.map_err(|e| top.err(model_node, format!("cannot load the model: {e}")))?;
     let model = Arc::new(model);
     let n = model.nv;
 

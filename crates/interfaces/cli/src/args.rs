@@ -1,18 +1,19 @@
-//! Options shared by the subcommands: the model file, gravity and inertia source.
+//! Options shared by the subcommands: the model file (ADF or URDF), gravity and inertia source.
 use ambf_description::{InertiaMode, LoadOptions};
-use ambf_model::Model;
+use ambf_model::{Model, UrdfOptions};
 use ambf_spatial::Vec3;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Clone, Debug)]
 pub struct ModelArgs {
-    /// The ADF model file (YAML).
+    /// The model file: an ADF file (YAML), or a URDF file (`.urdf`, fixed base).
     pub model: PathBuf,
-    /// Gravity override GX,GY,GZ in m/s² (the shipped AMBF files set gravity to zero).
+    /// Gravity override GX,GY,GZ in m/s² (the shipped AMBF files set gravity to zero; URDF
+    /// models default to 0,0,-9.81).
     #[arg(long, value_parser = parse_gravity, allow_hyphen_values = true)]
     pub gravity: Option<Vec3>,
     /// Inertia of bodies without an `inertia` key: AMBF's AABB-box estimate, or volume
-    /// integration of the collision mesh.
+    /// integration of the collision mesh (ADF only: URDF links carry their own inertia).
     #[arg(long, value_enum, default_value_t = InertiaArg::Ambf)]
     pub inertia: InertiaArg,
 }
@@ -55,6 +56,24 @@ impl ModelArgs {
         if !self.model.exists() {
             return Err(format!("{}: no such model file", self.model.display()));
         }
+        if is_urdf(&self.model) {
+            if self.inertia == InertiaArg::Mesh {
+                return Err(format!(
+                    "{}: --inertia mesh applies to ADF files only (URDF links give their <inertial>)",
+                    self.model.display()
+                ));
+            }
+            let opts = UrdfOptions {
+                gravity: self.gravity,
+            };
+            return Model::from_urdf(&self.model, &opts).map_err(|e| e.to_string());
+        }
         Model::from_adf(&self.model, &self.load_options()).map_err(|e| e.to_string())
     }
+}
+
+/// A URDF file is told by its extension (`.urdf`, any case); anything else is read as ADF.
+pub fn is_urdf(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
 }

@@ -70,6 +70,17 @@ class Model:
         world/model/body gravity (the shipped files set zero). ``inertia``: ``"ambf"`` —
         AMBF's AABB-box estimate for bodies without an ``inertia`` key (what AMBF simulates)
         — or ``"mesh"`` — the volume inertia of the closed collision mesh."""
+    @staticmethod
+    def from_urdf(
+        path: Union[str, PathLike[str]],
+        gravity: Optional[ArrayLike] = None,
+    ) -> Model:
+        """Loads a URDF file as a fixed-base model (root link welded to the world): revolute
+        and continuous joints rotate (continuous: no limits), prismatic joints slide, fixed
+        joints merge their child link into its parent; joint and link names are the file's.
+        Units: m, kg, kg·m², rad. ``gravity``: (gx, gy, gz) in m/s², default (0, 0, −9.81).
+        Raises ``FileNotFoundError`` for a missing file and ``ValueError`` (naming the file,
+        line and link/joint) for a bad one; floating and planar joints are not supported."""
     @property
     def nv(self) -> int:
         """Number of joint coordinates (moving links)."""
@@ -104,6 +115,9 @@ class Model:
     def namespace(self) -> str: ...
     @property
     def source(self) -> str: ...
+    @property
+    def source_format(self) -> Literal["ADF", "URDF", "links"]:
+        """The kind of file the model was built from."""
     @property
     def total_mass(self) -> float:
         """Mass (kg) of the moving links."""

@@ -10,7 +10,7 @@ use ambf_algorithms::{
     rnea, task_space_inertia, Data, DynamicsError, ReferenceFrame,
 };
 use ambf_description::{InertiaMode, LoadOptions};
-use ambf_model::{ClosureKind, JointKind, Model};
+use ambf_model::{ClosureKind, JointKind, Model, UrdfOptions};
 use ambf_spatial::{Se3, Vec3};
 use numpy::PyUntypedArray;
 use pyo3::exceptions::{PyFileNotFoundError, PyTypeError, PyValueError};
@@ -170,6 +170,33 @@ impl PyModel {
         Ok(Self::from_model(load_model(&path, g, inertia)?))
     }
 
+    /// Loads a URDF file as a fixed-base model (the root link welded to the world):
+    /// revolute and continuous joints (continuous: no limits) rotate, prismatic joints slide,
+    /// fixed joints merge their child link into the parent; joint and link names are the
+    /// file's. Units: m, kg, kg·m², rad. `gravity`: (gx, gy, gz) in m/s², default
+    /// (0, 0, -9.81). Raises FileNotFoundError for a missing file and ValueError naming the
+    /// file, line and link/joint for a bad one.
+    #[staticmethod]
+    #[pyo3(signature = (path, gravity=None))]
+    fn from_urdf(path: &Bound<'_, PyAny>, gravity: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let path: PathBuf = path.extract().map_err(|_| {
+            PyTypeError::new_err("path must be a str or os.PathLike naming a URDF file")
+        })?;
+        let gravity = match gravity {
+            Some(g) if !g.is_none() => Some(vec3_of(g, "gravity")?),
+            _ => None,
+        };
+        if !path.exists() {
+            return Err(PyFileNotFoundError::new_err(format!(
+                "{}: no such model file",
+                path.display()
+            )));
+        }
+        let model = Model::from_urdf(&path, &UrdfOptions { gravity })
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok(Self::from_model(model))
+    }
+
     /// Number of joint coordinates (= moving links).
     #[getter]
     fn nv(&self) -> usize {
@@ -230,6 +257,11 @@ impl PyModel {
     #[getter]
     fn source(&self) -> String {
         self.model.source.display().to_string()
+    }
+    /// The kind of file the model was built from: "ADF", "URDF" or "links".
+    #[getter]
+    fn source_format(&self) -> &'static str {
+        self.model.source_format.name()
     }
     /// Total mass (kg) of the moving links.
     #[getter]

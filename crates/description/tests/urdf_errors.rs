@@ -119,27 +119,57 @@ fn robot_without_links() {
 #[test]
 fn unknown_link_suggests_the_nearest() {
     let src = replaced("<child link=\"arm\"/>", "<child link=\"arn\"/>");
-    let e = expect_err(&src, "<child link=\"arn\"", "joint shoulder", "child link 'arn' not found");
+    let e = expect_err(
+        &src,
+        "<child link=\"arn\"",
+        "joint shoulder",
+        "child link 'arn' not found",
+    );
     assert!(e.message.contains("did you mean 'arm'?"), "{e}");
     let src = replaced("<parent link=\"base\"/>", "<parent link=\"bas\"/>");
-    let e = expect_err(&src, "<parent link=\"bas\"", "joint shoulder", "parent link 'bas'");
+    let e = expect_err(
+        &src,
+        "<parent link=\"bas\"",
+        "joint shoulder",
+        "parent link 'bas'",
+    );
     assert!(e.message.contains("did you mean 'base'?"), "{e}");
 }
 
 #[test]
 fn missing_parent_or_child() {
     let src = replaced("    <parent link=\"base\"/>\n", "");
-    expect_err(&src, "<joint name=\"shoulder\"", "joint shoulder", "has no <parent>");
+    expect_err(
+        &src,
+        "<joint name=\"shoulder\"",
+        "joint shoulder",
+        "has no <parent>",
+    );
     let src = replaced("    <child link=\"tip\"/>\n", "");
-    expect_err(&src, "<joint name=\"tip_fix\"", "joint tip_fix", "has no <child>");
+    expect_err(
+        &src,
+        "<joint name=\"tip_fix\"",
+        "joint tip_fix",
+        "has no <child>",
+    );
     let src = replaced("<child link=\"arm\"/>", "<child/>");
-    expect_err(&src, "<child/>", "joint shoulder", "missing its `link` attribute");
+    expect_err(
+        &src,
+        "<child/>",
+        "joint shoulder",
+        "missing its `link` attribute",
+    );
 }
 
 #[test]
 fn unknown_joint_type() {
     let src = replaced("type=\"revolute\"", "type=\"hinge\"");
-    expect_err(&src, "type=\"hinge\"", "joint shoulder", "unknown joint type 'hinge'");
+    expect_err(
+        &src,
+        "type=\"hinge\"",
+        "joint shoulder",
+        "unknown joint type 'hinge'",
+    );
     let src = replaced(" type=\"revolute\"", "");
     expect_err(&src, "<joint name=\"shoulder\"", "joint shoulder", "`type`");
 }
@@ -148,7 +178,12 @@ fn unknown_joint_type() {
 fn floating_and_planar_are_not_supported_yet() {
     for t in ["floating", "planar"] {
         let src = replaced("type=\"revolute\"", &format!("type=\"{t}\""));
-        let e = expect_err(&src, "<joint name=\"shoulder\"", "joint shoulder", "not supported yet");
+        let e = expect_err(
+            &src,
+            "<joint name=\"shoulder\"",
+            "joint shoulder",
+            "not supported yet",
+        );
         assert!(e.message.contains(t), "{e}");
     }
 }
@@ -174,7 +209,12 @@ fn bad_masses_and_numbers() {
     let src = replaced("<origin xyz=\"0 0 1\"", "<origin xyz=\"0 inf 1\"");
     expect_err(&src, "0 inf 1", "joint shoulder", "finite");
     let src = replaced("<origin xyz=\"0 0 1\"", "<origin xyz=\"0 1\"");
-    expect_err(&src, "<origin xyz=\"0 1\"", "joint shoulder", "three numbers");
+    expect_err(
+        &src,
+        "<origin xyz=\"0 1\"",
+        "joint shoulder",
+        "three numbers",
+    );
     let src = replaced("rpy=\"0 0 0.25\"", "rpy=\"0 0 x\"");
     expect_err(&src, "0 0 x", "link arm", "three numbers");
     let src = replaced("upper=\"1.5\"", "upper=\"NaN\"");
@@ -184,7 +224,12 @@ fn bad_masses_and_numbers() {
 #[test]
 fn inverted_limits() {
     let src = replaced("lower=\"-1.5\"", "lower=\"2.5\"");
-    expect_err(&src, "<limit", "joint shoulder", "lower limit 2.5 is above upper limit 1.5");
+    expect_err(
+        &src,
+        "<limit",
+        "joint shoulder",
+        "lower limit 2.5 is above upper limit 1.5",
+    );
 }
 
 #[test]
@@ -204,8 +249,16 @@ fn default_axis_is_x() {
 
 #[test]
 fn two_roots() {
-    let src = replaced("  <link name=\"tip\"/>\n", "  <link name=\"tip\"/>\n  <link name=\"orphan\"/>\n");
-    let e = expect_err(&src, "<link name=\"orphan\"", "link orphan", "two root links");
+    let src = replaced(
+        "  <link name=\"tip\"/>\n",
+        "  <link name=\"tip\"/>\n  <link name=\"orphan\"/>\n",
+    );
+    let e = expect_err(
+        &src,
+        "<link name=\"orphan\"",
+        "link orphan",
+        "two root links",
+    );
     assert!(e.message.contains("'base'"), "{e}");
 }
 
@@ -213,7 +266,12 @@ fn two_roots() {
 fn a_link_with_two_parents() {
     let extra = "  <joint name=\"second\" type=\"fixed\">\n    <parent link=\"base\"/>\n    <child link=\"tip\"/>\n  </joint>\n</robot>";
     let src = replaced("</robot>", extra);
-    let e = expect_err(&src, "<joint name=\"second\"", "joint second", "two parents");
+    let e = expect_err(
+        &src,
+        "<joint name=\"second\"",
+        "joint second",
+        "two parents",
+    );
     assert!(e.message.contains("tip_fix"), "{e}");
 }
 
@@ -226,7 +284,12 @@ fn cycles() {
     // A cycle beside the tree.
     let extra = "  <link name=\"x\"/>\n  <link name=\"y\"/>\n  <joint name=\"xy\" type=\"fixed\">\n    <parent link=\"x\"/>\n    <child link=\"y\"/>\n  </joint>\n  <joint name=\"yx\" type=\"fixed\">\n    <parent link=\"y\"/>\n    <child link=\"x\"/>\n  </joint>\n</robot>";
     let src = replaced("</robot>", extra);
-    let e = expect_err(&src, "<joint name=\"yx\"", "joint yx", "cycle through link 'x'");
+    let e = expect_err(
+        &src,
+        "<joint name=\"yx\"",
+        "joint yx",
+        "cycle through link 'x'",
+    );
     assert!(e.message.contains("root link 'base'"), "{e}");
     // A joint from a link to itself.
     let src = replaced("<child link=\"arm\"/>", "<child link=\"base\"/>");
@@ -236,7 +299,12 @@ fn cycles() {
 #[test]
 fn duplicate_names() {
     let src = replaced("<link name=\"tip\"/>", "<link name=\"arm\"/>");
-    expect_err(&src, "<link name=\"arm\"/>", "link arm", "a second link named 'arm'");
+    expect_err(
+        &src,
+        "<link name=\"arm\"/>",
+        "link arm",
+        "a second link named 'arm'",
+    );
     let src = replaced("<joint name=\"tip_fix\"", "<joint name=\"shoulder\"");
     let e = load(&src).unwrap_err();
     assert!(e.message.contains("a second joint named 'shoulder'"), "{e}");
@@ -251,7 +319,10 @@ fn mimic_and_missing_limit_are_warnings() {
     );
     let r = load(&src).unwrap();
     let m = r.joints[0].mimic.clone().unwrap();
-    assert_eq!((m.joint.as_str(), m.multiplier, m.offset), ("other", 2.0, 0.5));
+    assert_eq!(
+        (m.joint.as_str(), m.multiplier, m.offset),
+        ("other", 2.0, 0.5)
+    );
     assert_eq!(r.warnings.len(), 1, "{:?}", r.warnings);
     let w = &r.warnings[0];
     assert_eq!(w.object, "joint shoulder");
@@ -264,7 +335,11 @@ fn mimic_and_missing_limit_are_warnings() {
     );
     let r = load(&src).unwrap();
     assert!(r.joints[0].limit.is_none());
-    assert!(r.warnings[0].message.contains("without <limit>"), "{}", r.warnings[0]);
+    assert!(
+        r.warnings[0].message.contains("without <limit>"),
+        "{}",
+        r.warnings[0]
+    );
 }
 
 #[test]

@@ -2,7 +2,7 @@
 //! file and line through the model layer.
 use ambf_algorithms::{crba, forward_kinematics, frame_placement, gravity, Data};
 use ambf_model::{JointKind, Model, SourceFormat, UrdfOptions};
-use ambf_spatial::Vec3;
+use ambf_spatial::{axis_angle, rpy_to_matrix, Vec3};
 use std::path::Path;
 
 const G: f64 = 9.81;
@@ -89,6 +89,15 @@ fn pendulum_matches_closed_form() {
             "q {q}: {:?}",
             x.trans
         );
+        // The arm's link frame is the joint frame turned by q about y; the tip's is that
+        // times its fixed rpy.
+        let arm = &model.bodies[model.body_index("arm").unwrap()];
+        let xa = frame_placement(&data, arm.link, &arm.body_placement).unwrap();
+        let r_arm = axis_angle(&Vec3::y(), q);
+        assert!((xa.rot - r_arm).norm() < 1e-14, "q {q}: {}", xa.rot);
+        assert!((xa.trans - Vec3::new(0.0, 0.0, 1.0)).norm() < 1e-15);
+        let r_tip = r_arm * rpy_to_matrix(0.3, 0.2, 0.1);
+        assert!((x.rot - r_tip).norm() < 1e-14, "q {q}: {}", x.rot);
     }
 }
 

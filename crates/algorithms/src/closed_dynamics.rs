@@ -165,8 +165,20 @@ pub fn closed_mass_matrix<'l>(
 ) -> Result<&'l DMatrix<f64>, DynamicsError> {
     prepare(model, data, ld, q)?;
     let m = crba(model, data, q)?;
-    ld.mg.gemm(1.0, m, &ld.g_map, 0.0);
-    ld.mass_actuated.gemm_tr(1.0, &ld.g_map, &ld.mg, 0.0);
+    // By hand: nalgebra's dynamic gemm packs through allocated buffers.
+    let (n, na, g) = (model.nv, ld.actuated.len(), &ld.g_map);
+    for c in 0..na {
+        for r in 0..n {
+            ld.mg[(r, c)] = (0..n).map(|k| m[(r, k)] * g[(k, c)]).sum();
+        }
+    }
+    for c in 0..na {
+        for r in 0..=c {
+            let v: f64 = (0..n).map(|k| g[(k, r)] * ld.mg[(k, c)]).sum();
+            ld.mass_actuated[(r, c)] = v;
+            ld.mass_actuated[(c, r)] = v;
+        }
+    }
     Ok(&ld.mass_actuated)
 }
 

@@ -20,6 +20,7 @@ mod jacobian;
 mod kinematics;
 mod least_squares;
 pub mod linalg;
+mod loop_impulse;
 mod loops;
 mod rnea;
 mod summary;
@@ -39,6 +40,7 @@ pub use jacobian::{
     frame_acceleration_bias, frame_jacobian, frame_jacobian_from_kinematics, ReferenceFrame,
 };
 pub use kinematics::{forward_kinematics, forward_kinematics_velocity, frame_placement};
+pub use loop_impulse::{loop_impulse, LoopImpulse, SoftClosure};
 pub use loops::{
     actuated_gravity, constraint_rank, loop_constraints, solve_closure, velocity_map,
     ClosureReport, LoopData, LoopError,

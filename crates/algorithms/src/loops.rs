@@ -98,6 +98,10 @@ pub enum LoopError {
     },
     /// A coordinate index in the actuated set is out of range or repeated.
     BadActuation(String),
+    /// The start configuration has a NaN or infinite coordinate.
+    NonFiniteStart {
+        index: usize,
+    },
 }
 
 impl From<DynamicsError> for LoopError {
@@ -115,6 +119,10 @@ impl std::fmt::Display for LoopError {
                 "the loops did not close: pivot residual {pivot_residual:.3e} m after {iterations} iterations (start too far from a closed configuration, or the loop cannot close)"
             ),
             Self::BadActuation(m) => write!(f, "{m}"),
+            Self::NonFiniteStart { index } => write!(
+                f,
+                "the start configuration is not finite (coordinate {index}); the loops cannot be closed from it"
+            ),
         }
     }
 }
@@ -147,7 +155,7 @@ impl LoopData {
         let (m1, m2) = model
             .loops
             .iter()
-            .map(|l| rows(l.kind))
+            .map(|l| rows_of(l.kind))
             .fold((0, 0), |a, r| (a.0 + r.0, a.1 + r.1));
         let (na, np) = (actuated.len(), passive.len());
         Ok(Self {
@@ -184,6 +192,12 @@ impl LoopData {
             kp1: vec![0.0; m1 * np],
             kp2: vec![0.0; m2 * np],
         })
+    }
+
+    /// Whether the secondary rows constrain anything beyond the primary ones (their rank in
+    /// the passive null space of the primary rows, at the last factorisation, is positive).
+    pub fn secondary_active(&self) -> bool {
+        self.solver.ranks().1 > 0
     }
 
     /// The number of primary and secondary rows.
@@ -228,7 +242,7 @@ fn closure_support(model: &Model) -> Vec<usize> {
 }
 
 /// Rows per closure: (primary, secondary).
-fn rows(kind: ClosureKind) -> (usize, usize) {
+pub(crate) fn rows_of(kind: ClosureKind) -> (usize, usize) {
     match kind {
         ClosureKind::Point => (0, 3),
         ClosureKind::Revolute => (2, 3),
@@ -409,8 +423,8 @@ fn loop_jacobian(model: &Model, data: &mut Data, ld: &mut LoopData) -> Result<()
     Ok(())
 }
 
-/// Rows, factorisation and velocity map at `q`, reusing what was computed at the same `q`.
-pub(crate) fn prepare(
+/// Rows and their factorisation at `q`, reusing what was computed at the same `q`.
+pub(crate) fn factored(
     model: &Model,
     data: &mut Data,
     ld: &mut LoopData,
@@ -421,6 +435,17 @@ pub(crate) fn prepare(
         loop_constraints(model, data, ld, q)?;
         ld.factor(q);
     }
+    Ok(())
+}
+
+/// Rows, factorisation and velocity map at `q`, reusing what was computed at the same `q`.
+pub(crate) fn prepare(
+    model: &Model,
+    data: &mut Data,
+    ld: &mut LoopData,
+    q: &[f64],
+) -> Result<(), DynamicsError> {
+    factored(model, data, ld, q)?;
     if !ld.g_valid {
         // K_p q̇_p = −K_a q̇_a, prioritised, one actuated column at a time.
         ld.g_map.fill(0.0);
@@ -455,6 +480,9 @@ pub fn solve_closure(
     tol: f64,
     max_iter: usize,
 ) -> Result<ClosureReport, LoopError> {
+    if let Some(index) = q.iter().position(|x| !x.is_finite()) {
+        return Err(LoopError::NonFiniteStart { index });
+    }
     let amax = |v: &DVector<f64>| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
     let mut it = 0;
     let mut last_step = f64::INFINITY;

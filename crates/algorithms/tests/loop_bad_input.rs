@@ -177,9 +177,8 @@ fn far_starts_close_or_fail_cleanly() {
     assert!(finite(&q), "{q:?}");
 }
 
-/// A NaN or infinite start is refused before any step: an error at iteration 0, the other
-/// coordinates untouched. (The message reports the residual as NaN; a dedicated message
-/// belongs in `solve_closure`.)
+/// A NaN or infinite start is refused before any step, naming the coordinate; the other
+/// coordinates are untouched.
 #[test]
 fn non_finite_starts_are_an_error() {
     let m = build(&four_bar(0.1, "revolute"));
@@ -189,11 +188,8 @@ fn non_finite_starts_are_an_error() {
         q[k] = bad;
         let before = q.clone();
         let e = solve_closure(&m, &mut d, &mut ld, &mut q, 1e-10, 50).unwrap_err();
-        assert!(
-            matches!(e, LoopError::NotClosed { iterations: 0, .. }),
-            "{k}: {e:?}"
-        );
-        assert!(e.to_string().contains("did not close"), "{e}");
+        assert_eq!(e, LoopError::NonFiniteStart { index: k }, "{k}: {e:?}");
+        assert!(e.to_string().contains(&format!("coordinate {k}")), "{e}");
         for j in (0..3).filter(|j| *j != k) {
             assert_eq!(q[j], before[j], "{k}: coordinate {j} changed");
         }

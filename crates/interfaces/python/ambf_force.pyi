@@ -371,7 +371,10 @@ def solve_ik(
 class Simulator:
     """Fixed-step reduced-coordinate simulation with AMBF/Bullet semantics: body damping,
     semi-implicit Euler (or RK4), ``latency_steps`` of command latency, inelastic joint
-    limits. Starts at ``q0`` (default: the neutral pose), at rest, t = 0."""
+    limits. ``loops`` (models with loop closures): "cut" (the spanning tree alone), "exact"
+    (rigid closure: actuated joints integrated, passive ones solved) or "soft" (AMBF's
+    Baumgarte closure, ERP 0.1, p2p CFM 0.1). Starts at ``q0`` (default: the neutral pose),
+    at rest, t = 0."""
     def __init__(
         self,
         model: Model,
@@ -382,6 +385,7 @@ class Simulator:
         latency_steps: int = 1,
         joint_limits: bool = True,
         ideal: bool = False,
+        loops: Literal["cut", "exact", "soft"] = "cut",
         q0: Optional[ArrayLike] = None,
         qd0: Optional[ArrayLike] = None,
     ) -> None: ...

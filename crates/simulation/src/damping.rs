@@ -134,8 +134,10 @@ impl BodyDamping {
         }
     }
 
-    /// The general projection `q̇⁺ = M⁻¹ Σ_i J_iᵀ I_i D_i J_i q̇` in O(n), whatever the factors.
-    pub fn apply_general(
+    /// The damped generalised momentum `p = Σ_i J_iᵀ I_i D_i J_i q̇` into `out` (O(n)), the
+    /// right-hand side of the projection; a constrained mechanism projects it with its own
+    /// inertia (`q̇_a⁺ = M_a⁻¹ Gᵀ p`).
+    pub fn momentum(
         &mut self,
         model: &Model,
         data: &mut Data,
@@ -156,7 +158,26 @@ impl BodyDamping {
             let h = Force::new(vc.lin * (b.mass * b.s_lin), b.inertia * vc.ang * b.s_ang);
             self.f[b.link] += b.com.act_force(&h);
         }
-        backward_pass(model, data, &mut self.f, &mut self.momentum);
+        backward_pass(model, data, &mut self.f, out);
+        Ok(())
+    }
+
+    /// The general projection `q̇⁺ = M⁻¹ Σ_i J_iᵀ I_i D_i J_i q̇` in O(n), whatever the factors.
+    pub fn apply_general(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), SimError> {
+        if out.len() != model.nv {
+            return Err(dim("out", model.nv, out.len()));
+        }
+        let mut momentum = std::mem::take(&mut self.momentum);
+        let r = self.momentum(model, data, q, qd, &mut momentum);
+        self.momentum = momentum;
+        r?;
         let qdd = aba(&self.model_zero_g, data, q, &self.zeros, &self.momentum)?;
         out.copy_from_slice(qdd.as_slice());
         Ok(())

@@ -2,7 +2,10 @@
 //! stepping semantics (adf_format.md §5): a 1 ms step, body damping `v ← v·(1 − d)^dt` of each
 //! body's COM twist before the (projected) velocity update, semi-implicit Euler, one step of
 //! command latency, hinge/slider limits as inelastic stops; plus external wrenches, compliant
-//! obstacles with probe points and simulated force/torque sensors.
+//! obstacles with probe points and simulated force/torque sensors. Loop mechanisms (the
+//! MTM, PSM, ECM) run with their loops cut, rigidly closed ([`LoopMode::Exact`]: coordinate
+//! partitioning on the actuated joints) or closed as AMBF does ([`LoopMode::Soft`]: a
+//! Baumgarte/CFM impulse per step), with every other feature unchanged.
 //!
 //! Against AMBF's own recording of the KUKA falling under gravity (tests/data) the default
 //! options stay within 1.5e-4 rad up to 0.1 s and 2.3e-3 rad up to 0.5 s; the remaining
@@ -23,6 +26,7 @@
 //! ```
 
 mod closed;
+mod closure;
 mod contact;
 pub mod damping;
 mod disturbance;
@@ -35,12 +39,13 @@ mod plant;
 mod report;
 mod simulator;
 
+pub use ambf_algorithms::SoftClosure;
 pub use closed::ClosedLoopSimulator;
 pub use contact::{ContactReport, Obstacle, Probe};
 pub use damping::BodyDamping;
 pub use disturbance::Disturbance;
 pub use error::SimError;
-pub use options::{Integrator, SimOptions};
+pub use options::{Integrator, LoopMode, SimOptions};
 pub use report::StepReport;
 pub use simulator::Simulator;
 

@@ -12,6 +12,21 @@ pub enum Integrator {
     Rk4,
 }
 
+/// How the loop closures of a model with loops (the MTM, PSM, ECM) are simulated.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum LoopMode {
+    /// Loops cut: the spanning tree alone, the "serial" mechanism the earlier code simulated.
+    #[default]
+    Cut,
+    /// Rigid loops by coordinate partitioning: the actuated coordinates are integrated with
+    /// the constrained dynamics `q̈_a = M_a⁻¹ (Gᵀ(τ + τ_ext) − h_a)`, the passive ones are solved
+    /// from the closure at every stage; the closure residual stays at the solver's tolerance.
+    Exact,
+    /// AMBF's soft closure: every tree coordinate is integrated and each step ends with a
+    /// Baumgarte/CFM constraint impulse, as Bullet closes AMBF's loop joints.
+    Soft(ambf_algorithms::SoftClosure),
+}
+
 /// Options of a [`crate::Simulator`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SimOptions {
@@ -23,8 +38,11 @@ pub struct SimOptions {
     /// Steps between `step(τ)` receiving τ and τ acting: 1 as in AMBF over ROS (a command
     /// applied after step k acts during step k + 1), 0 for an ideal actuator.
     pub latency_steps: usize,
-    /// Bullet hinge/slider limits: clamp q and stop the outward velocity (inelastic).
+    /// Bullet hinge/slider limits: clamp q and stop the outward velocity (inelastic). With
+    /// [`LoopMode::Exact`] they act on the actuated coordinates.
     pub joint_limits: bool,
+    /// The loop closures (no effect on models without loops).
+    pub loops: LoopMode,
 }
 
 impl Default for SimOptions {
@@ -35,6 +53,7 @@ impl Default for SimOptions {
             body_damping: true,
             latency_steps: 1,
             joint_limits: true,
+            loops: LoopMode::Cut,
         }
     }
 }

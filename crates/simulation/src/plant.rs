@@ -36,17 +36,16 @@ impl Plant {
         !self.disturbances.is_empty() || !self.obstacles.is_empty()
     }
 
-    /// q̈ at (t, q, q̇) under the joint effort τ into `qdd`; `record` keeps the contact
-    /// reports and the per-link wrenches of this evaluation.
-    pub fn accel(
+    /// The total joint effort `τ + τ_ext(t, q, q̇)` (contacts and disturbances mapped by
+    /// Jᵀ); `record` keeps the contact reports and per-link wrenches of this evaluation.
+    pub fn total_effort(
         &mut self,
         t: f64,
         q: &[f64],
         qd: &[f64],
         tau: &[f64],
-        qdd: &mut [f64],
         record: bool,
-    ) -> Result<(), SimError> {
+    ) -> Result<&[f64], SimError> {
         if self.has_external() {
             forward_kinematics_velocity(&self.model, &mut self.data, q, qd)?;
             let Plant {
@@ -65,6 +64,21 @@ impl Plant {
         } else {
             self.tau_total.copy_from_slice(tau);
         }
+        Ok(&self.tau_total)
+    }
+
+    /// q̈ at (t, q, q̇) under the joint effort τ into `qdd`; `record` keeps the contact
+    /// reports and the per-link wrenches of this evaluation.
+    pub fn accel(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        qdd: &mut [f64],
+        record: bool,
+    ) -> Result<(), SimError> {
+        self.total_effort(t, q, qd, tau, record)?;
         let a = aba(&self.model, &mut self.data, q, qd, &self.tau_total)?;
         qdd.copy_from_slice(a.as_slice());
         Ok(())

@@ -1,4 +1,5 @@
 //! The fixed-step simulator.
+use crate::closure::Closure;
 use crate::contact::{ContactReport, Obstacle};
 use crate::damping::BodyDamping;
 use crate::disturbance::Disturbance;
@@ -14,6 +15,13 @@ use ambf_spatial::{Force, Se3};
 
 /// A reduced-coordinate simulation of one model with AMBF's stepping semantics. Owns the
 /// model, the algorithms' workspace and every buffer, so [`Simulator::step`] allocates nothing.
+/// Which stage state an acceleration is evaluated at.
+#[derive(Clone, Copy)]
+enum Stage {
+    Start,
+    Inner,
+}
+
 #[derive(Clone, Debug)]
 pub struct Simulator {
     plant: Plant,
@@ -25,20 +33,37 @@ pub struct Simulator {
     t: f64,
     applied: Vec<f64>,
     limits_hit: Vec<bool>,
-    // scratch of one step
+    /// The loop closures (exact or soft), when the model has loops and they are not cut.
+    closure: Option<Closure>,
+    /// The coordinates the integrators advance: all of them, or the actuated ones of a
+    /// rigidly closed mechanism (the passive ones then follow from the closure).
+    ind: Vec<usize>,
+    lower_ind: Vec<f64>,
+    upper_ind: Vec<f64>,
+    hit_ind: Vec<bool>,
+    // scratch of one step (tree coordinates)
     q_new: Vec<f64>,
     qd_new: Vec<f64>,
-    qd_damped: Vec<f64>,
+    q_stage: Vec<f64>,
+    qd_stage: Vec<f64>,
+    // scratch of one step (independent coordinates)
+    u: Vec<f64>,
+    ud: Vec<f64>,
+    u_new: Vec<f64>,
+    ud_new: Vec<f64>,
+    udd: Vec<f64>,
+    us: Vec<f64>,
+    uds: Vec<f64>,
+    acc_u: Vec<f64>,
+    acc_ud: Vec<f64>,
     qdd: Vec<f64>,
-    qs: Vec<f64>,
-    vs: Vec<f64>,
-    acc_q: Vec<f64>,
-    acc_v: Vec<f64>,
 }
 
 impl Simulator {
-    /// A simulator at the model's neutral pose (q = 0 clamped into the limits), at rest, t = 0.
-    /// A non-positive or non-finite `dt` is replaced by the default 1 ms.
+    /// A simulator at the model's neutral pose (q = 0 clamped into the limits; with exact
+    /// loops, closed from there), at rest, t = 0. A non-positive or non-finite `dt` is
+    /// replaced by the default 1 ms. A neutral pose whose loops do not close is kept as is;
+    /// the first step then reports the closure error.
     pub fn new(model: Model, mut opts: SimOptions) -> Self {
         if !(opts.dt.is_finite() && opts.dt > 0.0) {
             opts.dt = SimOptions::default().dt;
@@ -46,8 +71,13 @@ impl Simulator {
         let n = model.nv;
         let q = model.neutral();
         let damping = BodyDamping::new(&model, opts.dt);
-        Self {
-            plant: Plant::new(model),
+        let closure = Closure::new(&model, opts.loops);
+        let ind: Vec<usize> = match &closure {
+            Some(c) if c.exact() => c.loops.actuated.clone(),
+            _ => (0..n).collect(),
+        };
+        let ni = ind.len();
+        let mut s = Self {
             opts,
             damping,
             queue: CommandQueue::new(opts.latency_steps, n),
@@ -56,24 +86,59 @@ impl Simulator {
             t: 0.0,
             applied: vec![0.0; n],
             limits_hit: vec![false; n],
+            closure,
+            lower_ind: ind.iter().map(|&k| model.lower[k]).collect(),
+            upper_ind: ind.iter().map(|&k| model.upper[k]).collect(),
+            hit_ind: vec![false; ni],
+            ind,
             q_new: vec![0.0; n],
             qd_new: vec![0.0; n],
-            qd_damped: vec![0.0; n],
+            q_stage: vec![0.0; n],
+            qd_stage: vec![0.0; n],
+            u: vec![0.0; ni],
+            ud: vec![0.0; ni],
+            u_new: vec![0.0; ni],
+            ud_new: vec![0.0; ni],
+            udd: vec![0.0; ni],
+            us: vec![0.0; ni],
+            uds: vec![0.0; ni],
+            acc_u: vec![0.0; ni],
+            acc_ud: vec![0.0; ni],
             qdd: vec![0.0; n],
-            qs: vec![0.0; n],
-            vs: vec![0.0; n],
-            acc_q: vec![0.0; n],
-            acc_v: vec![0.0; n],
+            plant: Plant::new(model),
+        };
+        if let Some(c) = s.closure.as_mut().filter(|c| c.exact()) {
+            let _ = c.close(&s.plant.model, &mut s.plant.data, &mut s.q);
         }
+        s
     }
 
-    /// Sets the state, t = 0, and clears pending commands and reports.
+    /// Sets the state, t = 0, and clears pending commands and reports. With exact loops the
+    /// passive entries of `q` are the closure's starting guess and the velocities are
+    /// projected onto the loops, `q̇ = G q̇_a` (the actuated entries of `qd` are kept).
     pub fn reset(&mut self, q: &[f64], qd: &[f64]) -> Result<(), SimError> {
         let n = self.plant.model.nv;
         check_len("q", q, n)?;
         check_len("qd", qd, n)?;
-        self.q.copy_from_slice(q);
-        self.qd.copy_from_slice(qd);
+        self.q_new.copy_from_slice(q);
+        if let Some(c) = self.closure.as_mut().filter(|c| c.exact()) {
+            let p = &mut self.plant;
+            c.close(&p.model, &mut p.data, &mut self.q_new)?;
+            for (c_, &k) in self.ind.iter().enumerate() {
+                self.ud[c_] = qd[k];
+            }
+            c.tree_velocity(
+                &p.model,
+                &mut p.data,
+                &self.q_new,
+                &self.ud,
+                &mut self.qd_new,
+            )?;
+        } else {
+            self.qd_new.copy_from_slice(qd);
+        }
+        self.q.copy_from_slice(&self.q_new);
+        self.qd.copy_from_slice(&self.qd_new);
         self.t = 0.0;
         self.queue.clear();
         self.applied.fill(0.0);
@@ -138,6 +203,42 @@ impl Simulator {
         Ok(())
     }
 
+    /// Independent accelerations at (t, u, u̇) into `self.udd`: ABA on the tree, or the
+    /// constrained dynamics after closing the loops at u (warm start: the current q).
+    fn accel(&mut self, t: f64, stage: Stage, record: bool) -> Result<(), SimError> {
+        let (u, ud) = match stage {
+            Stage::Start => (&self.u, &self.ud),
+            Stage::Inner => (&self.us, &self.uds),
+        };
+        let p = &mut self.plant;
+        match self.closure.as_mut().filter(|c| c.exact()) {
+            None => {
+                // All coordinates are independent (ind = 0..n).
+                p.accel(t, u, ud, &self.applied, &mut self.qdd, record)?;
+                self.udd.copy_from_slice(&self.qdd);
+            }
+            Some(c) => {
+                self.q_stage.copy_from_slice(&self.q);
+                for (i, &k) in self.ind.iter().enumerate() {
+                    self.q_stage[k] = u[i];
+                }
+                c.close(&p.model, &mut p.data, &mut self.q_stage)?;
+                c.tree_velocity(&p.model, &mut p.data, &self.q_stage, ud, &mut self.qd_stage)?;
+                c.accel(
+                    p,
+                    t,
+                    &self.q_stage,
+                    &self.qd_stage,
+                    ud,
+                    &self.applied,
+                    &mut self.udd,
+                    record,
+                )?;
+            }
+        }
+        Ok(())
+    }
+
     /// Advances one step of `dt` with the joint-effort command `tau` (which acts
     /// `latency_steps` steps later). On a non-finite result the state is left unchanged.
     pub fn step(&mut self, tau: &[f64]) -> Result<StepReport<'_>, SimError> {
@@ -145,48 +246,90 @@ impl Simulator {
         check_len("tau", tau, n)?;
         self.queue.push(tau, &mut self.applied);
         let dt = self.opts.dt;
-        // 1. Body damping on q̇ₖ (Bullet: predictUnconstraintMotion → applyDamping).
-        if self.opts.body_damping {
-            self.damping.apply(
-                &self.plant.model,
-                &mut self.plant.data,
-                &self.q,
-                &self.qd,
-                &mut self.qd_damped,
-            )?;
-        } else {
-            self.qd_damped.copy_from_slice(&self.qd);
+        for (i, &k) in self.ind.iter().enumerate() {
+            self.u[i] = self.q[k];
         }
-        // 2. Integration from (qₖ, q̇_d) with τ held over the step.
+        // 1. Body damping on q̇ₖ (Bullet: predictUnconstraintMotion → applyDamping).
+        let p = &mut self.plant;
+        match (&mut self.closure, self.opts.body_damping) {
+            (Some(c), true) if c.exact() => {
+                c.damp(
+                    &p.model,
+                    &mut p.data,
+                    &mut self.damping,
+                    &self.q,
+                    &self.qd,
+                    &mut self.ud,
+                )?;
+            }
+            (_, true) => {
+                self.damping
+                    .apply(&p.model, &mut p.data, &self.q, &self.qd, &mut self.qd_new)?;
+                for (i, &k) in self.ind.iter().enumerate() {
+                    self.ud[i] = self.qd_new[k];
+                }
+            }
+            (_, false) => {
+                for (i, &k) in self.ind.iter().enumerate() {
+                    self.ud[i] = self.qd[k];
+                }
+            }
+        }
+        // 2. Integration of the independent coordinates from (uₖ, u̇_d), τ held over the step.
         match self.opts.integrator {
             Integrator::SemiImplicitEuler => {
-                self.plant.accel(
-                    self.t,
-                    &self.q,
-                    &self.qd_damped,
-                    &self.applied,
-                    &mut self.qdd,
-                    true,
-                )?;
-                for j in 0..n {
-                    self.qd_new[j] = self.qd_damped[j] + dt * self.qdd[j];
-                    self.q_new[j] = self.q[j] + dt * self.qd_new[j];
+                self.accel(self.t, Stage::Start, true)?;
+                for j in 0..self.ind.len() {
+                    self.ud_new[j] = self.ud[j] + dt * self.udd[j];
+                    self.u_new[j] = self.u[j] + dt * self.ud_new[j];
                 }
             }
             Integrator::Rk4 => self.rk4(dt)?,
         }
-        // 3. Limits: clamp q, stop the outward velocity.
+        // 3. Limits: clamp, stop the outward velocity.
         if self.opts.joint_limits {
-            let m = &self.plant.model;
             limits::enforce(
-                &mut self.q_new,
-                &mut self.qd_new,
-                &m.lower,
-                &m.upper,
-                &mut self.limits_hit,
+                &mut self.u_new,
+                &mut self.ud_new,
+                &self.lower_ind,
+                &self.upper_ind,
+                &mut self.hit_ind,
             );
+            for (i, &k) in self.ind.iter().enumerate() {
+                self.limits_hit[k] = self.hit_ind[i];
+            }
         }
-        // 4. Commit only a finite state.
+        // 4. The tree state: the passive coordinates from the closure and q̇ = G q̇_a (exact);
+        // else every coordinate, with the soft-closure impulse `Δq̇` (q⁺ += dt Δq̇).
+        let p = &mut self.plant;
+        match &mut self.closure {
+            Some(c) if c.exact() => {
+                self.q_new.copy_from_slice(&self.q);
+                for (i, &k) in self.ind.iter().enumerate() {
+                    self.q_new[k] = self.u_new[i];
+                }
+                c.close(&p.model, &mut p.data, &mut self.q_new)?;
+                c.tree_velocity(
+                    &p.model,
+                    &mut p.data,
+                    &self.q_new,
+                    &self.ud_new,
+                    &mut self.qd_new,
+                )?;
+            }
+            closure => {
+                self.q_new.copy_from_slice(&self.u_new);
+                self.qd_new.copy_from_slice(&self.ud_new);
+                if let Some(c) = closure {
+                    self.qd_stage.copy_from_slice(&self.qd_new);
+                    c.impulse(&p.model, &mut p.data, &self.q, &mut self.qd_new, dt)?;
+                    for j in 0..n {
+                        self.q_new[j] += dt * (self.qd_new[j] - self.qd_stage[j]);
+                    }
+                }
+            }
+        }
+        // 5. Commit only a finite state.
         if self
             .q_new
             .iter()
@@ -206,44 +349,50 @@ impl Simulator {
         })
     }
 
-    /// RK4 from (qₖ, q̇_d): `k₁ = f(t, x)`, `k₂ = f(t + h/2, x + h/2 k₁)`,
-    /// `k₃ = f(t + h/2, x + h/2 k₂)`, `k₄ = f(t + h, x + h k₃)`,
-    /// `x⁺ = x + h/6 (k₁ + 2k₂ + 2k₃ + k₄)`, with `x = (q, q̇)` and `f = (q̇, q̈)`.
+    /// RK4 on the independent coordinates from (uₖ, u̇_d): `k₁ = f(t, x)`,
+    /// `k₂ = f(t + h/2, x + h/2 k₁)`, `k₃ = f(t + h/2, x + h/2 k₂)`, `k₄ = f(t + h, x + h k₃)`,
+    /// `x⁺ = x + h/6 (k₁ + 2k₂ + 2k₃ + k₄)`, with `x = (u, u̇)` and `f = (u̇, ü)`.
     fn rk4(&mut self, h: f64) -> Result<(), SimError> {
-        let n = self.plant.model.nv;
-        let (q, v, t) = (&self.q, &self.qd_damped, self.t);
-        self.plant
-            .accel(t, q, v, &self.applied, &mut self.qdd, true)?;
-        for j in 0..n {
-            self.acc_q[j] = v[j];
-            self.acc_v[j] = self.qdd[j];
-            self.qs[j] = q[j] + 0.5 * h * v[j];
-            self.vs[j] = v[j] + 0.5 * h * self.qdd[j];
+        let ni = self.ind.len();
+        let t = self.t;
+        self.accel(t, Stage::Start, true)?;
+        for j in 0..ni {
+            self.acc_u[j] = self.ud[j];
+            self.acc_ud[j] = self.udd[j];
+            self.us[j] = self.u[j] + 0.5 * h * self.ud[j];
+            self.uds[j] = self.ud[j] + 0.5 * h * self.udd[j];
         }
         for (stage, (c, w)) in [(0.5, 2.0), (0.5, 2.0), (1.0, 1.0)].into_iter().enumerate() {
-            self.plant.accel(
-                t + c * h,
-                &self.qs,
-                &self.vs,
-                &self.applied,
-                &mut self.qdd,
-                false,
-            )?;
+            self.accel(t + c * h, Stage::Inner, false)?;
             let next_c = if stage == 0 { 0.5 } else { 1.0 };
-            for j in 0..n {
-                self.acc_q[j] += w * self.vs[j];
-                self.acc_v[j] += w * self.qdd[j];
+            for j in 0..ni {
+                self.acc_u[j] += w * self.uds[j];
+                self.acc_ud[j] += w * self.udd[j];
                 if stage < 2 {
-                    self.qs[j] = q[j] + next_c * h * self.vs[j];
-                    self.vs[j] = v[j] + next_c * h * self.qdd[j];
+                    self.us[j] = self.u[j] + next_c * h * self.uds[j];
+                    self.uds[j] = self.ud[j] + next_c * h * self.udd[j];
                 }
             }
         }
-        for j in 0..n {
-            self.q_new[j] = q[j] + h / 6.0 * self.acc_q[j];
-            self.qd_new[j] = v[j] + h / 6.0 * self.acc_v[j];
+        for j in 0..ni {
+            self.u_new[j] = self.u[j] + h / 6.0 * self.acc_u[j];
+            self.ud_new[j] = self.ud[j] + h / 6.0 * self.acc_ud[j];
         }
         Ok(())
+    }
+
+    /// The coordinates the integrators advance (all, or the actuated ones with exact loops).
+    pub fn independent(&self) -> &[usize] {
+        &self.ind
+    }
+
+    /// Largest pivot residual of the loop closures at the current state (m); 0 without
+    /// loops or with the loops cut.
+    pub fn closure_residual(&mut self) -> f64 {
+        match &mut self.closure {
+            Some(c) => c.residual(&self.plant.model, &mut self.plant.data, &self.q),
+            None => 0.0,
+        }
     }
 
     pub fn q(&self) -> &[f64] {

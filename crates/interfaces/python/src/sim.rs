@@ -1,7 +1,9 @@
 //! `ambf_force.Simulator`: the built-in fixed-step simulator (AMBF/Bullet stepping semantics).
 use crate::convert::{out_vec, read_vec, vec6_of};
 use crate::model::{resolve_frame, PyModel};
-use ambf_simulation::{Disturbance, Integrator, SimError, SimOptions, Simulator};
+use ambf_simulation::{
+    Disturbance, Integrator, LoopMode, SimError, SimOptions, Simulator, SoftClosure,
+};
 use ambf_spatial::Force;
 use numpy::PyUntypedArray;
 use pyo3::exceptions::{PyArithmeticError, PyValueError};
@@ -33,10 +35,12 @@ impl PySimulator {
     /// `dt`: step (s); `integrator`: "euler" (semi-implicit, as Bullet) or "rk4";
     /// `body_damping`: AMBF's per-body damping; `latency_steps`: steps between `step(tau)`
     /// and tau acting; `joint_limits`: clamp at the limits. `ideal=True` turns damping,
-    /// latency and limits off. `q0`, `qd0`: initial state.
+    /// latency and limits off. `loops` (models with loop closures): "cut" (the spanning tree
+    /// alone), "exact" (rigid closure: the actuated joints integrated, the passive ones solved)
+    /// or "soft" (AMBF's Baumgarte closure, ERP 0.1, p2p CFM 0.1). `q0`, `qd0`: initial state.
     #[new]
     #[pyo3(signature = (model, dt=0.001, *, integrator="euler", body_damping=true,
-        latency_steps=1, joint_limits=true, ideal=false, q0=None, qd0=None))]
+        latency_steps=1, joint_limits=true, ideal=false, loops="cut", q0=None, qd0=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: PyRef<'_, PyModel>,
@@ -46,6 +50,7 @@ impl PySimulator {
         latency_steps: usize,
         joint_limits: bool,
         ideal: bool,
+        loops: &str,
         q0: Option<&Bound<'_, PyAny>>,
         qd0: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
@@ -63,9 +68,20 @@ impl PySimulator {
                 )))
             }
         };
+        let loops = match loops {
+            "cut" => LoopMode::Cut,
+            "exact" => LoopMode::Exact,
+            "soft" => LoopMode::Soft(SoftClosure::default()),
+            _ => {
+                return Err(PyValueError::new_err(format!(
+                    "loops must be 'cut', 'exact' or 'soft', got {loops:?}"
+                )))
+            }
+        };
         let opts = if ideal {
             SimOptions {
                 dt,
+                loops,
                 ..SimOptions::ideal(integrator)
             }
         } else {
@@ -75,6 +91,7 @@ impl PySimulator {
                 body_damping,
                 latency_steps,
                 joint_limits,
+                loops,
             }
         };
         let m = model.model.clone();

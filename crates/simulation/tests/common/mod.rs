@@ -21,6 +21,18 @@ pub fn kuka() -> Model {
     .expect("KUKA model")
 }
 
+/// `models/blender-{name}.yaml` (mtm, psm, ecm...) with gravity (0, 0, −9.81).
+pub fn arm(name: &str) -> Model {
+    Model::from_adf(
+        &manifest().join(format!("../../models/blender-{name}.yaml")),
+        &LoadOptions {
+            gravity: Some(Vec3::new(0.0, 0.0, -9.81)),
+            ..Default::default()
+        },
+    )
+    .expect("arm model")
+}
+
 /// One body of mass m on a vertical (world z) prismatic joint; no limits.
 pub fn slider(m: f64, gravity: Vec3) -> Model {
     let inertia = Inertia::from_com(m, Vec3::new(0.02, -0.01, 0.03), Mat3::identity() * 0.01);

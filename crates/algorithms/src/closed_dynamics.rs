@@ -200,6 +200,14 @@ pub fn closed_inverse_dynamics<'l>(
     ld.qdd.gemv(1.0, &ld.g_map, &qdd_a, 1.0);
     let tau = rnea(model, data, q, ld.qd.as_slice(), ld.qdd.as_slice())?;
     ld.tau_actuated.gemv_tr(1.0, &ld.g_map, tau, 0.0);
+    // Constraint forces: λ = Xᵀ RNEA_p for the closure's prioritised solve X, so that
+    // K_aᵀ λ = −G_pᵀ RNEA_p and τ_a = RNEA_a − K_aᵀ λ.
+    for (r, &k) in ld.passive.iter().enumerate() {
+        ld.x[r] = tau[k];
+    }
+    let m1 = ld.rows().0;
+    let (l1, l2) = ld.constraint_forces.as_mut_slice().split_at_mut(m1);
+    ld.solver.solve_transpose(&mut ld.x, l1, l2);
     Ok(&ld.tau_actuated)
 }
 

@@ -221,6 +221,39 @@ impl MinNormLsq {
         self.at.apply_q(&mut x[..n]);
     }
 
+    /// `y = (A⁺)ᵀ v` (v: n entries, y: m entries): with `A⁺ = Q₁ T⁺ Pᵀ` (Q₁ the first r
+    /// columns of Q), `(A⁺)ᵀ v = P (T⁺)ᵀ Q₁ᵀ v`; `(T⁺)ᵀ = R₁₁⁻¹` when T is square, else
+    /// `Q₂ [R₂⁻ᵀ ·; 0]`. Overwrites `v`.
+    pub fn solve_transpose(&mut self, v: &mut [f64], y: &mut [f64]) {
+        let (m, r) = (self.m, self.at.rank);
+        self.at.apply_qt(&mut v[..self.n]);
+        let w = &mut self.c[..m];
+        if r < m {
+            // w = Q₂ [R₂⁻ᵀ z; 0] (forward substitution with R₂ᵀ).
+            for i in 0..r {
+                let mut s = v[i];
+                for k in 0..i {
+                    s -= self.t.r(k, i) * w[k];
+                }
+                w[i] = s / self.t.r(i, i);
+            }
+            w[r..m].fill(0.0);
+            self.t.apply_q(w);
+        } else {
+            // w = R₁₁⁻¹ z (back substitution).
+            for i in (0..r).rev() {
+                let mut s = v[i];
+                for k in i + 1..r {
+                    s -= self.at.r(i, k) * w[k];
+                }
+                w[i] = s / self.at.r(i, i);
+            }
+        }
+        for i in 0..m {
+            y[self.at.perm[i]] = w[i];
+        }
+    }
+
     /// `v ← Qᵀ v` (n entries): coordinates in the (row space, null space) basis.
     pub fn coordinates_to_basis(&self, v: &mut [f64]) {
         self.at.apply_qt(&mut v[..self.n]);
@@ -297,6 +330,20 @@ impl PrioritySolver {
             .factor(m2, n - r1, |i, j| k2q[i + (j + r1) * m2], tol2);
     }
 
+    /// The transpose of the solve, `(λ₁, λ₂) = Xᵀ v` for `x = X (r₁, r₂)`:
+    /// `λ₂ = ((K₂ Z₁)⁺)ᵀ Z₁ᵀ v`, `λ₁ = (K₁⁺)ᵀ (v − K₂ᵀ λ₂)` — the multipliers whose forces
+    /// `K₁ᵀ λ₁ + K₂ᵀ λ₂` balance v in the prioritised sense. Overwrites `v`.
+    pub fn solve_transpose(&mut self, v: &mut [f64], l1: &mut [f64], l2: &mut [f64]) {
+        let (m2, n, rank1) = (self.m2, self.n, self.level1.rank());
+        self.row[..n].copy_from_slice(&v[..n]);
+        self.level1.coordinates_to_basis(&mut self.row);
+        self.level2.solve_transpose(&mut self.row[rank1..n], l2);
+        for j in 0..n {
+            v[j] -= (0..m2).map(|i| self.k2[i + j * m2] * l2[i]).sum::<f64>();
+        }
+        self.level1.solve_transpose(v, l1);
+    }
+
     /// x (n) from the right-hand sides r₁ (m₁) and r₂ (m₂).
     pub fn solve(&mut self, r1: &[f64], r2: &[f64], x: &mut [f64]) {
         let (m2, n, rank1) = (self.m2, self.n, self.level1.rank());
@@ -361,6 +408,34 @@ mod tests {
         }
     }
 
+    /// `(A⁺)ᵀ` against the SVD pseudo-inverse, transposed.
+    #[test]
+    fn transpose_solve_equals_the_transposed_pseudo_inverse() {
+        let mut seed = 5;
+        for &(m, n, rank) in &[(2, 2, 2), (3, 5, 3), (5, 3, 3), (5, 4, 2), (6, 6, 4)] {
+            let a = DMatrix::from_fn(m, rank, |_, _| lcg(&mut seed))
+                * DMatrix::from_fn(rank, n, |_, _| lcg(&mut seed));
+            let v: Vec<f64> = (0..n).map(|_| lcg(&mut seed)).collect();
+            let mut lsq = MinNormLsq::with_capacity(m, n);
+            lsq.factor(m, n, |i, j| a[(i, j)], 1e-9);
+            let mut y = vec![0.0; m];
+            lsq.solve_transpose(&mut v.clone(), &mut y);
+            let reference = a
+                .clone()
+                .svd(true, true)
+                .pseudo_inverse(1e-9)
+                .unwrap()
+                .transpose()
+                * nalgebra::DVector::from_column_slice(&v);
+            for i in 0..m {
+                assert!(
+                    (y[i] - reference[i]).abs() < 1e-9,
+                    "{m}x{n}: {y:?} vs {reference}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn prioritised_solve_equals_the_projector_formula() {
         let mut seed = 11;
@@ -394,6 +469,17 @@ mod tests {
             for j in 0..n {
                 assert!((x[j] - reference[j]).abs() < 1e-9, "{x:?} vs {reference}");
             }
+            // The transpose: vᵀ X r = (Xᵀ v)ᵀ r for the solve's linear map X.
+            let v: Vec<f64> = (0..n).map(|_| lcg(&mut seed)).collect();
+            let (mut l1, mut l2) = (vec![0.0; m1], vec![0.0; m2]);
+            s.solve_transpose(&mut v.clone(), &mut l1, &mut l2);
+            let lhs: f64 = v.iter().zip(&x).map(|(a, b)| a * b).sum();
+            let rhs: f64 = l1.iter().zip(&r1).map(|(a, b)| a * b).sum::<f64>()
+                + l2.iter().zip(&r2).map(|(a, b)| a * b).sum::<f64>();
+            assert!(
+                (lhs - rhs).abs() < 1e-9 * (1.0 + lhs.abs()),
+                "{lhs} vs {rhs}"
+            );
         }
     }
 }

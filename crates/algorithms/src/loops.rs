@@ -55,6 +55,11 @@ pub struct LoopData {
     /// K̇ q̇ of the primary and secondary rows (from [`crate::loop_bias`]).
     pub bias_pos: DVector<f64>,
     pub bias_rot: DVector<f64>,
+    /// The loop constraint forces of the last inverse dynamics, per row (primary rows, then
+    /// secondary; N along pivot rows, N·m about rotation rows): the multipliers of the
+    /// prioritised closure with `K_pᵀ λ = RNEA_p` on the rows it enforces, so that
+    /// `τ_a = RNEA_a − K_aᵀ λ` (rows it does not enforce carry none).
+    pub constraint_forces: DVector<f64>,
     // --- scratch
     pub(crate) ja: Matrix6xX<f64>,
     pub(crate) jb: Matrix6xX<f64>,
@@ -176,6 +181,7 @@ impl LoopData {
             qdd_actuated: DVector::zeros(na),
             bias_pos: DVector::zeros(m1),
             bias_rot: DVector::zeros(m2),
+            constraint_forces: DVector::zeros(m1 + m2),
             ja: Matrix6xX::zeros(n),
             jb: Matrix6xX::zeros(n),
             solver: PrioritySolver::with_capacity(m1, m2, np),

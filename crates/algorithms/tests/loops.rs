@@ -271,6 +271,59 @@ fn closed_dynamics_round_trip_and_statics() {
     }
 }
 
+/// The loop constraint forces of the inverse dynamics balance the tree efforts: with
+/// λ from `K_pᵀ λ = RNEA_p`, the actuated efforts by virtual work (`Gᵀ RNEA`) equal the
+/// direct balance `RNEA_a − K_aᵀ λ` — two formulas that share only the tree RNEA.
+#[test]
+fn constraint_forces_balance_the_tree_efforts() {
+    for name in ["mtm", "psm", "ecm"] {
+        let m = load(name);
+        let (mut d, mut ld) = (Data::new(&m), LoopData::new(&m));
+        let mut r = Lcg(57);
+        let na = ld.actuated.len();
+        for _ in 0..10 {
+            let mut q = random_pose(&m, &ld, &mut r);
+            solve_closure(&m, &mut d, &mut ld, &mut q, 1e-13, 50).unwrap();
+            let va: Vec<f64> = (0..na).map(|_| r.u() - 0.5).collect();
+            let aa: Vec<f64> = (0..na).map(|_| r.u() - 0.5).collect();
+            let tau_a = closed_inverse_dynamics(&m, &mut d, &mut ld, &q, &va, &aa)
+                .unwrap()
+                .clone();
+            let lambda = ld.constraint_forces.clone();
+            let tree = rnea(&m, &mut d, &q, ld.qd.as_slice(), ld.qdd.as_slice())
+                .unwrap()
+                .clone();
+            let k = ld
+                .k_pos
+                .clone()
+                .insert_rows(ld.k_pos.nrows(), ld.k_rot.nrows(), 0.0);
+            let mut k = k;
+            let m1 = ld.k_pos.nrows();
+            for i in 0..ld.k_rot.nrows() {
+                k.row_mut(m1 + i).copy_from(&ld.k_rot.row(i));
+            }
+            let kt_lambda = k.transpose() * &lambda;
+            let scale = 1.0 + tree.amax();
+            for &p in &ld.passive {
+                assert!(
+                    (kt_lambda[p] - tree[p]).abs() < 1e-8 * scale,
+                    "{name}: passive balance {} vs {}",
+                    kt_lambda[p],
+                    tree[p]
+                );
+            }
+            for (c, &a) in ld.actuated.iter().enumerate() {
+                let direct = tree[a] - kt_lambda[a];
+                assert!(
+                    (direct - tau_a[c]).abs() < 1e-8 * scale,
+                    "{name}: actuated {direct} vs {}",
+                    tau_a[c]
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn undamped_closed_loop_conserves_energy() {
     // RK4 on the actuated coordinates, the passive ones from the closure at every stage.

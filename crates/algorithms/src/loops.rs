@@ -24,7 +24,9 @@ use ambf_spatial::Vec3;
 use nalgebra::{DMatrix, DVector, Matrix6xX};
 
 /// The workspace of the loop algorithms for one model, allocated once: the rows, their
-/// factorisation and every result, so that no call allocates.
+/// factorisation and every result, so that no call allocates. The rows, their factorisation
+/// and G are cached per configuration; the loop functions use `Data` as scratch, so run
+/// [`forward_kinematics`] before reading `data.o_m_i` after them.
 #[derive(Clone, Debug)]
 pub struct LoopData {
     /// Coordinates held fixed by the closure (actuated) and solved for (passive).
@@ -429,7 +431,8 @@ fn loop_jacobian(model: &Model, data: &mut Data, ld: &mut LoopData) -> Result<()
     Ok(())
 }
 
-/// Rows and their factorisation at `q`, reusing what was computed at the same `q`.
+/// Rows and their factorisation at `q`, reusing what was computed at the same `q` (when it
+/// computes, it runs the full forward kinematics, as [`loop_constraints`] does).
 pub(crate) fn factored(
     model: &Model,
     data: &mut Data,

@@ -129,6 +129,7 @@ fn run_closed(a: &Args) -> Result<(), String> {
         .iter()
         .copied()
         .collect();
+    let constraint_forces: Vec<f64> = ld.constraint_forces.iter().copied().collect();
     let zero = vec![0.0; ld.actuated.len()];
     let g: Vec<f64> = closed_inverse_dynamics(&model, &mut data, &mut ld, &q, &zero, &zero)
         .map_err(e)?
@@ -169,7 +170,7 @@ fn run_closed(a: &Args) -> Result<(), String> {
         println!(
             "{}",
             json!({"joints": names, "loops": loops, "passive": passive, "q": q_closed, "closure_residual": report.pivot_residual,
-                   "tau": tau, "g": g, "M": rows, "qdd_fd": qdd_fd})
+                   "tau": tau, "g": g, "M": rows, "qdd_fd": qdd_fd, "constraint_forces": constraint_forces})
         );
         return Ok(());
     }

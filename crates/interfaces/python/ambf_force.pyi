@@ -49,6 +49,15 @@ class Status(TypedDict):
     joint: Optional[int]
     saturated: bool
 
+class ClosureReport(TypedDict):
+    converged: bool
+    iterations: int
+    pivot_residual: float
+    """Largest primary (pivot) residual (m) at the end."""
+    secondary_residual: float
+    """Largest secondary residual (m or rad) — what the file's geometry cannot close (the
+    MTM's slightly inconsistent axes, a redundant p2p); NaN when not converged."""
+
 class IkResult(TypedDict):
     q: Vec
     converged: bool
@@ -279,6 +288,17 @@ class GravityCompensation(_Controller):
         epsilon: float = 0.01,
     ) -> None: ...
 
+class ClosedGravityCompensation(_Controller):
+    """Gravity compensation of a closed-loop mechanism: closes the loops from the measured q
+    (actuated entries measured, passive ones the closure's starting guess) and returns
+    u = Gᵀ g(q) on the actuated joints, zero on the passive ones (model order, N·m or N). If
+    the loops cannot be closed the safe output is returned (status "non_finite_output")."""
+    def __init__(self, model: Model) -> None: ...
+    @property
+    def actuated(self) -> list[str]: ...
+    @property
+    def actuated_indices(self) -> list[int]: ...
+
 class JointPd(_Controller):
     """τ = kp (q_d − q) + kd (q̇_d − q̇) + g(q); kp in N·m/rad (N/m), kd in N·m·s/rad."""
     def __init__(self, model: Model, target: JointTarget, kp: Gains, kd: Gains) -> None: ...
@@ -366,6 +386,89 @@ def solve_ik(
 ) -> IkResult:
     """Damped-least-squares IK of a frame to a 4×4 target within the joint limits."""
 
+# --- closed loops (actuated coordinates) ---------------------------------------------------
+
+class ClosedLoops:
+    """The closed-loop view of a model with loop closures (the full MTM, PSM, ECM): the
+    closures are constraints φ(q) = 0 on the tree coordinates; the actuated coordinates q_a
+    are independent, the passive ones q_p are solved from them. Owns a reusable workspace:
+    the methods allocate nothing but their result arrays.
+
+    ``q`` is always the full tree configuration (model order, length ``nv``, rad or m), a
+    closed one (from ``close``; elsewhere the results are those of the linearisation at q).
+    Actuated arrays (``qd_a``, ``qdd_a``, ``tau_a`` and the results) have length ``na``, in
+    the order of ``actuated``. ``q`` is an array or sequence (as for ``Model``), not a dict.
+
+    ``actuated``: joint names or model-order indices (default: the ADF's non-passive tree
+    joints); every passive joint must be constrained by a closure (ValueError otherwise). A
+    model without loops is accepted with every joint actuated: the methods then reduce to the
+    tree algorithms (G = identity, no constraint rows, rank 0)."""
+    def __init__(self, model: Model, actuated: Optional[Sequence[Union[str, int]]] = None) -> None: ...
+    @property
+    def model(self) -> Model: ...
+    @property
+    def nv(self) -> int:
+        """Number of tree coordinates (length of q)."""
+    @property
+    def na(self) -> int:
+        """Number of actuated coordinates."""
+    @property
+    def actuated(self) -> list[str]:
+        """Actuated joint names, in the order of every actuated array."""
+    @property
+    def actuated_indices(self) -> list[int]:
+        """Model-order indices of the actuated joints: q[actuated_indices] is q_a."""
+    @property
+    def passive(self) -> list[str]:
+        """Passive joint names (solved by the closure; no effort)."""
+    @property
+    def passive_indices(self) -> list[int]: ...
+    @property
+    def loops(self) -> list[str]:
+        """Names of the loop-closing joints."""
+    @property
+    def rows(self) -> tuple[int, int]:
+        """(primary, secondary) number of constraint rows."""
+    @property
+    def last_report(self) -> Optional[ClosureReport]:
+        """Outcome of the last ``close`` (also after a failed one); None before any."""
+    def close(self, q: ArrayLike, tol: float = 1e-12, max_iter: int = 50, *, out: Optional[Vec] = None) -> Vec:
+        """q with the actuated entries kept and the passive ones solved (the given passive
+        values are Newton's starting guess) to a pivot residual below ``tol`` (m). Raises
+        ValueError when the loops cannot be closed within ``max_iter`` iterations."""
+    def residual(self, q: ArrayLike) -> float:
+        """Largest primary (pivot) residual of the closures at q (m)."""
+    def constraints(self, q: ArrayLike) -> tuple[Vec, Mat]:
+        """(φ, K = ∂φ/∂q): φ of shape (m₁ + m₂,) in m or rad, K of shape (m₁ + m₂, nv); the
+        first m₁ = ``rows[0]`` rows are primary (pivot coincidence across each joint axis,
+        world-frame distances), the rest secondary (axis alignment, p2p pivots; enforced in
+        the primary rows' null space, least squares)."""
+    def rank(self, q: ArrayLike) -> int:
+        """Number of independent constraints enforced at q (nv − rank = degrees of freedom)."""
+    def velocity_map(self, q: ArrayLike, *, out: Optional[Mat] = None) -> Mat:
+        """G (nv × na): q̇ = G q̇_a keeps the loops closed (K G = 0 on the primary rows);
+        identity on the actuated rows."""
+    def gravity(self, q: ArrayLike, *, out: Optional[Vec] = None) -> Vec:
+        """Actuated gravity torques Gᵀ g(q) (na; N·m or N) holding the closed mechanism
+        still: the gradient of the potential energy along the loops, ∂V/∂q_a."""
+    def mass_matrix(self, q: ArrayLike, *, out: Optional[Mat] = None) -> Mat:
+        """M_a = Gᵀ M(q) G (na × na, symmetric positive definite)."""
+    def motion(self, q: ArrayLike, qd_a: ArrayLike) -> tuple[Vec, Vec]:
+        """(qd, c), both length nv: tree velocities qd = G qd_a and the acceleration offset c
+        with q̈ = G q̈_a + c (zero on the actuated rows)."""
+    def inverse_dynamics(
+        self, q: ArrayLike, qd_a: ArrayLike, qdd_a: ArrayLike, *, out: Optional[Vec] = None
+    ) -> Vec:
+        """Actuated efforts τ_a = Gᵀ RNEA(q, G qd_a, G qdd_a + c) (na; N·m or N)."""
+    def forward_dynamics(
+        self, q: ArrayLike, qd_a: ArrayLike, tau_a: ArrayLike, *, out: Optional[Vec] = None
+    ) -> Vec:
+        """Actuated accelerations q̈_a = M_a⁻¹ (τ_a − Gᵀ RNEA(q, G qd_a, c)) (na)."""
+    def to_actuated(self, x: ArrayLike, *, out: Optional[Vec] = None) -> Vec:
+        """x[actuated_indices] (nv → na)."""
+    def from_actuated(self, x_a: ArrayLike, fill: float = 0.0, *, out: Optional[Vec] = None) -> Vec:
+        """na → nv: the actuated entries from x_a, the passive ones ``fill``."""
+
 # --- simulation ----------------------------------------------------------------------------
 
 class Simulator:
@@ -407,6 +510,12 @@ class Simulator:
         """The effort that acted during the last step (after latency)."""
     @property
     def limits_hit(self) -> list[bool]: ...
+    @property
+    def independent(self) -> list[int]:
+        """Model-order coordinates the integrator advances (the actuated ones with
+        loops="exact", else all)."""
+    def closure_residual(self) -> float:
+        """Largest pivot residual of the loop closures now (m); 0 with loops="cut"."""
     def energy(self) -> float:
         """T + V (J)."""
     def add_disturbance(

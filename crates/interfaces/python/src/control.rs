@@ -10,9 +10,9 @@ use ambf_control::trajectory::{
     MinimumJerk,
 };
 use ambf_control::{
-    CartesianImpedance, CartesianImpedanceGains, ComputedTorque, ControlError, ControlStatus,
-    Controller, Friction, GravityCompensation, JointImpedance, JointPd, RobotState, SafeReason,
-    Safety, TaskMode, ToolFrame,
+    CartesianImpedance, CartesianImpedanceGains, ClosedGravityCompensation, ComputedTorque,
+    ControlError, ControlStatus, Controller, Friction, GravityCompensation, JointImpedance,
+    JointPd, RobotState, SafeReason, Safety, TaskMode, ToolFrame,
 };
 use ambf_model::Model;
 use ambf_spatial::{Force, Se3, Vec6};
@@ -551,6 +551,50 @@ impl PyGravityCompensation {
     }
 }
 controller_common!(PyGravityCompensation);
+
+/// Gravity compensation of a closed-loop mechanism (the full MTM, PSM, ECM): each update
+/// closes the loops from the measured q (the actuated entries are measured, the passive ones
+/// are the closure's starting guess — AMBF does not publish them) and returns the actuated
+/// efforts u = Gᵀ g(q) in model order (N·m or N), zero on the passive joints: they hold
+/// every link, the loop links included. If the loops cannot be closed from q the safe
+/// output is returned (status "non_finite_output"). Actuated joints: the ADF's non-passive
+/// tree joints (as `ClosedLoops(model)`).
+#[pyclass(name = "ClosedGravityCompensation", module = "ambf_force")]
+pub struct PyClosedGravityCompensation {
+    model: Arc<Model>,
+    inner: Mutex<Inner<ClosedGravityCompensation>>,
+}
+
+#[pymethods]
+impl PyClosedGravityCompensation {
+    #[new]
+    fn new(model: PyRef<'_, PyModel>) -> PyResult<Self> {
+        let m = model.model.clone();
+        Ok(Self {
+            inner: Mutex::new(Inner {
+                ctrl: ClosedGravityCompensation::new(m.clone()),
+                io: Io::new(m.nv),
+            }),
+            model: m,
+        })
+    }
+    /// Model-order indices of the joints that receive efforts.
+    #[getter]
+    fn actuated_indices(&self) -> PyResult<Vec<usize>> {
+        Ok(lock(&self.inner)?.ctrl.actuated().to_vec())
+    }
+    /// Names of the joints that receive efforts.
+    #[getter]
+    fn actuated(&self) -> PyResult<Vec<String>> {
+        let g = lock(&self.inner)?;
+        Ok(g.ctrl
+            .actuated()
+            .iter()
+            .map(|&k| self.model.joints[k + 1].name.clone())
+            .collect())
+    }
+}
+controller_common!(PyClosedGravityCompensation);
 
 // ------------------------------------------------------------------------------------------
 // Joint-space controllers: JointPd, JointImpedance, ComputedTorque

@@ -357,6 +357,20 @@ pub fn out_vec<'py>(
     fill_out(py, out, &[v.len()], |s| s.copy_from_slice(v))
 }
 
+/// A vector of length `n` whose entry i is `get(i)` (no intermediate buffer).
+pub fn out_vec_fn<'py>(
+    py: Python<'py>,
+    out: Option<&Bound<'py, PyAny>>,
+    n: usize,
+    get: impl Fn(usize) -> f64,
+) -> PyResult<Bound<'py, PyUntypedArray>> {
+    fill_out(py, out, &[n], |s| {
+        for (i, x) in s.iter_mut().enumerate() {
+            *x = get(i);
+        }
+    })
+}
+
 /// A column-major nalgebra matrix view (`rows × cols`, element (r, c) at `get(r, c)`).
 pub fn out_mat<'py>(
     py: Python<'py>,

@@ -8,6 +8,7 @@
 
 mod control;
 mod convert;
+mod loops;
 mod model;
 mod sim;
 
@@ -17,7 +18,9 @@ use pyo3::prelude::*;
 fn ambf_force(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<model::PyModel>()?;
+    m.add_class::<loops::PyClosedLoops>()?;
     m.add_class::<control::PyGravityCompensation>()?;
+    m.add_class::<control::PyClosedGravityCompensation>()?;
     m.add_class::<control::PyJointPd>()?;
     m.add_class::<control::PyJointImpedance>()?;
     m.add_class::<control::PyComputedTorque>()?;

@@ -175,6 +175,17 @@ impl PySimulator {
     fn limits_hit(&self) -> Vec<bool> {
         self.sim.limits_hit().to_vec()
     }
+    /// The model-order coordinates the integrator advances: every joint, or with
+    /// loops="exact" the actuated ones (the passive ones are solved by the closure).
+    #[getter]
+    fn independent(&self) -> Vec<usize> {
+        self.sim.independent().to_vec()
+    }
+    /// Largest pivot residual of the loop closures at the current state (m); 0 without
+    /// loops or with loops="cut".
+    fn closure_residual(&mut self) -> f64 {
+        self.sim.closure_residual()
+    }
     /// Mechanical energy T + V (J).
     fn energy(&mut self) -> f64 {
         self.sim.energy()

@@ -29,6 +29,44 @@ def best_ns(fn, number: int, repeat: int) -> float:
     return min(timeit.repeat(fn, number=number, repeat=repeat)) / number * 1e9
 
 
+def closed_loop_calls(model: str, number: int, repeat: int) -> dict:
+    import ambf_force as af
+
+    m = af.Model.from_adf(str(REPO / "models" / f"{model}.yaml"), gravity=GRAVITY)
+    cl = af.ClosedLoops(m)
+    qa = m.neutral()
+    for k in cl.actuated_indices:
+        lo, hi = max(m.lower[k], -1.5), min(m.upper[k], 1.5)
+        qa[k] = 0.5 * (lo + hi) + 0.125 * (hi - lo)
+    qa = cl.close(qa)
+    qb = qa.copy()
+    qb[cl.actuated_indices[1]] += 0.1
+    qb = cl.close(qb)
+    out = np.empty(cl.na)
+    qout = np.empty(m.nv)
+    qd = np.zeros(m.nv)
+    ctl = af.ClosedGravityCompensation(m)
+    tau = np.empty(m.nv)
+    half = max(1, number // 2)
+
+    def alternate():
+        cl.gravity(qa, out=out)
+        cl.gravity(qb, out=out)
+
+    return {
+        "model": model,
+        "tree gravity (loops cut)": best_ns(lambda: m.gravity(qa), number, repeat),
+        "closed gravity, same q": best_ns(lambda: cl.gravity(qa), number, repeat),
+        "closed gravity(out=), same q": best_ns(lambda: cl.gravity(qa, out=out), number, repeat),
+        "closed gravity(out=), new q each call": best_ns(alternate, half, repeat) / 2,
+        "closed mass_matrix, new q each call": best_ns(
+            lambda: (cl.mass_matrix(qa), cl.mass_matrix(qb)), half, repeat) / 2,
+        "close(q, out=) of a closed q": best_ns(lambda: cl.close(qa, out=qout), half, repeat),
+        "ClosedGravityCompensation.update(out=)": best_ns(
+            lambda: ctl.update(qa, qd, 0.0, out=tau), number, repeat),
+    }
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--model", default="blender-kuka")
@@ -36,6 +74,8 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--loop-seconds", type=float, default=5.0,
                     help="simulated seconds of the 1 kHz impedance loop")
+    ap.add_argument("--loop-model", default="blender-mtm",
+                    help="closed-loop model for the ClosedLoops calls")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args()
 
@@ -86,6 +126,10 @@ def main() -> int:
         "python call floor (len(q))": best_ns(lambda: len(q), a.number, a.repeat),
     }
 
+    # Closed-loop (actuated-coordinate) calls on a loop model (no Pinocchio counterpart):
+    # the same q again reuses the factorisation and G; alternating two poses recomputes them.
+    closed = closed_loop_calls(a.loop_model, a.number, a.repeat)
+
     # A 1 kHz Cartesian-impedance loop in pure Python against our simulator.
     q0 = np.array([0.3, 0.5, -0.2, -1.0, 0.4, 0.6, 0.1]) if n == 7 else m.neutral()
     tool = m.link_names[-1]
@@ -109,7 +153,7 @@ def main() -> int:
 
     if a.json:
         print(json.dumps({"model": a.model, "nv": n, "calls": rows, "ours_extra_ns": extra,
-                          "impedance_loop": loop}, indent=2))
+                          "closed_loops_ns": closed, "impedance_loop": loop}, indent=2))
         return 0
     print(f"model {a.model} ({n} joints); ns per call, best of {a.repeat} x {a.number}")
     print(f"{'call':<12}{'ambf_force':>12}{'pinocchio':>12}{'ratio':>8}")
@@ -119,6 +163,10 @@ def main() -> int:
               f"{r['ratio']:8.2f}{flag}")
     for k, v in extra.items():
         print(f"  ours {k:<28}{v:8.0f} ns")
+    print(f"closed-loop calls on {closed['model']} (ns per call):")
+    for k, v in closed.items():
+        if k != "model":
+            print(f"  {k:<42}{v:8.0f} ns")
     print(f"1 kHz Cartesian impedance + simulator in Python, {loop['simulated_s']:.1f} s "
           f"simulated: {loop['us_per_step']:.1f} us per step, "
           f"{100 * loop['cpu_s_per_simulated_s']:.1f} % of one core "

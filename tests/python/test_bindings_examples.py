@@ -33,6 +33,13 @@ def test_ambf_client_loop_closed_chain_model():
     assert "cycles" in out
 
 
+def test_closed_gravity_mtm():
+    out = run(EXAMPLES / "closed_gravity_mtm.py", "--seconds", "0.5")
+    drift = float(out.split("drift ")[1].split()[0])
+    fall = float(out.split("moves ")[1].split()[0])
+    assert drift < 1e-6 < 1e-3 < fall, out
+
+
 @pytest.mark.skipif(importlib.util.find_spec("matplotlib") is None,
                     reason="matplotlib is only needed by the plotting example")
 def test_plot_example(tmp_path):

@@ -18,8 +18,10 @@ from __future__ import annotations
 
 import gc
 import json
+import subprocess
 import sys
 import tempfile
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -375,6 +377,45 @@ def test_bad_input():
         ctl.update(np.zeros(3), np.zeros(n), 0.0)
     tau = ctl.update(np.full(n, np.nan), np.zeros(n), 0.0)
     assert ctl.status["safe"] == "non_finite_state" and np.all(tau == 0.0)
+
+
+def test_no_crash_on_abuse_in_subprocess():
+    """Hostile calls in a child interpreter: it must end normally (no abort/segfault)."""
+    code = textwrap.dedent(f"""
+        import numpy as np, ambf_force as af
+        m = af.Model.from_adf({str(harness.model_path('blender-psm'))!r})
+        cl = af.ClosedLoops(m)
+        bad = [None, 1, "x", b"x", [1, 2], np.zeros((2, 2)), np.zeros(0), object(),
+               np.zeros(m.nv, dtype=complex), np.full(m.nv, np.nan), [np.inf] * m.nv,
+               np.zeros(m.nv)[::-1], np.zeros(cl.na), np.full(m.nv, 1e300), {{"a": 1.0}}]
+        names = ["close", "residual", "constraints", "rank", "velocity_map", "gravity",
+                 "mass_matrix", "motion", "inverse_dynamics", "forward_dynamics",
+                 "to_actuated", "from_actuated"]
+        n_err = 0
+        for name in names:
+            f = getattr(cl, name)
+            for b in bad:
+                for nargs in range(1, 5):
+                    try:
+                        f(*([b] * nargs))
+                    except (TypeError, ValueError, OverflowError):
+                        n_err += 1
+        for b in bad:
+            try:
+                af.ClosedLoops(m, actuated=b)
+            except (TypeError, ValueError, OverflowError):
+                n_err += 1
+        ctl = af.ClosedGravityCompensation(m)
+        for b in bad:
+            try:
+                ctl.update(b, b, 0.0)
+            except (TypeError, ValueError, OverflowError):
+                n_err += 1
+        print("ok", n_err)
+    """)
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr[-3000:]
+    assert p.stdout.startswith("ok"), p.stdout
 
 
 def test_model_without_loops_reduces_to_the_tree():

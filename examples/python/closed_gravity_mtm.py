@@ -14,8 +14,9 @@ same arm falls in the same time without compensation.
 
 By default the simulator is ideal (no body damping, no command latency, no joint limits),
 so the drift is the controller's error alone. `--ambf` steps AMBF's way instead (body
-damping, one step of command latency): the first step acts with zero effort, so the arm
-starts to move and coasts until AMBF's body damping stops it (a drift of order 1e-2 rad).
+damping, one step of command latency); the latency pipeline is primed with the
+compensation at the start pose (`hold_command`), as for a controller that was already
+streaming to AMBF, so the one-step-old command holds the arm as well.
 """
 
 from __future__ import annotations
@@ -46,6 +47,10 @@ def run(m, q0, seconds, ambf, controller):
     tau = np.zeros(m.nv)
     residual = 0.0
     steps = int(round(seconds / sim.dt))
+    if controller is not None:
+        # The command the arm was receiving before t = 0 (AMBF streams it continuously).
+        controller.update(sim.q, sim.qd, sim.t, out=tau)
+        sim.hold_command(tau)
     for _ in range(steps):
         if controller is not None:
             controller.update(sim.q, sim.qd, sim.t, out=tau)

@@ -165,16 +165,31 @@ pub fn closed_mass_matrix<'l>(
 ) -> Result<&'l DMatrix<f64>, DynamicsError> {
     prepare(model, data, ld, q)?;
     let m = crba(model, data, q)?;
-    // By hand: nalgebra's dynamic gemm packs through allocated buffers.
-    let (n, na, g) = (model.nv, ld.actuated.len(), &ld.g_map);
-    for c in 0..na {
-        for r in 0..n {
-            ld.mg[(r, c)] = (0..n).map(|k| m[(r, k)] * g[(k, c)]).sum();
+    // By hand (nalgebra's dynamic gemm packs through allocated buffers), with G's actuated
+    // rows the unit vectors: M G = M[:, a] + M[:, p] G_p, M_a = (MG)[a, :] + G_pᵀ (MG)[p, :].
+    let (n, g) = (model.nv, &ld.g_map);
+    let (act, pas) = (&ld.actuated, &ld.passive);
+    let (ms, gs) = (m.as_slice(), g.as_slice());
+    let mg = ld.mg.as_mut_slice();
+    for (c, &a) in act.iter().enumerate() {
+        let col = &mut mg[c * n..(c + 1) * n];
+        col.copy_from_slice(&ms[a * n..(a + 1) * n]);
+        for &p in pas {
+            let gpc = gs[p + c * n];
+            if gpc != 0.0 {
+                for (o, mv) in col.iter_mut().zip(&ms[p * n..(p + 1) * n]) {
+                    *o += mv * gpc;
+                }
+            }
         }
     }
-    for c in 0..na {
-        for r in 0..=c {
-            let v: f64 = (0..n).map(|k| g[(k, r)] * ld.mg[(k, c)]).sum();
+    for c in 0..act.len() {
+        let col = &mg[c * n..(c + 1) * n];
+        for (r, &ar) in act.iter().enumerate().take(c + 1) {
+            let mut v = col[ar];
+            for &p in pas {
+                v += gs[p + r * n] * col[p];
+            }
             ld.mass_actuated[(r, c)] = v;
             ld.mass_actuated[(c, r)] = v;
         }

@@ -316,6 +316,11 @@ impl PrioritySolver {
         self.m2 = m2;
         self.n = n;
         self.k2[..m2 * n].copy_from_slice(&k2[..m2 * n]);
+        if r1 == n {
+            // No null space left for the second level (the shipped arms' loops).
+            self.level2.factor(m2, 0, |_, _| 0.0, tol2);
+            return;
+        }
         for i in 0..m2 {
             for j in 0..n {
                 self.row[j] = k2[i + j * m2];
@@ -335,6 +340,11 @@ impl PrioritySolver {
     /// `K₁ᵀ λ₁ + K₂ᵀ λ₂` balance v in the prioritised sense. Overwrites `v`.
     pub fn solve_transpose(&mut self, v: &mut [f64], l1: &mut [f64], l2: &mut [f64]) {
         let (m2, n, rank1) = (self.m2, self.n, self.level1.rank());
+        if rank1 == n {
+            l2[..m2].fill(0.0);
+            self.level1.solve_transpose(v, l1);
+            return;
+        }
         self.row[..n].copy_from_slice(&v[..n]);
         self.level1.coordinates_to_basis(&mut self.row);
         self.level2.solve_transpose(&mut self.row[rank1..n], l2);
@@ -348,6 +358,9 @@ impl PrioritySolver {
     pub fn solve(&mut self, r1: &[f64], r2: &[f64], x: &mut [f64]) {
         let (m2, n, rank1) = (self.m2, self.n, self.level1.rank());
         self.level1.solve(r1, x);
+        if rank1 == n {
+            return; // no null space left for the second level
+        }
         for i in 0..m2 {
             let k2x: f64 = (0..n).map(|j| self.k2[i + j * m2] * x[j]).sum();
             self.w[i] = r2[i] - k2x;

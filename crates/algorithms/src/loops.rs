@@ -15,13 +15,12 @@
 //! `G = [1; −K_p⁺ K_a]` (rows in model order), and the actuated gravity torques are
 //! `u_g = Gᵀ g_tree(q)` (virtual work).
 use crate::error::DynamicsError;
-use crate::jacobian::{frame_jacobian_from_kinematics, ReferenceFrame};
 use crate::kinematics::{forward_kinematics, joint_placement};
 use crate::least_squares::{PivotedQr, PrioritySolver, RANK_TOL};
 use crate::{gravity, Data};
-use ambf_model::{ClosureKind, Model};
+use ambf_model::{ClosureKind, JointKind, Model};
 use ambf_spatial::Vec3;
-use nalgebra::{DMatrix, DVector, Matrix6xX};
+use nalgebra::{DMatrix, DVector};
 
 /// The workspace of the loop algorithms for one model, allocated once: the rows, their
 /// factorisation and every result, so that no call allocates. The rows, their factorisation
@@ -63,8 +62,6 @@ pub struct LoopData {
     /// `τ_a = RNEA_a − K_aᵀ λ` (rows it does not enforce carry none).
     pub constraint_forces: DVector<f64>,
     // --- scratch
-    pub(crate) ja: Matrix6xX<f64>,
-    pub(crate) jb: Matrix6xX<f64>,
     pub(crate) solver: PrioritySolver,
     rank_qr: PivotedQr,
     /// The configuration the factorisation (and G, when `g_valid`) belongs to.
@@ -79,6 +76,10 @@ pub struct LoopData {
     /// The links the closures depend on (ancestors of every closure link, ascending): only
     /// their placements and coordinates enter φ and K.
     support: Vec<usize>,
+    /// Per closure, per support link: whether its joint moves frame A's and frame B's link.
+    supports: Vec<Vec<(bool, bool)>>,
+    /// Per support coordinate of the closure at hand: v_B − v_A, ω_A, ω_B − ω_A.
+    cols: Vec<[Vec3; 3]>,
     /// The passive columns of K₁ and K₂ (column-major).
     kp1: Vec<f64>,
     kp2: Vec<f64>,
@@ -184,8 +185,6 @@ impl LoopData {
             bias_pos: DVector::zeros(m1),
             bias_rot: DVector::zeros(m2),
             constraint_forces: DVector::zeros(m1 + m2),
-            ja: Matrix6xX::zeros(n),
-            jb: Matrix6xX::zeros(n),
             solver: PrioritySolver::with_capacity(m1, m2, np),
             rank_qr: PivotedQr::with_capacity(n, m1),
             factored_at: vec![f64::NAN; n],
@@ -196,6 +195,23 @@ impl LoopData {
             x: vec![0.0; np],
             mg: DMatrix::zeros(n, na),
             chol: DMatrix::zeros(na, na),
+            supports: model
+                .loops
+                .iter()
+                .map(|l| {
+                    let support = closure_support(model);
+                    support
+                        .iter()
+                        .map(|&j| {
+                            (
+                                is_ancestor(model, j, l.parent_link),
+                                is_ancestor(model, j, l.child_link),
+                            )
+                        })
+                        .collect()
+                })
+                .collect(),
+            cols: vec![[Vec3::zeros(); 3]; closure_support(model).len()],
             support: closure_support(model),
             kp1: vec![0.0; m1 * np],
             kp2: vec![0.0; m2 * np],
@@ -233,6 +249,17 @@ impl LoopData {
         let (r1, r2, x) = (&self.rhs1, &self.rhs2, &mut self.x);
         self.solver.solve(r1, r2, x);
     }
+}
+
+/// Whether link `j` is `link` or one of its ancestors (so that joint j moves `link`).
+fn is_ancestor(model: &Model, j: usize, mut link: usize) -> bool {
+    while link > 0 {
+        if link == j {
+            return true;
+        }
+        link = model.parents[link];
+    }
+    false
 }
 
 /// Ancestors of the closure links (themselves included, the world excluded), ascending.
@@ -359,38 +386,33 @@ pub(crate) fn loop_residuals(
 /// K(q) at the placements of the last [`loop_residuals`] call.
 fn loop_jacobian(model: &Model, data: &mut Data, ld: &mut LoopData) -> Result<(), DynamicsError> {
     let (mut r1, mut r2) = (0, 0);
-    for l in &model.loops {
+    for (li, l) in model.loops.iter().enumerate() {
         let (a, b) = closure_frames(data, l);
-        for (link, placement, out) in [
-            (l.parent_link, &l.frame_a, &mut ld.ja),
-            (l.child_link, &l.frame_b, &mut ld.jb),
-        ] {
-            if link == 0 {
-                out.fill(0.0);
-            } else {
-                out.copy_from(frame_jacobian_from_kinematics(
-                    model,
-                    data,
-                    link,
-                    placement,
-                    ReferenceFrame::LocalWorldAligned,
-                )?);
-            }
+        // Per support coordinate: v_B − v_A (linear), ω_A and ω_B − ω_A of the two frame
+        // origins for a unit joint rate (world axes): a revolute joint j with axis z_j at o_j
+        // moves a point p by z_j × (p − o_j), a prismatic one by z_j; a joint moves a frame
+        // only when it supports that frame's link.
+        for (c, &j) in ld.support.iter().enumerate() {
+            let (in_a, in_b) = ld.supports[li][c];
+            let oj = &data.o_m_i[j];
+            let z = Vec3::new(oj.rot[(0, 2)], oj.rot[(1, 2)], oj.rot[(2, 2)]);
+            let (va, vb, w) = match model.kinds[j] {
+                JointKind::Revolute => (z.cross(&(a.trans - oj.trans)), z.cross(&(b.trans - oj.trans)), z),
+                JointKind::Prismatic => (z, z, Vec3::zeros()),
+            };
+            let pick = |on: bool, v: Vec3| if on { v } else { Vec3::zeros() };
+            let (wa, wb) = (pick(in_a, w), pick(in_b, w));
+            ld.cols[c] = [pick(in_b, vb) - pick(in_a, va), wa, wb - wa];
         }
-        let (ja, jb) = (ld.ja.as_slice(), ld.jb.as_slice());
-        // Column k of a 6 × n Jacobian is [6k, 6k + 6): linear, then angular rows.
-        let lin = |j: &[f64], k: usize| Vec3::new(j[6 * k], j[6 * k + 1], j[6 * k + 2]);
-        let ang = |j: &[f64], k: usize| Vec3::new(j[6 * k + 3], j[6 * k + 4], j[6 * k + 5]);
         let d = b.trans - a.trans;
         let zb: Vec3 = b.rot.column(2).into_owned();
         // Row `u·(v_B − v_A) + w·ω_A + s·(ω_B − ω_A)` into `out`: the coordinates of the
         // support (the other entries stay zero).
-        let support = &ld.support;
+        let (support, cols) = (&ld.support, &ld.cols);
         let row = |u: Vec3, w: Vec3, s: Vec3, out: &mut DMatrix<f64>, r: usize| {
-            for k in support.iter().map(|j| j - 1) {
-                out[(r, k)] = u.dot(&(lin(jb, k) - lin(ja, k)))
-                    + w.dot(&ang(ja, k))
-                    + s.dot(&(ang(jb, k) - ang(ja, k)));
+            for (c, &j) in support.iter().enumerate() {
+                let [dl, wa, dw] = &cols[c];
+                out[(r, j - 1)] = u.dot(dl) + w.dot(wa) + s.dot(dw);
             }
         };
         let zero = Vec3::zeros();

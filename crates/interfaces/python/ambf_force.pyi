@@ -495,6 +495,8 @@ class Simulator:
     def reset(self, q: Optional[ArrayLike] = None, qd: Optional[ArrayLike] = None) -> None: ...
     def step(self, tau: ArrayLike) -> None:
         """One step of dt with joint efforts tau; ArithmeticError (state kept) on divergence."""
+    def hold_command(self, tau: ArrayLike) -> None:
+        """Primes the command latency with tau (the command acting before t = 0)."""
     def run(self, tau: ArrayLike, n: int) -> None:
         """n steps holding tau."""
     @property

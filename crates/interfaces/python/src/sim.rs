@@ -134,6 +134,14 @@ impl PySimulator {
         self.sim.step(&self.tau).map(|_| ()).map_err(sim_err)
     }
 
+    /// Primes the command latency with `tau`, the command the robot was receiving at rest
+    /// before t = 0 (as a controller streaming to AMBF does): the first `latency_steps`
+    /// steps apply it instead of zero.
+    fn hold_command(&mut self, tau: &Bound<'_, PyAny>) -> PyResult<()> {
+        read_vec(tau, "tau", &mut self.tau, true)?;
+        self.sim.hold_command(&self.tau).map_err(sim_err)
+    }
+
     /// Advances `n` steps holding the same command (Ctrl-C interrupts it).
     fn run(&mut self, py: Python<'_>, tau: &Bound<'_, PyAny>, n: usize) -> PyResult<()> {
         read_vec(tau, "tau", &mut self.tau, true)?;

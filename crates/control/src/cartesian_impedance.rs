@@ -10,17 +10,22 @@
 //! (M_d = Λ), and the law needs no F_ext: `F = Λ (ẍ_0 − J̇ q̇) − D_d ė − K_d e`.
 //! Redundant arms add a posture torque through the dynamically consistent null-space
 //! projector `Nᵀ = I − Jᵀ J̄ᵀ`, `J̄ = M⁻¹ Jᵀ Λ`, which leaves the task dynamics untouched.
+//!
+//! The law is written over a [`DynamicsView`]: on a closed-loop mechanism
+//! ([`CartesianImpedance::closed`]) every symbol is its actuated-coordinate counterpart
+//! (Featherstone 2008, §8.3): `J_a = J G`, `J̇_a q̇_a = J̇ q̇ + J c`, `M_a = Gᵀ M G`,
+//! `h_a = Gᵀ RNEA(q, q̇, c)`, `Λ_a = (J_a M_a⁻¹ J_aᵀ)⁻¹`, and `τ_a = J_aᵀ F + h_a` plus the
+//! posture torque projected by `N_aᵀ = 1 − J_aᵀ Λ_a J_a M_a⁻¹`.
+use crate::closed_view::ClosedView;
 use crate::controller::{check_io, check_len, ControlError, ControlStatus, Controller, RobotState};
 use crate::joint_pd::check_gains;
 use crate::pose_error::pose_error;
 use crate::safety::Safety;
 use crate::trajectory::CartesianTrajectory;
+use crate::view::{guarded, DynamicsView, TreeView};
 use crate::ToolFrame;
 use ambf_algorithms::linalg::{cholesky_solve, damped_inverse};
-use ambf_algorithms::{
-    frame_acceleration_bias, nonlinear_effects, task_space_inverse_inertia_from_kinematics, Data,
-    DynamicsError, ReferenceFrame,
-};
+use ambf_algorithms::LoopError;
 use ambf_model::Model;
 use ambf_spatial::{Mat6, Vec6};
 use nalgebra::DVector;
@@ -50,7 +55,8 @@ pub struct CartesianImpedanceGains {
     pub compensate_coriolis: bool,
     /// Damped-least-squares factor μ for Λ near singularities (0: truncated pseudo-inverse).
     pub singularity_damping: f64,
-    /// Null-space posture: stiffness and damping (per joint) about `posture`.
+    /// Null-space posture: stiffness and damping (per joint, model order) about `posture`
+    /// (on a closed-loop model only the actuated entries are used).
     pub posture: Option<Vec<f64>>,
     pub posture_stiffness: Vec<f64>,
     pub posture_damping: Vec<f64>,
@@ -73,16 +79,17 @@ impl CartesianImpedanceGains {
     }
 }
 
-pub struct CartesianImpedance {
-    model: Arc<Model>,
-    data: Data,
+/// Cartesian impedance over a [`DynamicsView`]: the tree ([`CartesianImpedance::new`]) or a
+/// closed-loop mechanism's actuated joints ([`CartesianImpedance::closed`]).
+pub struct CartesianImpedance<V: DynamicsView = TreeView> {
+    view: V,
     tool: ToolFrame,
     mode: TaskMode,
     traj: Box<dyn CartesianTrajectory>,
     pub gains: CartesianImpedanceGains,
     pub safety: Safety,
-    // buffers
-    h: DVector<f64>,
+    // buffers (one entry per coordinate of the view)
+    u: Vec<f64>,
     tmp: DVector<f64>,
     tau0: DVector<f64>,
     /// The last commanded task wrench F and pose error e (for logs).
@@ -101,6 +108,8 @@ fn check_vec6(what: &str, v: &Vec6) -> Result<(), ControlError> {
 }
 
 impl CartesianImpedance {
+    /// On the tree: `tool` a frame on a moving link, `traj` the desired tool motion, gains per
+    /// task axis (posture gains per joint, length nv).
     pub fn new(
         model: Arc<Model>,
         tool: ToolFrame,
@@ -108,6 +117,33 @@ impl CartesianImpedance {
         traj: Box<dyn CartesianTrajectory>,
         gains: CartesianImpedanceGains,
     ) -> Result<Self, ControlError> {
+        Self::with_view(TreeView::new(model), tool, mode, traj, gains)
+    }
+}
+
+impl CartesianImpedance<ClosedView> {
+    /// On the actuated joints of a closed-loop model; arguments as
+    /// [`CartesianImpedance::new`] (the tool may be on any link, a loop link included).
+    pub fn closed(
+        model: Arc<Model>,
+        tool: ToolFrame,
+        mode: TaskMode,
+        traj: Box<dyn CartesianTrajectory>,
+        gains: CartesianImpedanceGains,
+    ) -> Result<Self, ControlError> {
+        Self::with_view(ClosedView::new(model)?, tool, mode, traj, gains)
+    }
+}
+
+impl<V: DynamicsView> CartesianImpedance<V> {
+    pub fn with_view(
+        view: V,
+        tool: ToolFrame,
+        mode: TaskMode,
+        traj: Box<dyn CartesianTrajectory>,
+        gains: CartesianImpedanceGains,
+    ) -> Result<Self, ControlError> {
+        let model = view.model();
         if tool.link == 0 || tool.link > model.nv {
             return Err(ControlError::Config(format!(
                 "tool link {} is not a moving link of the model",
@@ -131,21 +167,20 @@ impl CartesianImpedance {
                 "damping ratio must be finite and non-negative".into(),
             ));
         }
-        check_gains(&model, "posture_stiffness", &gains.posture_stiffness)?;
-        check_gains(&model, "posture_damping", &gains.posture_damping)?;
+        check_gains(model, "posture_stiffness", &gains.posture_stiffness)?;
+        check_gains(model, "posture_damping", &gains.posture_damping)?;
         if let Some(p) = &gains.posture {
             check_len("posture", p, model.nv)?;
         }
-        let n = model.nv;
+        let m = view.coordinates().len();
         Ok(Self {
-            data: Data::new(&model),
-            safety: Safety::new(&model),
-            h: DVector::zeros(n),
-            tmp: DVector::zeros(n),
-            tau0: DVector::zeros(n),
+            safety: Safety::new(model),
+            u: vec![0.0; m],
+            tmp: DVector::zeros(m),
+            tau0: DVector::zeros(m),
             last_force: Vec6::zeros(),
             last_error: Vec6::zeros(),
-            model,
+            view,
             tool,
             mode,
             traj,
@@ -156,128 +191,119 @@ impl CartesianImpedance {
     pub fn tool(&self) -> ToolFrame {
         self.tool
     }
-
-    /// The control law; efforts into `tau`.
-    fn law(&mut self, s: &RobotState, tau: &mut [f64]) -> Result<(), DynamicsError> {
-        let (model, d, tool, g) = (&*self.model, &mut self.data, self.tool, &self.gains);
-        let n = model.nv;
-        let target = self.traj.sample(s.t);
-        let bias = frame_acceleration_bias(
-            model,
-            d,
-            s.q,
-            s.qd,
-            tool.link,
-            &tool.placement,
-            ReferenceFrame::LocalWorldAligned,
-        )?
-        .to_vec6();
-        self.h.copy_from(nonlinear_effects(model, d, s.q, s.qd)?);
-        if !g.compensate_coriolis {
-            let gq = ambf_algorithms::gravity(model, d, s.q)?;
-            self.h.copy_from(gq);
-        }
-        // frame_acceleration_bias left the world placements at q; CRBA adds M.
-        ambf_algorithms::crba(model, d, s.q)?;
-        let a = *task_space_inverse_inertia_from_kinematics(
-            model,
-            d,
-            tool.link,
-            &tool.placement,
-            ReferenceFrame::LocalWorldAligned,
-        )?;
-        let (lambda, mask) = match self.mode {
-            TaskMode::Pose => (damped_inverse(&a, g.singularity_damping), Vec6::repeat(1.0)),
-            TaskMode::Position => {
-                let mut a3 = Mat6::identity();
-                a3.fixed_view_mut::<3, 3>(0, 0)
-                    .copy_from(&a.fixed_view::<3, 3>(0, 0));
-                let mut l = damped_inverse(&a3, g.singularity_damping);
-                l.fixed_view_mut::<3, 3>(0, 3).fill(0.0);
-                l.fixed_view_mut::<3, 3>(3, 0).fill(0.0);
-                l.fixed_view_mut::<3, 3>(3, 3).fill(0.0);
-                (l, Vec6::new(1.0, 1.0, 1.0, 0.0, 0.0, 0.0))
-            }
-        };
-        let x = d.o_m_i[tool.link] * tool.placement;
-        let e = pose_error(&x, &target.pose).component_mul(&mask);
-        let mut xd = Vec6::zeros();
-        for k in 0..n {
-            xd += d.j.column(k) * s.qd[k];
-        }
-        let ed = (xd - target.vel.to_vec6()).component_mul(&mask);
-        let acc = target.acc.to_vec6().component_mul(&mask);
-        let inertia_diag = g.inertia.unwrap_or_else(|| lambda.diagonal());
-        let damping = g.damping.unwrap_or_else(|| {
-            Vec6::from_fn(|i, _| {
-                2.0 * g.damping_ratio * (g.stiffness[i] * inertia_diag[i].max(0.0)).sqrt()
-            })
-        });
-        let spring_damper = damping.component_mul(&ed) + g.stiffness.component_mul(&e);
-        let mut f = lambda * (acc - bias.component_mul(&mask));
-        match (g.inertia, s.wrench_ext) {
-            (Some(md), Some(w)) => {
-                let md_inv = Mat6::from_diagonal(&md.map(|m| 1.0 / m));
-                let w = w.to_vec6().component_mul(&mask);
-                f += (lambda * md_inv - Mat6::identity()) * w - lambda * md_inv * spring_damper;
-            }
-            (Some(md), None) => {
-                // No measurement: the F_ext terms are dropped (F_ext taken as 0).
-                let md_inv = Mat6::from_diagonal(&md.map(|m| 1.0 / m));
-                f -= lambda * md_inv * spring_damper;
-            }
-            (None, _) => f -= spring_damper,
-        }
-        self.last_force = f;
-        self.last_error = e;
-        // τ = Jᵀ F + h
-        for k in 0..n {
-            tau[k] = d.j.column(k).dot(&f) + self.h[k];
-        }
-        // Null-space posture: τ₀ − Jᵀ Λ J M⁻¹ τ₀.
-        if let Some(p) = &g.posture {
-            for k in 0..n {
-                self.tau0[k] =
-                    g.posture_stiffness[k] * (p[k] - s.q[k]) - g.posture_damping[k] * s.qd[k];
-            }
-            self.tmp.copy_from(&self.tau0);
-            cholesky_solve(&d.chol, &mut self.tmp);
-            let mut jm = Vec6::zeros();
-            for k in 0..n {
-                jm += d.j.column(k) * self.tmp[k];
-            }
-            let w = lambda * jm;
-            for k in 0..n {
-                tau[k] += self.tau0[k] - d.j.column(k).dot(&w);
-            }
-        }
-        Ok(())
+    pub fn view(&self) -> &V {
+        &self.view
     }
 }
 
-impl Controller for CartesianImpedance {
-    fn update(&mut self, s: &RobotState, tau: &mut [f64]) -> Result<ControlStatus, ControlError> {
-        let n = self.model.nv;
-        check_io(s, tau, n)?;
-        if let Some(reason) = self.safety.check_state(&self.model, s.q, s.qd) {
-            return Ok(self
-                .safety
-                .safe_output(&self.model, &mut self.data, s.q, tau, reason));
+/// The control law at the terms `t` of the current state: generalised efforts into `u`.
+/// Returns the task wrench F and the pose error e.
+#[allow(clippy::too_many_arguments)]
+fn law(
+    t: crate::view::TaskTerms,
+    coords: &[usize],
+    g: &CartesianImpedanceGains,
+    mode: TaskMode,
+    target: &crate::trajectory::CartesianSample,
+    wrench_ext: Option<ambf_spatial::Force>,
+    u: &mut [f64],
+    tmp: &mut DVector<f64>,
+    tau0: &mut DVector<f64>,
+) -> (Vec6, Vec6) {
+    let m = coords.len();
+    let j = t.jacobian;
+    let (lambda, mask) = match mode {
+        TaskMode::Pose => (
+            damped_inverse(&t.lambda_inv, g.singularity_damping),
+            Vec6::repeat(1.0),
+        ),
+        TaskMode::Position => {
+            let mut a3 = Mat6::identity();
+            a3.fixed_view_mut::<3, 3>(0, 0)
+                .copy_from(&t.lambda_inv.fixed_view::<3, 3>(0, 0));
+            let mut l = damped_inverse(&a3, g.singularity_damping);
+            l.fixed_view_mut::<3, 3>(0, 3).fill(0.0);
+            l.fixed_view_mut::<3, 3>(3, 0).fill(0.0);
+            l.fixed_view_mut::<3, 3>(3, 3).fill(0.0);
+            (l, Vec6::new(1.0, 1.0, 1.0, 0.0, 0.0, 0.0))
         }
-        let ok = self.law(s, tau).is_ok() && tau.iter().all(|x| x.is_finite());
-        if !ok {
-            return Ok(self.safety.safe_output(
-                &self.model,
-                &mut self.data,
-                s.q,
-                tau,
-                crate::SafeReason::NonFiniteOutput,
-            ));
-        }
-        Ok(ControlStatus {
-            safe: None,
-            saturated: self.safety.clamp(tau),
+    };
+    let e = pose_error(&t.pose, &target.pose).component_mul(&mask);
+    let mut xd = Vec6::zeros();
+    for c in 0..m {
+        xd += j.column(c) * t.qd[c];
+    }
+    let ed = (xd - target.vel.to_vec6()).component_mul(&mask);
+    let acc = target.acc.to_vec6().component_mul(&mask);
+    let inertia_diag = g.inertia.unwrap_or_else(|| lambda.diagonal());
+    let damping = g.damping.unwrap_or_else(|| {
+        Vec6::from_fn(|i, _| {
+            2.0 * g.damping_ratio * (g.stiffness[i] * inertia_diag[i].max(0.0)).sqrt()
         })
+    });
+    let spring_damper = damping.component_mul(&ed) + g.stiffness.component_mul(&e);
+    let mut f = lambda * (acc - t.bias.component_mul(&mask));
+    match (g.inertia, wrench_ext) {
+        (Some(md), Some(w)) => {
+            let md_inv = Mat6::from_diagonal(&md.map(|m| 1.0 / m));
+            let w = w.to_vec6().component_mul(&mask);
+            f += (lambda * md_inv - Mat6::identity()) * w - lambda * md_inv * spring_damper;
+        }
+        (Some(md), None) => {
+            // No measurement: the F_ext terms are dropped (F_ext taken as 0).
+            let md_inv = Mat6::from_diagonal(&md.map(|m| 1.0 / m));
+            f -= lambda * md_inv * spring_damper;
+        }
+        (None, _) => f -= spring_damper,
+    }
+    // τ = Jᵀ F + h
+    for c in 0..m {
+        u[c] = j.column(c).dot(&f) + t.h[c];
+    }
+    // Null-space posture: τ₀ − Jᵀ Λ J M⁻¹ τ₀.
+    if let Some(p) = &g.posture {
+        for (c, &k) in coords.iter().enumerate() {
+            tau0[c] = g.posture_stiffness[k] * (p[k] - t.q[c]) - g.posture_damping[k] * t.qd[c];
+        }
+        tmp.copy_from(tau0);
+        cholesky_solve(t.chol, tmp);
+        let mut jm = Vec6::zeros();
+        for c in 0..m {
+            jm += j.column(c) * tmp[c];
+        }
+        let w = lambda * jm;
+        for c in 0..m {
+            u[c] += tau0[c] - j.column(c).dot(&w);
+        }
+    }
+    (f, e)
+}
+
+impl<V: DynamicsView> Controller for CartesianImpedance<V> {
+    fn update(&mut self, s: &RobotState, tau: &mut [f64]) -> Result<ControlStatus, ControlError> {
+        check_io(s, tau, self.view.model().nv)?;
+        let target = self.traj.sample(s.t);
+        let (tool, mode, g) = (self.tool, self.mode, &self.gains);
+        let (tmp, tau0) = (&mut self.tmp, &mut self.tau0);
+        let mut out = (self.last_force, self.last_error);
+        let status = guarded(
+            &mut self.view,
+            &self.safety,
+            s,
+            &mut self.u,
+            tau,
+            |v, u| -> Result<(), LoopError> {
+                // The view's coordinates are copied out of the borrow `task` holds.
+                let t = v.task(&tool, g.compensate_coriolis)?;
+                let coords = t.coordinates;
+                out = law(t, coords, g, mode, &target, s.wrench_ext, u, tmp, tau0);
+                Ok(())
+            },
+        );
+        if status.safe.is_none() {
+            (self.last_force, self.last_error) = out;
+        }
+        Ok(status)
     }
     fn name(&self) -> &str {
         "Cartesian impedance"

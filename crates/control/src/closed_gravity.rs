@@ -1,34 +1,45 @@
 //! Gravity compensation of a closed-loop mechanism (the full MTM, PSM, ECM): the actuated
 //! efforts `u = Gᵀ g_tree(q)` at the closed configuration — the virtual-work projection that
-//! holds every link, the loop links included, with only the actuated joints.
-use crate::controller::{check_io, ControlError, ControlStatus, Controller, RobotState};
-use crate::safety::Safety;
-use ambf_algorithms::{actuated_gravity, solve_closure, Data, LoopData};
+//! holds every link, the loop links included, with only the actuated joints. The law is
+//! [`GravityCompensation`] over a [`ClosedView`]; this type keeps the infallible
+//! constructor.
+use crate::closed_view::ClosedView;
+use crate::controller::{ControlError, ControlStatus, Controller, RobotState};
+use crate::gravity_compensation::GravityCompensation;
+use crate::view::DynamicsView;
 use ambf_model::Model;
+use std::ops::{Deref, DerefMut};
 use std::sync::Arc;
 
-pub struct ClosedGravityCompensation {
-    model: Arc<Model>,
-    data: Data,
-    loops: LoopData,
-    q: Vec<f64>,
-    pub safety: Safety,
-}
+pub struct ClosedGravityCompensation(Box<GravityCompensation<ClosedView>>);
 
 impl ClosedGravityCompensation {
-    /// Actuated joints: the ADF's non-passive tree joints.
+    /// Actuated joints: the ADF's non-passive tree joints. When the loops cannot be closed at
+    /// q = 0 the controller is still built; its updates then close them from the measured
+    /// state (and give zero effort if that fails too).
     pub fn new(model: Arc<Model>) -> Self {
-        Self {
-            data: Data::new(&model),
-            loops: LoopData::new(&model),
-            q: model.neutral(),
-            safety: Safety::new(&model),
-            model,
+        match GravityCompensation::closed(Arc::clone(&model)) {
+            Ok(c) => Self(Box::new(c)),
+            Err(_) => Self(Box::new(GravityCompensation::with_view(
+                ClosedView::unclosed(model),
+            ))),
         }
     }
     /// The coordinates that receive efforts (indices in model order).
     pub fn actuated(&self) -> &[usize] {
-        &self.loops.actuated
+        self.0.view().coordinates()
+    }
+}
+
+impl Deref for ClosedGravityCompensation {
+    type Target = GravityCompensation<ClosedView>;
+    fn deref(&self) -> &Self::Target {
+        &self.0
+    }
+}
+impl DerefMut for ClosedGravityCompensation {
+    fn deref_mut(&mut self) -> &mut Self::Target {
+        &mut self.0
     }
 }
 
@@ -36,45 +47,9 @@ impl Controller for ClosedGravityCompensation {
     /// `state.q` holds the tree coordinates: the actuated ones are measured, the passive ones
     /// are a guess (AMBF does not publish them); the passive joints get zero effort.
     fn update(&mut self, s: &RobotState, tau: &mut [f64]) -> Result<ControlStatus, ControlError> {
-        let n = self.model.nv;
-        check_io(s, tau, n)?;
-        if let Some(reason) = self.safety.check_state(&self.model, s.q, s.qd) {
-            return Ok(self
-                .safety
-                .safe_output(&self.model, &mut self.data, s.q, tau, reason));
-        }
-        self.q.copy_from_slice(s.q);
-        tau.fill(0.0);
-        let solved = solve_closure(
-            &self.model,
-            &mut self.data,
-            &mut self.loops,
-            &mut self.q,
-            1e-12,
-            50,
-        )
-        .is_ok();
-        let ok = actuated_gravity(&self.model, &mut self.data, &mut self.loops, &self.q).is_ok();
-        match ok && solved && self.loops.gravity_actuated.iter().all(|x| x.is_finite()) {
-            true => {
-                for (c, &k) in self.loops.actuated.iter().enumerate() {
-                    tau[k] = self.loops.gravity_actuated[c];
-                }
-                Ok(ControlStatus {
-                    safe: None,
-                    saturated: self.safety.clamp(tau),
-                })
-            }
-            false => Ok(self.safety.safe_output(
-                &self.model,
-                &mut self.data,
-                s.q,
-                tau,
-                crate::SafeReason::NonFiniteOutput,
-            )),
-        }
+        self.0.update(s, tau)
     }
     fn name(&self) -> &str {
-        "closed-loop gravity compensation"
+        self.0.name()
     }
 }

@@ -1,8 +1,12 @@
 //! Gravity compensation τ = g(q), with q̇ = 0 in the model (not RNEA(q, q̇, 0), which would
-//! also cancel Coriolis forces), plus an optional friction feed-forward.
+//! also cancel Coriolis forces), plus an optional friction feed-forward. On a closed-loop
+//! mechanism ([`GravityCompensation::closed`]) the actuated efforts are `u = Gᵀ g(q)` at the
+//! closed configuration — the virtual-work projection that holds every link, the loop links
+//! included, with the actuated joints alone (Featherstone 2008, §8.3).
+use crate::closed_view::ClosedView;
 use crate::controller::{check_io, check_len, ControlError, ControlStatus, Controller, RobotState};
 use crate::safety::Safety;
-use ambf_algorithms::{gravity, Data};
+use crate::view::{guarded, DynamicsView, TreeView};
 use ambf_model::Model;
 use std::sync::Arc;
 
@@ -16,32 +20,54 @@ pub struct Friction {
 }
 
 impl Friction {
-    fn add(&self, qd: &[f64], tau: &mut [f64]) {
-        for k in 0..tau.len() {
-            tau[k] += self.viscous[k] * qd[k] + self.coulomb[k] * (qd[k] / self.epsilon).tanh();
+    /// Adds the friction of the coordinates `coords` (model indices) with velocities `qd`.
+    fn add(&self, coords: &[usize], qd: &[f64], u: &mut [f64]) {
+        for (c, &k) in coords.iter().enumerate() {
+            u[c] += self.viscous[k] * qd[c] + self.coulomb[k] * (qd[c] / self.epsilon).tanh();
         }
     }
 }
 
-pub struct GravityCompensation {
-    model: Arc<Model>,
-    data: Data,
+/// Gravity compensation over a [`DynamicsView`]: the tree (all joints, [`GravityCompensation::new`])
+/// or a closed-loop mechanism's actuated joints ([`GravityCompensation::closed`]).
+pub struct GravityCompensation<V: DynamicsView = TreeView> {
+    view: V,
+    u: Vec<f64>,
+    /// Friction per joint in model order (on a closed-loop model only the actuated entries
+    /// are used).
     pub friction: Option<Friction>,
     pub safety: Safety,
 }
 
 impl GravityCompensation {
+    /// τ = g(q) on every joint of the tree.
     pub fn new(model: Arc<Model>) -> Self {
+        Self::with_view(TreeView::new(model))
+    }
+}
+
+impl GravityCompensation<ClosedView> {
+    /// `τ_a = Gᵀ g(q)` on the actuated joints of a closed-loop model (the ADF's non-passive
+    /// tree joints), zero on the passive ones. Fails when the loops do not close.
+    pub fn closed(model: Arc<Model>) -> Result<Self, ControlError> {
+        Ok(Self::with_view(ClosedView::new(model)?))
+    }
+}
+
+impl<V: DynamicsView> GravityCompensation<V> {
+    /// The law over any view.
+    pub fn with_view(view: V) -> Self {
         Self {
-            data: Data::new(&model),
-            safety: Safety::new(&model),
+            u: vec![0.0; view.coordinates().len()],
+            safety: Safety::new(view.model()),
             friction: None,
-            model,
+            view,
         }
     }
     pub fn with_friction(mut self, friction: Friction) -> Result<Self, ControlError> {
-        check_len("friction.viscous", &friction.viscous, self.model.nv)?;
-        check_len("friction.coulomb", &friction.coulomb, self.model.nv)?;
+        let n = self.view.model().nv;
+        check_len("friction.viscous", &friction.viscous, n)?;
+        check_len("friction.coulomb", &friction.coulomb, n)?;
         if friction.epsilon.is_nan() || friction.epsilon <= 0.0 {
             return Err(ControlError::Config(
                 "friction.epsilon must be positive".into(),
@@ -50,24 +76,33 @@ impl GravityCompensation {
         self.friction = Some(friction);
         Ok(self)
     }
+    /// The joints that receive efforts (model indices).
+    pub fn coordinates(&self) -> &[usize] {
+        self.view.coordinates()
+    }
+    pub fn view(&self) -> &V {
+        &self.view
+    }
 }
 
-impl Controller for GravityCompensation {
+impl<V: DynamicsView> Controller for GravityCompensation<V> {
     fn update(&mut self, s: &RobotState, tau: &mut [f64]) -> Result<ControlStatus, ControlError> {
-        let n = self.model.nv;
-        check_io(s, tau, n)?;
-        let (model, friction) = (&self.model, &self.friction);
-        Ok(self
-            .safety
-            .guard(model, &mut self.data, s.q, s.qd, tau, |data, tau| {
-                match gravity(model, data, s.q) {
-                    Ok(g) => tau.copy_from_slice(g.as_slice()),
-                    Err(_) => tau.fill(f64::NAN),
-                }
+        check_io(s, tau, self.view.model().nv)?;
+        let friction = &self.friction;
+        Ok(guarded(
+            &mut self.view,
+            &self.safety,
+            s,
+            &mut self.u,
+            tau,
+            |v, u| {
+                u.copy_from_slice(v.gravity()?.as_slice());
                 if let Some(f) = friction {
-                    f.add(s.qd, tau);
+                    f.add(v.coordinates(), v.qd(), u);
                 }
-            }))
+                Ok(())
+            },
+        ))
     }
     fn name(&self) -> &str {
         "gravity compensation"

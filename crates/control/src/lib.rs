@@ -6,12 +6,20 @@
 //! ([`Safety`]): a state with NaN or outside the joint limits gives gravity compensation (or
 //! zero effort when even q is not finite), flagged in the returned [`ControlStatus`], and
 //! efforts are clamped to per-joint limits.
+//!
+//! Every law is written once over a [`DynamicsView`], the coordinates it drives and the
+//! dynamics in them: [`TreeView`] (all joints, the tree's M, h, J) or [`ClosedView`] (the
+//! actuated joints of a closed-loop mechanism — the full MTM, PSM, ECM — with M_a = GᵀMG,
+//! h_a, J_a = JG of Featherstone 2008, §8.3). `Law::new` builds the tree law, `Law::closed`
+//! the closed-loop one; both take the same arguments (per-joint values in model order, the
+//! passive entries ignored on loops) and write τ of length nv, zero on the passive joints.
 
 // Control laws index several per-joint arrays by the same joint index k.
 #![allow(clippy::needless_range_loop)]
 
 mod cartesian_impedance;
 mod closed_gravity;
+mod closed_view;
 mod computed_torque;
 mod controller;
 mod gravity_compensation;
@@ -20,9 +28,11 @@ mod joint_pd;
 mod pose_error;
 mod safety;
 pub mod trajectory;
+mod view;
 
 pub use cartesian_impedance::{CartesianImpedance, CartesianImpedanceGains, TaskMode};
 pub use closed_gravity::ClosedGravityCompensation;
+pub use closed_view::ClosedView;
 pub use computed_torque::ComputedTorque;
 pub use controller::{ControlError, ControlStatus, Controller, RobotState};
 pub use gravity_compensation::{Friction, GravityCompensation};
@@ -30,6 +40,13 @@ pub use ik::{solve_ik, IkMode, IkOptions, IkResult};
 pub use joint_pd::{JointImpedance, JointPd};
 pub use pose_error::{log_so3, pose_error};
 pub use safety::{SafeReason, Safety};
+pub use view::{DynamicsView, TaskTerms, TreeView};
+
+/// The laws on the actuated joints of a closed-loop model (see [`ClosedView`]).
+pub type ClosedJointPd = JointPd<ClosedView>;
+pub type ClosedJointImpedance = JointImpedance<ClosedView>;
+pub type ClosedComputedTorque = ComputedTorque<ClosedView>;
+pub type ClosedCartesianImpedance = CartesianImpedance<ClosedView>;
 
 /// A frame fixed on a link of the model: the tool or any point of a body.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -45,6 +45,31 @@ impl Safety {
             .map(|joint| SafeReason::OutsideJointLimits { joint })
     }
 
+    /// As [`Safety::check_state`] on the coordinates `coords` only (model indices): the
+    /// actuated joints of a closed-loop mechanism, whose passive joints are not measured.
+    pub fn check_coordinates(
+        &self,
+        model: &Model,
+        q: &[f64],
+        qd: &[f64],
+        coords: &[usize],
+    ) -> Option<SafeReason> {
+        if coords
+            .iter()
+            .any(|&k| !q[k].is_finite() || !qd[k].is_finite())
+        {
+            return Some(SafeReason::NonFiniteState);
+        }
+        coords
+            .iter()
+            .copied()
+            .find(|&k| {
+                q[k] < model.lower[k] - self.limit_margin
+                    || q[k] > model.upper[k] + self.limit_margin
+            })
+            .map(|joint| SafeReason::OutsideJointLimits { joint })
+    }
+
     /// The safe output: g(q) when q is finite, zero otherwise; clamped.
     pub fn safe_output(
         &self,
@@ -76,29 +101,5 @@ impl Safety {
             }
         }
         saturated
-    }
-
-    /// Runs a control law behind the checks: the safe output replaces it when the state is
-    /// not usable or the law's output is not finite.
-    pub(crate) fn guard(
-        &self,
-        model: &Model,
-        data: &mut Data,
-        q: &[f64],
-        qd: &[f64],
-        tau: &mut [f64],
-        law: impl FnOnce(&mut Data, &mut [f64]),
-    ) -> ControlStatus {
-        if let Some(reason) = self.check_state(model, q, qd) {
-            return self.safe_output(model, data, q, tau, reason);
-        }
-        law(data, tau);
-        if tau.iter().any(|x| !x.is_finite()) {
-            return self.safe_output(model, data, q, tau, SafeReason::NonFiniteOutput);
-        }
-        ControlStatus {
-            safe: None,
-            saturated: self.clamp(tau),
-        }
     }
 }

@@ -20,9 +20,9 @@ use crate::view::{DynamicsView, TaskTerms};
 use crate::ToolFrame;
 use ambf_algorithms::linalg::{cholesky_in_place, forward_substitute};
 use ambf_algorithms::{
-    actuated_gravity, closed_inverse_dynamics, closed_mass_matrix, closed_motion,
-    frame_acceleration_bias, frame_jacobian_from_kinematics, rnea, solve_closure, Data,
-    DynamicsError, LoopData, LoopError, ReferenceFrame,
+    actuated_gravity, closed_inverse_dynamics, closed_motion, crba, frame_acceleration_bias,
+    frame_jacobian_from_kinematics, rnea, solve_closure, Data, DynamicsError, LoopData, LoopError,
+    ReferenceFrame,
 };
 use ambf_model::Model;
 use ambf_spatial::{Mat6, Vec6};
@@ -46,6 +46,7 @@ pub struct ClosedView {
     qda: Vec<f64>,
     h_a: DVector<f64>,
     chol_a: DMatrix<f64>,
+    mg: DMatrix<f64>,
     j_a: Matrix6xX<f64>,
     y: Matrix6xX<f64>,
     col: DVector<f64>,
@@ -95,6 +96,7 @@ impl ClosedView {
             qda: vec![0.0; na],
             h_a: DVector::zeros(na),
             chol_a: DMatrix::zeros(na, na),
+            mg: DMatrix::zeros(model.nv, na),
             j_a: Matrix6xX::zeros(na),
             y: Matrix6xX::zeros(na),
             col: DVector::zeros(na),
@@ -213,7 +215,27 @@ impl DynamicsView for ClosedView {
         } else {
             self.h_a.copy_from(actuated_gravity(model, d, ld, q)?);
         }
-        self.chol_a.copy_from(closed_mass_matrix(model, d, ld, q)?);
+        // M_a = Gᵀ M G by plain loops (nalgebra's dynamic gemm allocates packing buffers).
+        let mass = crba(model, d, q)?;
+        let (n, na) = (model.nv, ld.actuated.len());
+        for c in 0..na {
+            for r in 0..n {
+                let mut s = 0.0;
+                for k in 0..n {
+                    s += mass[(r, k)] * ld.g_map[(k, c)];
+                }
+                self.mg[(r, c)] = s;
+            }
+        }
+        for c in 0..na {
+            for r in 0..na {
+                let mut s = 0.0;
+                for k in 0..n {
+                    s += ld.g_map[(k, r)] * self.mg[(k, c)];
+                }
+                self.chol_a[(r, c)] = s;
+            }
+        }
         if !cholesky_in_place(&mut self.chol_a) {
             return Err(DynamicsError::NotPositiveDefinite.into());
         }
@@ -229,9 +251,15 @@ impl DynamicsView for ClosedView {
         )?
         .to_vec6();
         let j = frame_jacobian_from_kinematics(model, d, tool.link, &tool.placement, rf)?;
-        self.j_a.gemm(1.0, j, &ld.g_map, 0.0);
+        for c in 0..na {
+            let mut col = Vec6::zeros();
+            for k in 0..n {
+                col += j.column(k) * ld.g_map[(k, c)];
+            }
+            self.j_a.column_mut(c).copy_from(&col);
+        }
         let mut jc = Vec6::zeros();
-        for k in 0..model.nv {
+        for k in 0..n {
             jc += j.column(k) * ld.c[k];
         }
         // Λ_a⁻¹ = Yᵀ Y with L Y = J_aᵀ (M_a = L Lᵀ); Y's columns stored as the rows of `y`.

@@ -22,7 +22,7 @@ pub use error::ScenarioError;
 pub use log::{Columns, Log};
 pub use runner::{build_controller, run_scenario, AnyController, Prepared, RunOptions, RunResult};
 pub use spec::{
-    ControllerSpec, Reference, Scenario, CONTROLLERS, PLOTS, STIFFNESS_REFERENCE, TOP_KEYS,
+    ControllerSpec, Loops, Reference, Scenario, CONTROLLERS, PLOTS, STIFFNESS_REFERENCE, TOP_KEYS,
 };
 pub use summary::{SteadyState, Summary};
 pub use sweep::{execute, execute_sweep, parse_sweep, Outcome, Sweep};

@@ -3,15 +3,18 @@
 //! every row of the log is preallocated.
 use crate::error::ScenarioError;
 use crate::log::Log;
-use crate::spec::{ControllerSpec, Scenario};
+use crate::spec::{ControllerSpec, Loops, Scenario};
 use crate::summary::Summary;
-use ambf_algorithms::{forward_kinematics, frame_jacobian_from_kinematics, Data, ReferenceFrame};
+use ambf_algorithms::{
+    closed_motion, forward_kinematics, frame_jacobian, frame_jacobian_from_kinematics,
+    solve_closure, Data, LoopData, ReferenceFrame,
+};
 use ambf_control::trajectory::{CartesianTrajectory, JointTrajectory};
 use ambf_control::{
-    pose_error, CartesianImpedance, ComputedTorque, ControlStatus, Controller, GravityCompensation,
-    JointImpedance, JointPd, RobotState, Safety,
+    pose_error, CartesianImpedance, ClosedView, ComputedTorque, ControlStatus, Controller,
+    GravityCompensation, JointImpedance, JointPd, RobotState, Safety,
 };
-use ambf_simulation::{Simulator, Vec3};
+use ambf_simulation::{ClosedLoopSimulator, Disturbance, SimError, Simulator, Vec3};
 use ambf_spatial::{Force, Vec6};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -30,6 +33,8 @@ pub struct RunOptions {
 /// The controller, kept by type so the Cartesian task force can be logged.
 pub enum AnyController {
     Cartesian(Box<CartesianImpedance>),
+    /// Cartesian impedance on the actuated joints of a closed-loop model.
+    ClosedCartesian(Box<CartesianImpedance<ClosedView>>),
     Other(Box<dyn Controller>),
 }
 
@@ -41,6 +46,7 @@ impl AnyController {
     ) -> Result<ControlStatus, ambf_control::ControlError> {
         match self {
             AnyController::Cartesian(c) => c.update(s, tau),
+            AnyController::ClosedCartesian(c) => c.update(s, tau),
             AnyController::Other(c) => c.update(s, tau),
         }
     }
@@ -48,12 +54,14 @@ impl AnyController {
     pub fn task_force(&self) -> Vec6 {
         match self {
             AnyController::Cartesian(c) => c.last_force,
+            AnyController::ClosedCartesian(c) => c.last_force,
             AnyController::Other(_) => Vec6::zeros(),
         }
     }
     pub fn name(&self) -> &str {
         match self {
             AnyController::Cartesian(c) => c.name(),
+            AnyController::ClosedCartesian(c) => c.name(),
             AnyController::Other(c) => c.name(),
         }
     }
@@ -65,9 +73,11 @@ fn safety(s: &Scenario) -> Safety {
     safety
 }
 
-/// Builds the controller of a scenario (errors point at the `controller` entry).
+/// Builds the controller of a scenario (errors point at the `controller` entry): the tree law,
+/// or with `loops: closed` the closed-loop law on the actuated joints.
 pub fn build_controller(s: &Scenario) -> Result<AnyController, ScenarioError> {
     let m = Arc::clone(&s.model);
+    let closed = s.loops == Loops::Closed;
     let err = |e: ambf_control::ControlError| {
         ScenarioError::at(&s.path, &s.controller_origin, "controller", e.to_string())
     };
@@ -82,6 +92,14 @@ pub fn build_controller(s: &Scenario) -> Result<AnyController, ScenarioError> {
         })
     };
     Ok(match &s.controller {
+        ControllerSpec::GravityCompensation { friction } if closed => {
+            let mut c = GravityCompensation::closed(m).map_err(err)?;
+            if let Some(f) = friction {
+                c = c.with_friction(f.clone()).map_err(err)?;
+            }
+            c.safety = safety(s);
+            AnyController::Other(Box::new(c))
+        }
         ControllerSpec::GravityCompensation { friction } => {
             let mut c = GravityCompensation::new(m);
             if let Some(f) = friction {
@@ -90,14 +108,32 @@ pub fn build_controller(s: &Scenario) -> Result<AnyController, ScenarioError> {
             c.safety = safety(s);
             AnyController::Other(Box::new(c))
         }
+        ControllerSpec::JointPd { kp, kd } if closed => {
+            let mut c = JointPd::closed(m, joint_traj()?, kp.clone(), kd.clone()).map_err(err)?;
+            c.safety = safety(s);
+            AnyController::Other(Box::new(c))
+        }
         ControllerSpec::JointPd { kp, kd } => {
             let mut c = JointPd::new(m, joint_traj()?, kp.clone(), kd.clone()).map_err(err)?;
+            c.safety = safety(s);
+            AnyController::Other(Box::new(c))
+        }
+        ControllerSpec::JointImpedance { stiffness, damping } if closed => {
+            let mut c =
+                JointImpedance::closed(m, joint_traj()?, stiffness.clone(), damping.clone())
+                    .map_err(err)?;
             c.safety = safety(s);
             AnyController::Other(Box::new(c))
         }
         ControllerSpec::JointImpedance { stiffness, damping } => {
             let mut c = JointImpedance::new(m, joint_traj()?, stiffness.clone(), damping.clone())
                 .map_err(err)?;
+            c.safety = safety(s);
+            AnyController::Other(Box::new(c))
+        }
+        ControllerSpec::ComputedTorque { kp, kd } if closed => {
+            let mut c =
+                ComputedTorque::closed(m, joint_traj()?, kp.clone(), kd.clone()).map_err(err)?;
             c.safety = safety(s);
             AnyController::Other(Box::new(c))
         }
@@ -120,9 +156,16 @@ pub fn build_controller(s: &Scenario) -> Result<AnyController, ScenarioError> {
             if gains.posture.is_some() {
                 gains.posture = Some(s.q0.clone());
             }
-            let mut c = CartesianImpedance::new(m, s.tool, *mode, traj, gains).map_err(err)?;
-            c.safety = safety(s);
-            AnyController::Cartesian(Box::new(c))
+            if closed {
+                let mut c =
+                    CartesianImpedance::closed(m, s.tool, *mode, traj, gains).map_err(err)?;
+                c.safety = safety(s);
+                AnyController::ClosedCartesian(Box::new(c))
+            } else {
+                let mut c = CartesianImpedance::new(m, s.tool, *mode, traj, gains).map_err(err)?;
+                c.safety = safety(s);
+                AnyController::Cartesian(Box::new(c))
+            }
         }
     })
 }
@@ -138,13 +181,94 @@ enum Desired {
     Cartesian(Box<dyn CartesianTrajectory>),
 }
 
+/// The simulated robot: the tree simulator (`loops: cut`) or the closed-loop one.
+pub enum Plant {
+    Tree(Box<Simulator>),
+    Closed(Box<ClosedPlant>),
+}
+
+/// The closed-loop simulator with the scenario's disturbances, applied as the tree efforts
+/// `J_pᵀ [f; n]` of each wrench (the simulator maps tree efforts to the actuated joints by
+/// virtual work, `Gᵀ τ`).
+pub struct ClosedPlant {
+    pub sim: ClosedLoopSimulator,
+    pub disturbances: Vec<Disturbance>,
+    data: Data,
+    tau: Vec<f64>,
+}
+
+impl Plant {
+    pub fn q(&self) -> &[f64] {
+        match self {
+            Plant::Tree(s) => s.q(),
+            Plant::Closed(c) => c.sim.q(),
+        }
+    }
+    pub fn qd(&self) -> &[f64] {
+        match self {
+            Plant::Tree(s) => s.qd(),
+            Plant::Closed(c) => c.sim.qd(),
+        }
+    }
+    pub fn t(&self) -> f64 {
+        match self {
+            Plant::Tree(s) => s.t(),
+            Plant::Closed(c) => c.sim.t(),
+        }
+    }
+    pub fn disturbances(&self) -> &[Disturbance] {
+        match self {
+            Plant::Tree(s) => s.disturbances(),
+            Plant::Closed(c) => &c.disturbances,
+        }
+    }
+    /// One step under the commanded efforts; returns the total contact force.
+    fn step(&mut self, tau: &[f64]) -> Result<Vec3, SimError> {
+        match self {
+            Plant::Tree(s) => {
+                let report = s.step(tau)?;
+                let mut contact = Vec3::zeros();
+                for c in report.contacts {
+                    contact += c.force;
+                }
+                Ok(contact)
+            }
+            Plant::Closed(c) => {
+                c.tau.copy_from_slice(tau);
+                let t = c.sim.t();
+                for d in c.disturbances.iter().filter(|d| d.is_active(t)) {
+                    let j = frame_jacobian(
+                        c.sim.model(),
+                        &mut c.data,
+                        c.sim.q(),
+                        d.link,
+                        &ambf_spatial::Se3::from_translation(d.point),
+                        ReferenceFrame::LocalWorldAligned,
+                    )
+                    .map_err(|e| SimError::Closure(e.to_string()))?;
+                    let w = d.wrench.to_vec6();
+                    for (k, tk) in c.tau.iter_mut().enumerate() {
+                        *tk += j.column(k).dot(&w);
+                    }
+                }
+                c.sim.step(&c.tau)?;
+                Ok(Vec3::zeros())
+            }
+        }
+    }
+}
+
 /// A scenario ready to step: simulator, controller, log, all built.
 pub struct Prepared {
     pub scenario: Scenario,
-    pub sim: Simulator,
+    pub sim: Plant,
     pub controller: AnyController,
     desired: Desired,
     data: Data,
+    /// The closure of the desired joint motion (closed plants: the passive entries of q_des).
+    desired_loops: Option<(LoopData, Vec<f64>)>,
+    /// Joints whose commanded effort is dropped (the passive joints under a serial law).
+    dropped: Vec<usize>,
     pub log: Log,
     steps: usize,
     tau: Vec<f64>,
@@ -167,16 +291,43 @@ impl Prepared {
         // The simulator applies the command latency; the run primes its pipeline with the
         // first command (a robot at rest at t = 0 has been receiving it), see `hold_command`.
         let sim_opts = s.sim;
-        let mut sim = Simulator::new((*s.model).clone(), sim_opts);
         let sim_err = |e: ambf_simulation::SimError| ScenarioError::file(&s.path, e.to_string());
-        sim.reset(&s.q0, &s.qd0).map_err(sim_err)?;
-        for d in &s.disturbances {
-            sim.add_disturbance(*d).map_err(sim_err)?;
-        }
-        for o in &s.obstacles {
-            sim.add_obstacle(o.clone()).map_err(sim_err)?;
-        }
         let n = s.model.nv;
+        let mut dropped = Vec::new();
+        let sim = if s.loops.closed_plant() {
+            let mut sim =
+                ClosedLoopSimulator::new((*s.model).clone(), sim_opts.dt, sim_opts.integrator)
+                    .map_err(sim_err)?;
+            let qd_a: Vec<f64> = sim.actuated().iter().map(|&k| s.qd0[k]).collect();
+            sim.reset(&s.q0, &qd_a).map_err(sim_err)?;
+            for d in &s.disturbances {
+                if d.link > n {
+                    return Err(ScenarioError::file(
+                        &s.path,
+                        format!("disturbance on link {}: the model has {n} links", d.link),
+                    ));
+                }
+            }
+            if s.loops == Loops::SerialOnClosed {
+                dropped = (0..n).filter(|k| !sim.actuated().contains(k)).collect();
+            }
+            Plant::Closed(Box::new(ClosedPlant {
+                data: Data::new(&s.model),
+                tau: vec![0.0; n],
+                disturbances: s.disturbances.clone(),
+                sim,
+            }))
+        } else {
+            let mut sim = Simulator::new((*s.model).clone(), sim_opts);
+            sim.reset(&s.q0, &s.qd0).map_err(sim_err)?;
+            for d in &s.disturbances {
+                sim.add_disturbance(*d).map_err(sim_err)?;
+            }
+            for o in &s.obstacles {
+                sim.add_obstacle(o.clone()).map_err(sim_err)?;
+            }
+            Plant::Tree(Box::new(sim))
+        };
         let desired = match (s.reference.joint(), s.reference.cartesian()) {
             (Some(traj), _) => Desired::Joint {
                 traj,
@@ -192,6 +343,12 @@ impl Prepared {
         Ok(Prepared {
             log: Log::new(&names, steps),
             data: Data::new(&s.model),
+            desired_loops: s.loops.closed_plant().then(|| {
+                let ld = LoopData::new(&s.model);
+                let na = ld.actuated.len();
+                (ld, vec![0.0; na])
+            }),
+            dropped,
             tau: vec![0.0; n],
             scenario: s,
             sim,
@@ -244,10 +401,29 @@ impl Prepared {
                 .controller
                 .update(&state, &mut self.tau)
                 .map_err(|e| err(format!("controller failed at t = {t} s: {e}")))?;
+            for &k in &self.dropped {
+                self.tau[k] = 0.0;
+            }
             // Desired and actual tool motion.
             let (x_des, v_des) = match &mut self.desired {
                 Desired::Joint { traj, q, qd, qdd } => {
                     traj.sample(t, q, qd, qdd);
+                    if let Some((ld, qd_a)) = &mut self.desired_loops {
+                        // The passive entries of the desired configuration follow from its
+                        // actuated ones (warm start: the last desired configuration).
+                        for &k in &ld.passive {
+                            q[k] = q_des[k];
+                        }
+                        let model = &self.scenario.model;
+                        if solve_closure(model, &mut self.data, ld, q, 1e-12, 50).is_ok() {
+                            for (c, &k) in ld.actuated.iter().enumerate() {
+                                qd_a[c] = qd[k];
+                            }
+                            if let Ok((v, _)) = closed_motion(model, &mut self.data, ld, q, qd_a) {
+                                qd.copy_from_slice(v.as_slice());
+                            }
+                        }
+                    }
                     q_des.copy_from_slice(q);
                     qd_des.copy_from_slice(qd);
                     tool_motion(&self.scenario.model, &mut self.data, tool, &q_des, &qd_des)
@@ -262,27 +438,26 @@ impl Prepared {
                 tool_motion(&self.scenario.model, &mut self.data, tool, &q, &qd).map_err(err)?;
             let e = pose_error(&x, &x_des);
             if k == 0 {
-                self.sim
-                    .hold_command(&self.tau)
-                    .map_err(|e| err(e.to_string()))?;
+                if let Plant::Tree(sim) = &mut self.sim {
+                    sim.hold_command(&self.tau)
+                        .map_err(|e| err(e.to_string()))?;
+                }
             }
-            let report = self
+            let contact = self
                 .sim
                 .step(&self.tau)
                 .map_err(|e| err(format!("simulation failed at t = {t} s: {e}")))?;
-            let mut contact = Vec3::zeros();
-            for c in report.contacts {
-                contact += c.force;
-            }
             let mut f_ext = Vec3::zeros();
             for d in self.sim.disturbances() {
                 if d.is_active(t) {
                     f_ext += d.wrench.lin;
                 }
             }
-            if self.scenario.force_sensor || !self.scenario.obstacles.is_empty() {
-                sensor = self
-                    .sim
+            if let (true, Plant::Tree(sim)) = (
+                self.scenario.force_sensor || !self.scenario.obstacles.is_empty(),
+                &mut self.sim,
+            ) {
+                sensor = sim
                     .sensor_wrench(tool.link, &tool.placement)
                     .map_err(|e| err(e.to_string()))?;
                 if self.scenario.force_sensor {

@@ -3,7 +3,7 @@
 //! value is checked, so a scenario that loads can be run.
 use crate::error::ScenarioError;
 use crate::tree::{self, nearest, Ctx, Node, Origin};
-use ambf_algorithms::{forward_kinematics, Data};
+use ambf_algorithms::{forward_kinematics, solve_closure, Data, LoopData};
 use ambf_control::trajectory::{
     CartesianHold, CartesianLine, CartesianTrajectory, JointHold, JointQuintic, JointTrajectory,
     MinimumJerk,
@@ -39,6 +39,8 @@ pub const TOP_KEYS: &[&str] = &[
     "force_sensor",
     "plots",
     "effort_limits",
+    "loops",
+    "controller_model",
 ];
 
 /// The controller types and their keys.
@@ -57,6 +59,30 @@ pub const PLOTS: &[&str] = &["position", "velocity", "efforts", "force", "joints
 pub const STIFFNESS_REFERENCE: [f64; 6] = [1000.0, 1000.0, 1000.0, 50.0, 50.0, 50.0];
 
 const AXES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
+
+/// How the model's kinematic loops are simulated and controlled (keys `loops` and
+/// `controller_model`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Loops {
+    /// `loops: cut` (default): the spanning tree — the loops' closing joints cut, every tree
+    /// joint simulated and driven (the passive ones as if actuated).
+    #[default]
+    Cut,
+    /// `loops: closed`: the closed mechanism (the closed-loop simulator) under the closed-loop
+    /// laws, which drive the actuated joints only (actuated coordinates, Featherstone §8).
+    Closed,
+    /// `loops: closed` with `controller_model: serial`: the closed mechanism under the serial
+    /// (loops cut) law, its efforts on the passive joints dropped — the real arm has no motors
+    /// there. The poster's setup: a law computed on the serial model, applied to the real arm.
+    SerialOnClosed,
+}
+
+impl Loops {
+    /// The plant is the closed mechanism.
+    pub fn closed_plant(self) -> bool {
+        self != Loops::Cut
+    }
+}
 
 /// A resolved controller.
 #[derive(Clone, Debug)]
@@ -166,6 +192,7 @@ pub struct Scenario {
     pub effort_limits: Vec<f64>,
     /// Residual of the IK that placed the tool at `initial.tool_pose` (position m, orientation rad).
     pub ik_residual: Option<(f64, f64)>,
+    pub loops: Loops,
 }
 
 impl Scenario {
@@ -280,11 +307,44 @@ fn read(root: &Node, path: &Path) -> Result<Scenario, ScenarioError> {
             _ => Integrator::SemiImplicitEuler,
         };
     }
-    sim.body_damping = top.bool_or(root, "body_damping", true)?;
+    let loops = read_loops(&top, root, &model)?;
+    // The closed-loop simulator is the exact rigid plant: no body damping, latency or joint
+    // stops (yet); on a closed plant these default to off and may not be turned on.
+    let closed = loops.closed_plant();
+    sim.body_damping = top.bool_or(root, "body_damping", !closed)?;
+    sim.latency_steps = if closed { 0 } else { 1 };
     if let Some(l) = root.get("latency_steps") {
         sim.latency_steps = top.usize(l, "latency_steps")?;
     }
-    sim.joint_limits = top.bool_or(root, "joint_limits", true)?;
+    sim.joint_limits = top.bool_or(root, "joint_limits", !closed)?;
+    if closed {
+        for (key, on) in [
+            ("body_damping", sim.body_damping),
+            ("latency_steps", sim.latency_steps > 0),
+            ("joint_limits", sim.joint_limits),
+        ] {
+            if on {
+                return Err(top.err(
+                    root.get(key).unwrap_or(root),
+                    format!(
+                        "`{key}` is not supported with `loops: closed` yet (the closed-loop \
+                         simulator is the exact rigid plant): remove it or set it off"
+                    ),
+                ));
+            }
+        }
+        for key in ["obstacles", "force_sensor"] {
+            if let Some(n) = root.get(key) {
+                if key == "force_sensor" && !top.bool_or(root, key, false)? {
+                    continue;
+                }
+                return Err(top.err(
+                    n,
+                    format!("`{key}` is not supported with `loops: closed` yet"),
+                ));
+            }
+        }
+    }
 
     // The tool.
     let (tool, tool_body, tool_offset) = read_tool(&model, root.get("tool"), path)?;
@@ -310,6 +370,13 @@ fn read(root: &Node, path: &Path) -> Result<Scenario, ScenarioError> {
             joint_values(&ictx, qd, "initial.qd", &model, &mut qd0)?;
         }
         if let Some(tp) = init.get("tool_pose") {
+            if closed {
+                return Err(ictx.err(
+                    tp,
+                    "`initial.tool_pose` (IK) is not supported with `loops: closed` yet: give \
+                     `initial.q` (the actuated joints; the passive ones are solved by the closure)",
+                ));
+            }
             let (pose, has_orientation) = read_pose(&ictx, tp, "initial.tool_pose")?;
             // Orientation not given: the one at the seed q.
             let mut target = pose;
@@ -345,6 +412,16 @@ fn read(root: &Node, path: &Path) -> Result<Scenario, ScenarioError> {
             q0 = r.q;
         }
     }
+    if closed {
+        // The passive coordinates follow from the actuated ones.
+        let mut ld = LoopData::new(&model);
+        solve_closure(&model, &mut data, &mut ld, &mut q0, 1e-12, 50).map_err(|e| {
+            ictx.err(
+                root.get("initial").unwrap_or(root),
+                format!("the loops do not close at the initial configuration: {e}"),
+            )
+        })?;
+    }
     for k in 0..n {
         if q0[k] < model.lower[k] - 1e-12 || q0[k] > model.upper[k] + 1e-12 {
             return Err(ictx.err(
@@ -369,6 +446,7 @@ fn read(root: &Node, path: &Path) -> Result<Scenario, ScenarioError> {
         c
     });
     let reference = resolve_trajectory(
+        closed,
         &model,
         &mut data,
         traj,
@@ -483,6 +561,43 @@ fn read(root: &Node, path: &Path) -> Result<Scenario, ScenarioError> {
         plots,
         effort_limits,
         ik_residual,
+        loops,
+    })
+}
+
+/// `loops: cut | closed` and `controller_model: full | serial`.
+fn read_loops(top: &Ctx, root: &Node, model: &Model) -> Result<Loops, ScenarioError> {
+    let closed = match root.get("loops") {
+        None => false,
+        Some(n) => {
+            let closed = top.choice(n, "loops", &["cut", "closed"])? == "closed";
+            if closed && model.loops.is_empty() {
+                return Err(top.err(
+                    n,
+                    "`loops: closed`: the model has no loop closures (use the default `cut`)",
+                ));
+            }
+            closed
+        }
+    };
+    let serial = match root.get("controller_model") {
+        None => false,
+        Some(n) => {
+            let serial = top.choice(n, "controller_model", &["full", "serial"])? == "serial";
+            if serial && !closed {
+                return Err(top.err(
+                    n,
+                    "`controller_model: serial` applies the serial (loops cut) law to the closed \
+                     mechanism: it needs `loops: closed`",
+                ));
+            }
+            serial
+        }
+    };
+    Ok(match (closed, serial) {
+        (false, _) => Loops::Cut,
+        (true, false) => Loops::Closed,
+        (true, true) => Loops::SerialOnClosed,
     })
 }
 
@@ -1091,6 +1206,7 @@ fn read_trajectory_raw(
 
 #[allow(clippy::too_many_arguments)]
 fn resolve_trajectory(
+    closed: bool,
     model: &Model,
     data: &mut Data,
     raw: RawTrajectory,
@@ -1108,6 +1224,13 @@ fn resolve_trajectory(
     };
     let cartesian = controller.is_cartesian();
     let to_joint = |data: &mut Data, target: &Se3| -> Result<Vec<f64>, ScenarioError> {
+        if closed {
+            return Err(c.err(
+                node,
+                "a joint target given as a tool pose (IK) is not supported with `loops: closed` \
+                 yet: use `joint_quintic`",
+            ));
+        }
         let r = ik(model, data, tool, target, IkMode::Pose, q0).map_err(|e| c.err(node, e))?;
         if !r.converged {
             return Err(c.err(

@@ -199,3 +199,85 @@ fn force_sensor_feeds_the_desired_inertia_law() {
     let last = with.log.rows() - 1;
     assert!((with.log.get(last, c.sensor(2)) - with.log.get(last, c.f_contact(2))).abs() < 1e-9);
 }
+
+/// The full (closed-loop) MTM, PSM and ECM: the closed-loop compensation `Gᵀ g` on the
+/// actuated joints holds each arm to < 1e-6 rad (m) per joint over 10 s in the closed-loop
+/// simulator, with zero effort on the passive joints.
+#[test]
+fn closed_gravity_compensation_holds_the_full_arms_for_10_s() {
+    for name in [
+        "mtm_full_gravity_hold",
+        "psm_gravity_hold",
+        "ecm_gravity_hold",
+    ] {
+        let r = run(name, &[]);
+        let s = &r.summary;
+        assert_eq!(s.steps, 10_000, "{name}");
+        println!("{name}: drift per joint {:?}", s.drift_per_joint);
+        for (k, d) in s.drift_per_joint.iter().enumerate() {
+            assert!(*d < 1e-6, "{name}: joint {k} drifted {d:e}");
+        }
+        assert_eq!(s.safe_steps, 0, "{name}");
+        let c = &r.log.cols;
+        let m = &run_model(name);
+        let peak = (0..c.n)
+            .map(|k| r.log.get(0, c.tau(k)).abs())
+            .fold(0.0, f64::max);
+        assert!(peak > 0.1, "{name}: gravity torques {peak}");
+        for k in (0..c.n).filter(|&k| m.joints[k + 1].passive) {
+            for row in [0, r.log.rows() - 1] {
+                assert_eq!(r.log.get(row, c.tau(k)), 0.0, "{name}: passive joint {k}");
+            }
+        }
+    }
+}
+
+fn run_model(name: &str) -> std::sync::Arc<ambf_model::Model> {
+    Scenario::load(&scenario(name)).unwrap().model
+}
+
+/// The poster's comparison: the serial model's compensation (passive efforts dropped) lets
+/// the full MTM fall, the full model's holds it.
+#[test]
+fn serial_model_compensation_does_not_hold_the_full_mtm() {
+    let serial = run("mtm_serial_vs_full_gravity", &[]);
+    let full = run(
+        "mtm_serial_vs_full_gravity",
+        &[("controller_model", "full")],
+    );
+    println!(
+        "serial-model compensation: drift {:e} rad, tool {:e} m; full model: drift {:e} rad",
+        serial.summary.drift, serial.summary.cartesian_max, full.summary.drift
+    );
+    assert!(full.summary.drift < 1e-6, "full: {:e}", full.summary.drift);
+    assert!(
+        serial.summary.drift > 0.1,
+        "serial: {:e}",
+        serial.summary.drift
+    );
+    assert!(serial.summary.cartesian_max > 0.01);
+}
+
+/// The compliant-Z line on the full MTM: Z yields F/K_z and X holds F/K_x within 1 %, as on
+/// the serial model.
+#[test]
+fn full_mtm_compliant_axis_yields_while_the_stiff_one_holds() {
+    let r = run("mtm_full_line_compliant_z", &[]);
+    let st = &r.summary.steady;
+    let x = st.iter().find(|s| s.axis == 0).expect("x");
+    let z = st.iter().find(|s| s.axis == 2).expect("z");
+    println!(
+        "full MTM: x {:e} m (F/K {:e}), z {:e} m (F/K {:e}), tracking RMS {:e} m",
+        x.measured, x.predicted, z.measured, z.predicted, r.summary.cartesian_rms
+    );
+    assert!(
+        x.error_percent < 1.0 && z.error_percent < 1.0,
+        "{x:?} {z:?}"
+    );
+    assert!(z.measured < -0.02);
+    assert_eq!(r.summary.safe_steps, 0);
+    // The line was tracked: the tool went 15 cm along +X.
+    let c = &r.log.cols;
+    let last = r.log.rows() - 1;
+    assert!(r.log.get(last, c.x(0)) - r.log.get(0, c.x(0)) > 0.14);
+}

@@ -276,3 +276,52 @@ fn override_errors_name_the_override() {
     let s = Scenario::from_str_with(BASE, &path(), &[("dt".into(), "0.002".into())]).unwrap();
     assert_eq!(s.sim.dt, 0.002);
 }
+
+/// `loops: closed` refuses what the closed-loop simulator does not model yet, and
+/// `controller_model: serial` needs a closed plant; the messages say why.
+#[test]
+fn closed_loop_options_are_checked() {
+    let mtm = "\
+model: ../models/blender-mtm.yaml
+gravity: [0, 0, -9.81]
+duration: 0.05
+loops: closed
+controller:
+  type: gravity_compensation
+";
+    let load = |extra: &str| Scenario::from_str_with(&format!("{mtm}{extra}"), &path(), &[]);
+    assert!(load("").is_ok());
+    for (extra, needle) in [
+        (
+            "body_damping: true\n",
+            "`body_damping` is not supported with `loops: closed`",
+        ),
+        ("latency_steps: 1\n", "`latency_steps` is not supported"),
+        ("joint_limits: true\n", "`joint_limits` is not supported"),
+        ("force_sensor: true\n", "`force_sensor` is not supported"),
+        (
+            "obstacles: [{type: plane, point: [0, 0, -1], normal: [0, 0, 1], stiffness: 1}]\n",
+            "`obstacles` is not supported",
+        ),
+        (
+            "initial: {tool_pose: [0, 0, -0.3]}\n",
+            "`initial.tool_pose` (IK) is not supported",
+        ),
+        ("controller_model: partial\n", "controller_model"),
+    ] {
+        let e = load(extra)
+            .err()
+            .unwrap_or_else(|| panic!("{extra} accepted"));
+        assert!(e.to_string().contains(needle), "{extra}: {e}");
+    }
+    let cut = mtm.replace("loops: closed", "loops: cut");
+    let e = Scenario::from_str_with(&format!("{cut}controller_model: serial\n"), &path(), &[])
+        .err()
+        .expect("serial needs a closed plant");
+    assert!(e.to_string().contains("needs `loops: closed`"), "{e}");
+    let kuka = BASE.replace("name: base", "name: base\nloops: closed");
+    let e = Scenario::from_str_with(&kuka, &path(), &[])
+        .err()
+        .expect("no loops to close");
+    assert!(e.to_string().contains("no loop closures"), "{e}");
+}

@@ -39,6 +39,11 @@ fn there_are_shipped_scenarios() {
         "mtm_line_compliant_z",
         "kuka_press_plane_impedance",
         "kuka_press_plane_pd",
+        "mtm_full_gravity_hold",
+        "psm_gravity_hold",
+        "ecm_gravity_hold",
+        "mtm_full_line_compliant_z",
+        "mtm_serial_vs_full_gravity",
     ] {
         assert!(
             names.iter().any(|n| n == expected),

@@ -165,8 +165,20 @@ pub fn closed_mass_matrix<'l>(
 ) -> Result<&'l DMatrix<f64>, DynamicsError> {
     prepare(model, data, ld, q)?;
     let m = crba(model, data, q)?;
-    ld.mg.gemm(1.0, m, &ld.g_map, 0.0);
-    ld.mass_actuated.gemm_tr(1.0, &ld.g_map, &ld.mg, 0.0);
+    // By hand: nalgebra's dynamic gemm packs through allocated buffers.
+    let (n, na, g) = (model.nv, ld.actuated.len(), &ld.g_map);
+    for c in 0..na {
+        for r in 0..n {
+            ld.mg[(r, c)] = (0..n).map(|k| m[(r, k)] * g[(k, c)]).sum();
+        }
+    }
+    for c in 0..na {
+        for r in 0..=c {
+            let v: f64 = (0..n).map(|k| g[(k, r)] * ld.mg[(k, c)]).sum();
+            ld.mass_actuated[(r, c)] = v;
+            ld.mass_actuated[(c, r)] = v;
+        }
+    }
     Ok(&ld.mass_actuated)
 }
 
@@ -188,6 +200,14 @@ pub fn closed_inverse_dynamics<'l>(
     ld.qdd.gemv(1.0, &ld.g_map, &qdd_a, 1.0);
     let tau = rnea(model, data, q, ld.qd.as_slice(), ld.qdd.as_slice())?;
     ld.tau_actuated.gemv_tr(1.0, &ld.g_map, tau, 0.0);
+    // Constraint forces: λ = Xᵀ RNEA_p for the closure's prioritised solve X, so that
+    // K_aᵀ λ = −G_pᵀ RNEA_p and τ_a = RNEA_a − K_aᵀ λ.
+    for (r, &k) in ld.passive.iter().enumerate() {
+        ld.x[r] = tau[k];
+    }
+    let m1 = ld.rows().0;
+    let (l1, l2) = ld.constraint_forces.as_mut_slice().split_at_mut(m1);
+    ld.solver.solve_transpose(&mut ld.x, l1, l2);
     Ok(&ld.tau_actuated)
 }
 

@@ -55,6 +55,11 @@ pub struct LoopData {
     /// K̇ q̇ of the primary and secondary rows (from [`crate::loop_bias`]).
     pub bias_pos: DVector<f64>,
     pub bias_rot: DVector<f64>,
+    /// The loop constraint forces of the last inverse dynamics, per row (primary rows, then
+    /// secondary; N along pivot rows, N·m about rotation rows): the multipliers of the
+    /// prioritised closure with `K_pᵀ λ = RNEA_p` on the rows it enforces, so that
+    /// `τ_a = RNEA_a − K_aᵀ λ` (rows it does not enforce carry none).
+    pub constraint_forces: DVector<f64>,
     // --- scratch
     pub(crate) ja: Matrix6xX<f64>,
     pub(crate) jb: Matrix6xX<f64>,
@@ -98,6 +103,10 @@ pub enum LoopError {
     },
     /// A coordinate index in the actuated set is out of range or repeated.
     BadActuation(String),
+    /// The start configuration has a NaN or infinite coordinate.
+    NonFiniteStart {
+        index: usize,
+    },
 }
 
 impl From<DynamicsError> for LoopError {
@@ -115,6 +124,10 @@ impl std::fmt::Display for LoopError {
                 "the loops did not close: pivot residual {pivot_residual:.3e} m after {iterations} iterations (start too far from a closed configuration, or the loop cannot close)"
             ),
             Self::BadActuation(m) => write!(f, "{m}"),
+            Self::NonFiniteStart { index } => write!(
+                f,
+                "the start configuration is not finite (coordinate {index}); the loops cannot be closed from it"
+            ),
         }
     }
 }
@@ -147,7 +160,7 @@ impl LoopData {
         let (m1, m2) = model
             .loops
             .iter()
-            .map(|l| rows(l.kind))
+            .map(|l| rows_of(l.kind))
             .fold((0, 0), |a, r| (a.0 + r.0, a.1 + r.1));
         let (na, np) = (actuated.len(), passive.len());
         Ok(Self {
@@ -168,6 +181,7 @@ impl LoopData {
             qdd_actuated: DVector::zeros(na),
             bias_pos: DVector::zeros(m1),
             bias_rot: DVector::zeros(m2),
+            constraint_forces: DVector::zeros(m1 + m2),
             ja: Matrix6xX::zeros(n),
             jb: Matrix6xX::zeros(n),
             solver: PrioritySolver::with_capacity(m1, m2, np),
@@ -184,6 +198,12 @@ impl LoopData {
             kp1: vec![0.0; m1 * np],
             kp2: vec![0.0; m2 * np],
         })
+    }
+
+    /// Whether the secondary rows constrain anything beyond the primary ones (their rank in
+    /// the passive null space of the primary rows, at the last factorisation, is positive).
+    pub fn secondary_active(&self) -> bool {
+        self.solver.ranks().1 > 0
     }
 
     /// The number of primary and secondary rows.
@@ -228,7 +248,7 @@ fn closure_support(model: &Model) -> Vec<usize> {
 }
 
 /// Rows per closure: (primary, secondary).
-fn rows(kind: ClosureKind) -> (usize, usize) {
+pub(crate) fn rows_of(kind: ClosureKind) -> (usize, usize) {
     match kind {
         ClosureKind::Point => (0, 3),
         ClosureKind::Revolute => (2, 3),
@@ -409,8 +429,8 @@ fn loop_jacobian(model: &Model, data: &mut Data, ld: &mut LoopData) -> Result<()
     Ok(())
 }
 
-/// Rows, factorisation and velocity map at `q`, reusing what was computed at the same `q`.
-pub(crate) fn prepare(
+/// Rows and their factorisation at `q`, reusing what was computed at the same `q`.
+pub(crate) fn factored(
     model: &Model,
     data: &mut Data,
     ld: &mut LoopData,
@@ -421,6 +441,17 @@ pub(crate) fn prepare(
         loop_constraints(model, data, ld, q)?;
         ld.factor(q);
     }
+    Ok(())
+}
+
+/// Rows, factorisation and velocity map at `q`, reusing what was computed at the same `q`.
+pub(crate) fn prepare(
+    model: &Model,
+    data: &mut Data,
+    ld: &mut LoopData,
+    q: &[f64],
+) -> Result<(), DynamicsError> {
+    factored(model, data, ld, q)?;
     if !ld.g_valid {
         // K_p q̇_p = −K_a q̇_a, prioritised, one actuated column at a time.
         ld.g_map.fill(0.0);
@@ -455,6 +486,9 @@ pub fn solve_closure(
     tol: f64,
     max_iter: usize,
 ) -> Result<ClosureReport, LoopError> {
+    if let Some(index) = q.iter().position(|x| !x.is_finite()) {
+        return Err(LoopError::NonFiniteStart { index });
+    }
     let amax = |v: &DVector<f64>| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
     let mut it = 0;
     let mut last_step = f64::INFINITY;

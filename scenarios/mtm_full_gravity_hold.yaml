@@ -1,7 +1,8 @@
 # Gravity compensation holds the full MTM still for 10 s: the parallelogram is closed (the
-# closed-loop simulator integrates the 7 actuated joints and solves the 2 passive ones from
-# the loop at every stage), and the law drives the actuated joints only, with the
-# virtual-work projection of the tree's gravity torques, tau_a = G^T g(q).
+# simulator's exact loop mode integrates the 7 actuated joints and solves the 2 passive ones
+# from the loop at every stage; AMBF stepping: body damping, 1 step of latency), and the law
+# drives the actuated joints only, with the virtual-work projection of the tree's gravity
+# torques, tau_a = G^T g(q).
 name: mtm_full_gravity_hold
 description: full MTM (loop closed), closed-loop gravity compensation tau_a = G^T g(q), bent pose, 10 s
 model: ../models/blender-mtm.yaml

@@ -5,7 +5,7 @@
 # mtm_full_gravity_hold.yaml. Compare with the full-model compensation tau_a = G^T g(q):
 #   ambf-force run scenarios/mtm_serial_vs_full_gravity.yaml --sweep controller_model=serial,full
 # (overlaid drift of the tool in sweep_position.png / sweep_errors_efforts.png). 0.4 s: the
-# serial run leaves the actuated joint limits soon after (the closed simulator has no stops).
+# serial run reaches the joint stops soon after.
 name: mtm_serial_vs_full_gravity
 description: full MTM (loop closed) under the serial model's gravity compensation (passive efforts dropped); sweep controller_model=serial,full
 model: ../models/blender-mtm.yaml

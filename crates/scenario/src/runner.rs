@@ -6,15 +6,15 @@ use crate::log::Log;
 use crate::spec::{ControllerSpec, Loops, Scenario};
 use crate::summary::Summary;
 use ambf_algorithms::{
-    closed_motion, forward_kinematics, frame_jacobian, frame_jacobian_from_kinematics,
-    solve_closure, Data, LoopData, ReferenceFrame,
+    closed_motion, forward_kinematics, frame_jacobian_from_kinematics, solve_closure, Data,
+    LoopData, ReferenceFrame,
 };
 use ambf_control::trajectory::{CartesianTrajectory, JointTrajectory};
 use ambf_control::{
     pose_error, CartesianImpedance, ClosedView, ComputedTorque, ControlStatus, Controller,
     GravityCompensation, JointImpedance, JointPd, RobotState, Safety,
 };
-use ambf_simulation::{ClosedLoopSimulator, Disturbance, SimError, Simulator, Vec3};
+use ambf_simulation::{Simulator, Vec3};
 use ambf_spatial::{Force, Vec6};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -181,87 +181,10 @@ enum Desired {
     Cartesian(Box<dyn CartesianTrajectory>),
 }
 
-/// The simulated robot: the tree simulator (`loops: cut`) or the closed-loop one.
-pub enum Plant {
-    Tree(Box<Simulator>),
-    Closed(Box<ClosedPlant>),
-}
-
-/// The closed-loop simulator with the scenario's disturbances, applied as the tree efforts
-/// `J_pᵀ [f; n]` of each wrench (the simulator maps tree efforts to the actuated joints by
-/// virtual work, `Gᵀ τ`).
-pub struct ClosedPlant {
-    pub sim: ClosedLoopSimulator,
-    pub disturbances: Vec<Disturbance>,
-    data: Data,
-    tau: Vec<f64>,
-}
-
-impl Plant {
-    pub fn q(&self) -> &[f64] {
-        match self {
-            Plant::Tree(s) => s.q(),
-            Plant::Closed(c) => c.sim.q(),
-        }
-    }
-    pub fn qd(&self) -> &[f64] {
-        match self {
-            Plant::Tree(s) => s.qd(),
-            Plant::Closed(c) => c.sim.qd(),
-        }
-    }
-    pub fn t(&self) -> f64 {
-        match self {
-            Plant::Tree(s) => s.t(),
-            Plant::Closed(c) => c.sim.t(),
-        }
-    }
-    pub fn disturbances(&self) -> &[Disturbance] {
-        match self {
-            Plant::Tree(s) => s.disturbances(),
-            Plant::Closed(c) => &c.disturbances,
-        }
-    }
-    /// One step under the commanded efforts; returns the total contact force.
-    fn step(&mut self, tau: &[f64]) -> Result<Vec3, SimError> {
-        match self {
-            Plant::Tree(s) => {
-                let report = s.step(tau)?;
-                let mut contact = Vec3::zeros();
-                for c in report.contacts {
-                    contact += c.force;
-                }
-                Ok(contact)
-            }
-            Plant::Closed(c) => {
-                c.tau.copy_from_slice(tau);
-                let t = c.sim.t();
-                for d in c.disturbances.iter().filter(|d| d.is_active(t)) {
-                    let j = frame_jacobian(
-                        c.sim.model(),
-                        &mut c.data,
-                        c.sim.q(),
-                        d.link,
-                        &ambf_spatial::Se3::from_translation(d.point),
-                        ReferenceFrame::LocalWorldAligned,
-                    )
-                    .map_err(|e| SimError::Closure(e.to_string()))?;
-                    let w = d.wrench.to_vec6();
-                    for (k, tk) in c.tau.iter_mut().enumerate() {
-                        *tk += j.column(k).dot(&w);
-                    }
-                }
-                c.sim.step(&c.tau)?;
-                Ok(Vec3::zeros())
-            }
-        }
-    }
-}
-
 /// A scenario ready to step: simulator, controller, log, all built.
 pub struct Prepared {
     pub scenario: Scenario,
-    pub sim: Plant,
+    pub sim: Simulator,
     pub controller: AnyController,
     desired: Desired,
     data: Data,
@@ -293,40 +216,18 @@ impl Prepared {
         let sim_opts = s.sim;
         let sim_err = |e: ambf_simulation::SimError| ScenarioError::file(&s.path, e.to_string());
         let n = s.model.nv;
-        let mut dropped = Vec::new();
-        let sim = if s.loops.closed_plant() {
-            let mut sim =
-                ClosedLoopSimulator::new((*s.model).clone(), sim_opts.dt, sim_opts.integrator)
-                    .map_err(sim_err)?;
-            let qd_a: Vec<f64> = sim.actuated().iter().map(|&k| s.qd0[k]).collect();
-            sim.reset(&s.q0, &qd_a).map_err(sim_err)?;
-            for d in &s.disturbances {
-                if d.link > n {
-                    return Err(ScenarioError::file(
-                        &s.path,
-                        format!("disturbance on link {}: the model has {n} links", d.link),
-                    ));
-                }
-            }
-            if s.loops == Loops::SerialOnClosed {
-                dropped = (0..n).filter(|k| !sim.actuated().contains(k)).collect();
-            }
-            Plant::Closed(Box::new(ClosedPlant {
-                data: Data::new(&s.model),
-                tau: vec![0.0; n],
-                disturbances: s.disturbances.clone(),
-                sim,
-            }))
-        } else {
-            let mut sim = Simulator::new((*s.model).clone(), sim_opts);
-            sim.reset(&s.q0, &s.qd0).map_err(sim_err)?;
-            for d in &s.disturbances {
-                sim.add_disturbance(*d).map_err(sim_err)?;
-            }
-            for o in &s.obstacles {
-                sim.add_obstacle(o.clone()).map_err(sim_err)?;
-            }
-            Plant::Tree(Box::new(sim))
+        // With `loops: closed` the options select the exact closed plant (LoopMode::Exact).
+        let mut sim = Simulator::new((*s.model).clone(), sim_opts);
+        sim.reset(&s.q0, &s.qd0).map_err(sim_err)?;
+        for d in &s.disturbances {
+            sim.add_disturbance(*d).map_err(sim_err)?;
+        }
+        for o in &s.obstacles {
+            sim.add_obstacle(o.clone()).map_err(sim_err)?;
+        }
+        let dropped = match s.loops {
+            Loops::SerialOnClosed => (0..n).filter(|k| !sim.independent().contains(k)).collect(),
+            _ => Vec::new(),
         };
         let desired = match (s.reference.joint(), s.reference.cartesian()) {
             (Some(traj), _) => Desired::Joint {
@@ -438,26 +339,27 @@ impl Prepared {
                 tool_motion(&self.scenario.model, &mut self.data, tool, &q, &qd).map_err(err)?;
             let e = pose_error(&x, &x_des);
             if k == 0 {
-                if let Plant::Tree(sim) = &mut self.sim {
-                    sim.hold_command(&self.tau)
-                        .map_err(|e| err(e.to_string()))?;
-                }
+                self.sim
+                    .hold_command(&self.tau)
+                    .map_err(|e| err(e.to_string()))?;
             }
-            let contact = self
+            let report = self
                 .sim
                 .step(&self.tau)
                 .map_err(|e| err(format!("simulation failed at t = {t} s: {e}")))?;
+            let mut contact = Vec3::zeros();
+            for c in report.contacts {
+                contact += c.force;
+            }
             let mut f_ext = Vec3::zeros();
             for d in self.sim.disturbances() {
                 if d.is_active(t) {
                     f_ext += d.wrench.lin;
                 }
             }
-            if let (true, Plant::Tree(sim)) = (
-                self.scenario.force_sensor || !self.scenario.obstacles.is_empty(),
-                &mut self.sim,
-            ) {
-                sensor = sim
+            if self.scenario.force_sensor || !self.scenario.obstacles.is_empty() {
+                sensor = self
+                    .sim
                     .sensor_wrench(tool.link, &tool.placement)
                     .map_err(|e| err(e.to_string()))?;
                 if self.scenario.force_sensor {

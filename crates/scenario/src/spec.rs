@@ -13,7 +13,7 @@ use ambf_control::{
 };
 use ambf_description::{InertiaMode, LoadOptions};
 use ambf_model::Model;
-use ambf_simulation::{Disturbance, Integrator, Obstacle, SimOptions};
+use ambf_simulation::{Disturbance, Integrator, LoopMode, Obstacle, SimOptions};
 use ambf_spatial::{rpy_to_matrix, Force, Se3, Vec3, Vec6};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -68,7 +68,7 @@ pub enum Loops {
     /// joint simulated and driven (the passive ones as if actuated).
     #[default]
     Cut,
-    /// `loops: closed`: the closed mechanism (the closed-loop simulator) under the closed-loop
+    /// `loops: closed`: the closed mechanism (the simulator's `LoopMode::Exact`) under the closed-loop
     /// laws, which drive the actuated joints only (actuated coordinates, Featherstone §8).
     Closed,
     /// `loops: closed` with `controller_model: serial`: the closed mechanism under the serial
@@ -308,43 +308,19 @@ fn read(root: &Node, path: &Path) -> Result<Scenario, ScenarioError> {
         };
     }
     let loops = read_loops(&top, root, &model)?;
-    // The closed-loop simulator is the exact rigid plant: no body damping, latency or joint
-    // stops (yet); on a closed plant these default to off and may not be turned on.
+    // A closed plant: the simulator's exact loop mode (coordinate partitioning), with the
+    // same stepping options as the tree (body damping, latency, limits on the actuated joints).
     let closed = loops.closed_plant();
-    sim.body_damping = top.bool_or(root, "body_damping", !closed)?;
-    sim.latency_steps = if closed { 0 } else { 1 };
+    sim.loops = if closed {
+        LoopMode::Exact
+    } else {
+        LoopMode::Cut
+    };
+    sim.body_damping = top.bool_or(root, "body_damping", true)?;
     if let Some(l) = root.get("latency_steps") {
         sim.latency_steps = top.usize(l, "latency_steps")?;
     }
-    sim.joint_limits = top.bool_or(root, "joint_limits", !closed)?;
-    if closed {
-        for (key, on) in [
-            ("body_damping", sim.body_damping),
-            ("latency_steps", sim.latency_steps > 0),
-            ("joint_limits", sim.joint_limits),
-        ] {
-            if on {
-                return Err(top.err(
-                    root.get(key).unwrap_or(root),
-                    format!(
-                        "`{key}` is not supported with `loops: closed` yet (the closed-loop \
-                         simulator is the exact rigid plant): remove it or set it off"
-                    ),
-                ));
-            }
-        }
-        for key in ["obstacles", "force_sensor"] {
-            if let Some(n) = root.get(key) {
-                if key == "force_sensor" && !top.bool_or(root, key, false)? {
-                    continue;
-                }
-                return Err(top.err(
-                    n,
-                    format!("`{key}` is not supported with `loops: closed` yet"),
-                ));
-            }
-        }
-    }
+    sim.joint_limits = top.bool_or(root, "joint_limits", true)?;
 
     // The tool.
     let (tool, tool_body, tool_offset) = read_tool(&model, root.get("tool"), path)?;

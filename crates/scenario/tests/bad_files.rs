@@ -277,8 +277,8 @@ fn override_errors_name_the_override() {
     assert_eq!(s.sim.dt, 0.002);
 }
 
-/// `loops: closed` refuses what the closed-loop simulator does not model yet, and
-/// `controller_model: serial` needs a closed plant; the messages say why.
+/// `loops: closed` refuses IK (not yet closed-loop), `controller_model: serial` needs a
+/// closed plant, and a loop-free model has nothing to close; the messages say why.
 #[test]
 fn closed_loop_options_are_checked() {
     let mtm = "\
@@ -292,17 +292,6 @@ controller:
     let load = |extra: &str| Scenario::from_str_with(&format!("{mtm}{extra}"), &path(), &[]);
     assert!(load("").is_ok());
     for (extra, needle) in [
-        (
-            "body_damping: true\n",
-            "`body_damping` is not supported with `loops: closed`",
-        ),
-        ("latency_steps: 1\n", "`latency_steps` is not supported"),
-        ("joint_limits: true\n", "`joint_limits` is not supported"),
-        ("force_sensor: true\n", "`force_sensor` is not supported"),
-        (
-            "obstacles: [{type: plane, point: [0, 0, -1], normal: [0, 0, 1], stiffness: 1}]\n",
-            "`obstacles` is not supported",
-        ),
         (
             "initial: {tool_pose: [0, 0, -0.3]}\n",
             "`initial.tool_pose` (IK) is not supported",

@@ -170,6 +170,8 @@ fn actuated_jacobian_and_bias_match_finite_differences_of_closed_motions() {
         for (c, &k) in act.iter().enumerate() {
             qd[k] = qd_a[c];
         }
+        // The second tool is on a link that the passive joints move.
+        let last_link = tools[0].link;
         for tool in tools {
             let (j, bias, _) = view_terms(&mut view, &q, &qd, &tool);
             let fd = fd_jacobian(&m, &mut ld, &q, &tool, 1e-5);
@@ -194,11 +196,17 @@ fn actuated_jacobian_and_bias_match_finite_differences_of_closed_motions() {
             .unwrap()
             .clone();
             let sel = DMatrix::from_fn(6, act.len(), |r, c| jt[(r, act[c])]);
+            let moved_by_loops = (&j - &sel).amax();
             println!(
-                "{name} link {}: |J_a − J S_a| = {:.2e}",
-                tool.link,
-                (&j - &sel).amax()
+                "{name} link {}: |J_a − J S_a| = {moved_by_loops:.2e}",
+                tool.link
             );
+            if tool.link != last_link {
+                assert!(
+                    moved_by_loops > 1e-2,
+                    "{name}: G not exercised ({moved_by_loops})"
+                );
+            }
             // The bias: d/dt (J_a(q_a + t q̇_a) q̇_a) at t = 0 along the closed motion.
             let h = 1e-5;
             let mut vel = [Vec6::zeros(); 2];

@@ -397,7 +397,11 @@ fn loop_jacobian(model: &Model, data: &mut Data, ld: &mut LoopData) -> Result<()
             let oj = &data.o_m_i[j];
             let z = Vec3::new(oj.rot[(0, 2)], oj.rot[(1, 2)], oj.rot[(2, 2)]);
             let (va, vb, w) = match model.kinds[j] {
-                JointKind::Revolute => (z.cross(&(a.trans - oj.trans)), z.cross(&(b.trans - oj.trans)), z),
+                JointKind::Revolute => (
+                    z.cross(&(a.trans - oj.trans)),
+                    z.cross(&(b.trans - oj.trans)),
+                    z,
+                ),
                 JointKind::Prismatic => (z, z, Vec3::zeros()),
             };
             let pick = |on: bool, v: Vec3| if on { v } else { Vec3::zeros() };

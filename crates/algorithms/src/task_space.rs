@@ -3,7 +3,7 @@ use crate::crba::crba;
 use crate::error::DynamicsError;
 use crate::jacobian::{frame_jacobian_from_kinematics, ReferenceFrame};
 use crate::kinematics::forward_kinematics;
-use crate::linalg::{cholesky_in_place, damped_inverse, forward_substitute};
+use crate::linalg::{cholesky_in_place, damped_inverse};
 use crate::Data;
 use ambf_model::Model;
 use ambf_spatial::{Mat6, Se3};
@@ -38,13 +38,26 @@ pub fn task_space_inverse_inertia_from_kinematics<'d>(
     if !cholesky_in_place(&mut data.chol) {
         return Err(DynamicsError::NotPositiveDefinite);
     }
+    // W = J L⁻ᵀ row by row (L wᵢ = jᵢᵀ, in place), then J M⁻¹ Jᵀ = W Wᵀ; by hand, so that
+    // nothing allocates.
     data.jt.copy_from(&data.j);
+    let (n, l, w) = (model.nv, &data.chol, &mut data.jt);
     for r in 0..6 {
-        let mut row = data.jt.row_mut(r).transpose();
-        forward_substitute(&data.chol, row.column_mut(0));
-        data.jt.row_mut(r).copy_from(&row.transpose());
+        for i in 0..n {
+            let mut s = w[(r, i)];
+            for k in 0..i {
+                s -= l[(i, k)] * w[(r, k)];
+            }
+            w[(r, i)] = s / l[(i, i)];
+        }
     }
-    data.lambda_inv = &data.jt * data.jt.transpose();
+    for a in 0..6 {
+        for b in 0..=a {
+            let v: f64 = (0..n).map(|k| w[(a, k)] * w[(b, k)]).sum();
+            data.lambda_inv[(a, b)] = v;
+            data.lambda_inv[(b, a)] = v;
+        }
+    }
     Ok(&data.lambda_inv)
 }
 

@@ -75,6 +75,22 @@ fn closed_laws_do_not_allocate_per_update() {
     gains.posture_stiffness = vec![0.1; n];
     gains.posture_damping = vec![0.01; n];
     let mut controllers: Vec<Box<dyn Controller>> = vec![
+        // The tree laws (loops cut) too.
+        Box::new(GravityCompensation::new(m.clone())),
+        Box::new(JointPd::new(m.clone(), quintic(), vec![1.0; n], vec![0.1; n]).unwrap()),
+        Box::new(ComputedTorque::new(m.clone(), quintic(), vec![1.0; n], vec![0.1; n]).unwrap()),
+        Box::new(
+            CartesianImpedance::new(
+                m.clone(),
+                tool,
+                TaskMode::Pose,
+                Box::new(CartesianHold {
+                    pose: Se3::identity(),
+                }),
+                gains.clone(),
+            )
+            .unwrap(),
+        ),
         Box::new(GravityCompensation::closed(m.clone()).unwrap()),
         Box::new(ClosedGravityCompensation::new(m.clone())),
         Box::new(JointPd::closed(m.clone(), quintic(), vec![1.0; n], vec![0.1; n]).unwrap()),

@@ -1,6 +1,6 @@
 //! The reusable workspace of the algorithms (Pinocchio's `Data`).
 use ambf_model::Model;
-use ambf_spatial::{Force, Inertia, Mat6, Motion, Se3, Vec6};
+use ambf_spatial::{Force, Inertia, Mat6, Motion, Se3, Se3Columns, Vec6};
 use nalgebra::{DMatrix, DVector, Matrix6, Matrix6xX};
 
 /// Everything the algorithms compute, allocated once per model. Arrays indexed by link have
@@ -32,6 +32,11 @@ pub struct Data {
     /// Cholesky factor L of M (M = L Lᵀ, lower triangle) from the task-space functions.
     pub chol: DMatrix<f64>,
     // --- scratch
+    /// sin q and cos q of the last kinematics pass (index i − 1 for joint i).
+    pub(crate) sin_q: Vec<f64>,
+    pub(crate) cos_q: Vec<f64>,
+    /// `o_m_i` in the SIMD layout, the running values of the forward-kinematics chain.
+    pub(crate) o_m_i_cols: Vec<Se3Columns>,
     pub(crate) ycrb: Vec<Inertia>,
     pub(crate) ia: Vec<Mat6>,
     pub(crate) pa: Vec<Vec6>,
@@ -63,6 +68,9 @@ impl Data {
             j: Matrix6xX::zeros(n),
             lambda: Matrix6::zeros(),
             lambda_inv: Matrix6::zeros(),
+            sin_q: vec![0.0; crate::trig::padded_len(n)],
+            cos_q: vec![0.0; crate::trig::padded_len(n)],
+            o_m_i_cols: vec![Se3Columns::default(); nl],
             ycrb: vec![Inertia::zero(); nl],
             ia: vec![Mat6::zeros(); nl],
             pa: vec![Vec6::zeros(); nl],

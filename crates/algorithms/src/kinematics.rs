@@ -1,8 +1,9 @@
 //! Forward kinematics: link placements `oMi = oM(λ(i)) · X_tree(i) · X_J(q_i)` and velocities.
 use crate::error::{check, DynamicsError};
+use crate::trig::sin_cos_all;
 use crate::Data;
 use ambf_model::{JointKind, Model};
-use ambf_spatial::{Motion, Se3, Vec3};
+use ambf_spatial::{Motion, Se3, Se3Columns, Vec3};
 
 /// `X_tree · X_J(q)`: rotation about or translation along the local z axis.
 #[inline(always)]
@@ -13,6 +14,22 @@ pub(crate) fn joint_placement(kind: JointKind, x_tree: &Se3, q: f64) -> Se3 {
             x_tree.mul_rot_z(s, c)
         }
         JointKind::Prismatic => x_tree.mul_trans_z(q),
+    }
+}
+
+/// sin and cos of every joint angle, into `data.sin_q` and `data.cos_q` (one SIMD pass).
+#[inline(always)]
+pub(crate) fn joint_sin_cos(data: &mut Data, q: &[f64]) {
+    sin_cos_all(q, &mut data.sin_q, &mut data.cos_q);
+}
+
+/// [`joint_placement`] of joint i after [`joint_sin_cos`].
+#[inline(always)]
+pub(crate) fn joint_placement_of(model: &Model, data: &Data, i: usize, q: &[f64]) -> Se3 {
+    let x_tree = &model.joint_placements[i];
+    match model.kinds[i] {
+        JointKind::Revolute => x_tree.mul_rot_z(data.sin_q[i - 1], data.cos_q[i - 1]),
+        JointKind::Prismatic => x_tree.mul_trans_z(q[i - 1]),
     }
 }
 
@@ -34,13 +51,21 @@ pub(crate) fn cross_joint_motion(kind: JointKind, v: &Motion, qd: f64) -> Motion
     }
 }
 
-/// World placements of all links, `data.o_m_i`, composed as `(oM(λ) · X_tree) · X_J(q)`.
+/// World placements of all links, `data.o_m_i = oM(λ) · (X_tree · X_J(q))`. The joint
+/// placements do not depend on each other, so only one product per link is on the chain, and
+/// the chain runs on [`Se3Columns`] (whole-register products, reloads without store-forwarding
+/// stalls). `data.o_m_i[0]` is the base placement.
 /// (`data.li_m_i` is left as it was: the dynamics passes compute what they need.)
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), DynamicsError> {
     check("q", q, model.nv)?;
+    joint_sin_cos(data, q);
+    data.o_m_i_cols[0] = Se3Columns::from(&data.o_m_i[0]);
     for i in 1..=model.nv {
-        let base = data.o_m_i[model.parents[i]] * model.joint_placements[i];
-        data.o_m_i[i] = joint_placement(model.kinds[i], &base, q[i - 1]);
+        let li = joint_placement_of(model, data, i, q);
+        data.o_m_i_cols[i] = data.o_m_i_cols[model.parents[i]].mul_se3(&li);
+    }
+    for (o, cols) in data.o_m_i.iter_mut().zip(&data.o_m_i_cols).skip(1) {
+        *o = Se3::from(cols);
     }
     Ok(())
 }

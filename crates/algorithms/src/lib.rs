@@ -23,6 +23,7 @@ mod loops;
 mod rnea;
 mod summary;
 mod task_space;
+mod trig;
 
 pub use aba::{aba, aba_world};
 pub use closed_dynamics::{

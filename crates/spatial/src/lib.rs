@@ -4,12 +4,14 @@
 //!
 //! All types are small `Copy` values on the stack; nothing here allocates.
 
+mod columns;
 mod force;
 mod inertia;
 mod motion;
 mod rotation;
 mod se3;
 
+pub use columns::Se3Columns;
 pub use force::Force;
 pub use inertia::Inertia;
 pub use motion::Motion;

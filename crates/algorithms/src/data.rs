@@ -1,6 +1,6 @@
 //! The reusable workspace of the algorithms (Pinocchio's `Data`).
 use ambf_model::Model;
-use ambf_spatial::{Force, Inertia, Mat6, Motion, Se3, Se3Columns, Vec6};
+use ambf_spatial::{Force, Mat6, Motion, PaddedInertia, PaddedMotion, PaddedSe3, Se3, Vec6};
 use nalgebra::{DMatrix, DVector, Matrix6, Matrix6xX};
 
 /// Everything the algorithms compute, allocated once per model. Arrays indexed by link have
@@ -36,8 +36,10 @@ pub struct Data {
     pub(crate) sin_q: Vec<f64>,
     pub(crate) cos_q: Vec<f64>,
     /// `o_m_i` in the SIMD layout, the running values of the forward-kinematics chain.
-    pub(crate) o_m_i_cols: Vec<Se3Columns>,
-    pub(crate) ycrb: Vec<Inertia>,
+    pub(crate) o_m_i_padded: Vec<PaddedSe3>,
+    /// World-frame composite inertias and joint axes of CRBA.
+    pub(crate) oycrb: Vec<PaddedInertia>,
+    pub(crate) o_axis: Vec<PaddedMotion>,
     pub(crate) ia: Vec<Mat6>,
     pub(crate) pa: Vec<Vec6>,
     pub(crate) u_col: Vec<Vec6>,
@@ -70,8 +72,9 @@ impl Data {
             lambda_inv: Matrix6::zeros(),
             sin_q: vec![0.0; crate::trig::padded_len(n)],
             cos_q: vec![0.0; crate::trig::padded_len(n)],
-            o_m_i_cols: vec![Se3Columns::default(); nl],
-            ycrb: vec![Inertia::zero(); nl],
+            o_m_i_padded: vec![PaddedSe3::default(); nl],
+            oycrb: vec![PaddedInertia::default(); nl],
+            o_axis: vec![PaddedMotion::default(); nl],
             ia: vec![Mat6::zeros(); nl],
             pa: vec![Vec6::zeros(); nl],
             u_col: vec![Vec6::zeros(); nl],

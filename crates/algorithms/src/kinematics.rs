@@ -3,7 +3,7 @@ use crate::error::{check, DynamicsError};
 use crate::trig::sin_cos_all;
 use crate::Data;
 use ambf_model::{JointKind, Model};
-use ambf_spatial::{Motion, Se3, Se3Columns, Vec3};
+use ambf_spatial::{Motion, PaddedSe3, Se3, Vec3};
 
 /// `X_tree · X_J(q)`: rotation about or translation along the local z axis.
 #[inline(always)]
@@ -51,23 +51,29 @@ pub(crate) fn cross_joint_motion(kind: JointKind, v: &Motion, qd: f64) -> Motion
     }
 }
 
-/// World placements of all links, `data.o_m_i = oM(λ) · (X_tree · X_J(q))`. The joint
-/// placements do not depend on each other, so only one product per link is on the chain, and
-/// the chain runs on [`Se3Columns`] (whole-register products, reloads without store-forwarding
-/// stalls). `data.o_m_i[0]` is the base placement.
+/// World placements of all links, `data.o_m_i = oM(λ) · (X_tree · X_J(q))`.
 /// (`data.li_m_i` is left as it was: the dynamics passes compute what they need.)
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), DynamicsError> {
     check("q", q, model.nv)?;
-    joint_sin_cos(data, q);
-    data.o_m_i_cols[0] = Se3Columns::from(&data.o_m_i[0]);
-    for i in 1..=model.nv {
-        let li = joint_placement_of(model, data, i, q);
-        data.o_m_i_cols[i] = data.o_m_i_cols[model.parents[i]].mul_se3(&li);
-    }
-    for (o, cols) in data.o_m_i.iter_mut().zip(&data.o_m_i_cols).skip(1) {
-        *o = Se3::from(cols);
+    world_placements_padded(model, data, q);
+    for (o, padded) in data.o_m_i.iter_mut().zip(&data.o_m_i_padded).skip(1) {
+        *o = Se3::from(padded);
     }
     Ok(())
+}
+
+/// `data.o_m_i_padded[i] = oM(λ) · (X_tree · X_J(q))`, from the base placement `data.o_m_i[0]`.
+/// The joint placements do not depend on each other, so only one product per link is on the
+/// chain, and the chain runs on [`PaddedSe3`] (whole-register products, reloads without
+/// store-forwarding stalls).
+#[inline(always)]
+pub(crate) fn world_placements_padded(model: &Model, data: &mut Data, q: &[f64]) {
+    joint_sin_cos(data, q);
+    data.o_m_i_padded[0] = PaddedSe3::from(&data.o_m_i[0]);
+    for i in 1..=model.nv {
+        let li = joint_placement_of(model, data, i, q);
+        data.o_m_i_padded[i] = data.o_m_i_padded[model.parents[i]].mul_se3(&li);
+    }
 }
 
 /// Placements (`li_m_i`, `o_m_i`) and spatial velocities `v_i = iX_λ v_λ + S_i q̇_i` (in link

@@ -4,17 +4,17 @@
 //!
 //! All types are small `Copy` values on the stack; nothing here allocates.
 
-mod columns;
 mod force;
 mod inertia;
 mod motion;
+mod padded;
 mod rotation;
 mod se3;
 
-pub use columns::Se3Columns;
 pub use force::Force;
 pub use inertia::Inertia;
 pub use motion::Motion;
+pub use padded::{Lanes, PaddedForce, PaddedInertia, PaddedMotion, PaddedSe3};
 pub use rotation::{axis_angle, matrix_to_rpy, rpy_to_matrix, skew};
 pub use se3::Se3;
 

@@ -77,7 +77,8 @@ pub(crate) fn sin_cos_all(x: &[f64], s: &mut [f64], c: &mut [f64]) {
         }
     }
     for ((x, s), c) in x.iter().zip(s.iter_mut()).zip(c.iter_mut()) {
-        if !(x.abs() <= REDUCTION_LIMIT) {
+        // Also NaN and ±∞ (libm's NaN either way).
+        if x.abs() > REDUCTION_LIMIT || x.is_nan() {
             (*s, *c) = x.sin_cos();
         }
     }

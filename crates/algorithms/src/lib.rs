@@ -5,8 +5,12 @@
 //! Conventions: motion vectors are `[v; ω]`, force vectors `[f; n]` (Pinocchio's order);
 //! Jacobian rows are (linear xyz, angular xyz); joint i moves about / along the z axis of
 //! link i, coordinate `q[i − 1]`. The dynamics passes update the link placements in their
-//! parents (`data.li_m_i`); the kinematics, Jacobian and task-space functions update the world
-//! placements (`data.o_m_i`).
+//! parents (`data.li_m_i`), except CRBA, which works in world coordinates on its own scratch
+//! and leaves both placement arrays as they were; the kinematics, Jacobian and task-space
+//! functions update the world placements (`data.o_m_i`).
+//!
+//! Hot loops use the padded 4-lane types of `ambf_spatial` ([`ambf_spatial::PaddedSe3`] …)
+//! and compute the sines and cosines of all joint angles in one SIMD pass.
 
 mod aba;
 mod closed_dynamics;

@@ -216,7 +216,8 @@ impl Prepared {
         let sim_opts = s.sim;
         let sim_err = |e: ambf_simulation::SimError| ScenarioError::file(&s.path, e.to_string());
         let n = s.model.nv;
-        // With `loops: closed` the options select the exact closed plant (LoopMode::Exact).
+        // With `loops: closed` the options select the closed plant (LoopMode::Exact, or
+        // LoopMode::Soft with `closure: soft`).
         let mut sim = Simulator::new((*s.model).clone(), sim_opts);
         sim.reset(&s.q0, &s.qd0).map_err(sim_err)?;
         for d in &s.disturbances {
@@ -226,7 +227,7 @@ impl Prepared {
             sim.add_obstacle(o.clone()).map_err(sim_err)?;
         }
         let dropped = match s.loops {
-            Loops::SerialOnClosed => (0..n).filter(|k| !sim.independent().contains(k)).collect(),
+            Loops::SerialOnClosed => LoopData::new(&s.model).passive,
             _ => Vec::new(),
         };
         let desired = match (s.reference.joint(), s.reference.cartesian()) {

@@ -40,6 +40,7 @@ pub const TOP_KEYS: &[&str] = &[
     "plots",
     "effort_limits",
     "loops",
+    "closure",
     "controller_model",
 ];
 
@@ -309,12 +310,23 @@ fn read(root: &Node, path: &Path) -> Result<Scenario, ScenarioError> {
     }
     let loops = read_loops(&top, root, &model)?;
     // A closed plant: the simulator's exact loop mode (coordinate partitioning), with the
-    // same stepping options as the tree (body damping, latency, limits on the actuated joints).
+    // same stepping options as the tree (body damping, latency, limits on the actuated joints),
+    // or with `closure: soft` AMBF's soft closure (Baumgarte ERP 0.1, p2p CFM 0.1).
     let closed = loops.closed_plant();
-    sim.loops = if closed {
-        LoopMode::Exact
-    } else {
-        LoopMode::Cut
+    let soft = match root.get("closure") {
+        None => false,
+        Some(n) => {
+            let soft = top.choice(n, "closure", &["exact", "soft"])? == "soft";
+            if !closed {
+                return Err(top.err(n, "`closure` selects how `loops: closed` closes the loops: it needs `loops: closed`"));
+            }
+            soft
+        }
+    };
+    sim.loops = match (closed, soft) {
+        (false, _) => LoopMode::Cut,
+        (true, false) => LoopMode::Exact,
+        (true, true) => LoopMode::Soft(ambf_simulation::SoftClosure::default()),
     };
     sim.body_damping = top.bool_or(root, "body_damping", true)?;
     if let Some(l) = root.get("latency_steps") {

@@ -281,3 +281,20 @@ fn full_mtm_compliant_axis_yields_while_the_stiff_one_holds() {
     let last = r.log.rows() - 1;
     assert!(r.log.get(last, c.x(0)) - r.log.get(0, c.x(0)) > 0.14);
 }
+
+/// The same holds with AMBF's soft closure (`closure: soft`): at equilibrium the impulse
+/// carries the loop forces, so the closed-loop compensation holds the arms as well.
+#[test]
+fn closed_gravity_compensation_holds_with_the_soft_closure() {
+    for name in ["mtm_full_gravity_hold", "psm_gravity_hold"] {
+        let r = run(name, &[("closure", "soft"), ("duration", "2.0")]);
+        println!("{name} (soft closure): drift {:e}", r.summary.drift);
+        assert_eq!(r.summary.steps, 2_000, "{name}");
+        assert!(
+            r.summary.drift < 1e-6,
+            "{name}: drift {:e}",
+            r.summary.drift
+        );
+        assert_eq!(r.summary.safe_steps, 0, "{name}");
+    }
+}

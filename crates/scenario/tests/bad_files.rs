@@ -297,6 +297,7 @@ controller:
             "`initial.tool_pose` (IK) is not supported",
         ),
         ("controller_model: partial\n", "controller_model"),
+        ("closure: springy\n", "closure"),
     ] {
         let e = load(extra)
             .err()
@@ -307,6 +308,10 @@ controller:
     let e = Scenario::from_str_with(&format!("{cut}controller_model: serial\n"), &path(), &[])
         .err()
         .expect("serial needs a closed plant");
+    assert!(e.to_string().contains("needs `loops: closed`"), "{e}");
+    let e = Scenario::from_str_with(&format!("{cut}closure: soft\n"), &path(), &[])
+        .err()
+        .expect("closure needs a closed plant");
     assert!(e.to_string().contains("needs `loops: closed`"), "{e}");
     let kuka = BASE.replace("name: base", "name: base\nloops: closed");
     let e = Scenario::from_str_with(&kuka, &path(), &[])

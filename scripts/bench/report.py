@@ -36,6 +36,17 @@ REFERENCE = {
 }
 TARGET = 0.7
 
+# Issue 4's absolute targets for the loop algorithms of the full MTM (µs per call; no peer runs
+# them: RBDL needs 3.7 µs for constrained inverse dynamics of a bare 3-DOF parallelogram and
+# 2.9 µs for its constrained forward dynamics on the anchors' machine).
+LOOP_OPS = {
+    "closure_warm": ("position closure from a warm start (1 mrad away)", 1.0),
+    "actuated_gravity": ("actuated gravity Gᵀ g of the closed mechanism", 1.5),
+    "closed_mass_matrix": ("closed inertia M_a = Gᵀ M G", None),
+    "closed_fd": ("constrained forward dynamics q̈_a at a closed q", 4.0),
+    "closed_fd_step": ("one simulator evaluation: warm closure + constrained forward dynamics", 4.0),
+}
+
 PEERS = [
     ("pinocchio", "Pinocchio generic"),
     ("pinocchio_native", "Pinocchio native"),
@@ -237,8 +248,10 @@ def main():
         head += [f"target ≤ {TARGET}× best peer"]
         p("| " + " | ".join(head) + " |")
         p("|" + "---|" * len(head))
-        keys = [k for k, _ in OPS] + sorted(set(ours) - {k for k, _ in OPS})
+        keys = [k for k, _ in OPS] + sorted(set(ours) - {k for k, _ in OPS} - set(LOOP_OPS))
+        keys += [k for k in LOOP_OPS if k in ours]
         labels = dict(OPS)
+        labels.update({k: v[0] for k, v in LOOP_OPS.items()})
         for k in keys:
             o = ours.get(k, (None,))[0]
             row = [f"{labels.get(k, k)} `{k}`", us(o)]
@@ -250,7 +263,11 @@ def main():
                     best = v
             if len(peers_present) > 1:
                 row += [us(best), ratio(o, best)]
-            if o is None or best is None:
+            if k in LOOP_OPS and o is not None:
+                lim = LOOP_OPS[k][1]
+                row.append("–" if lim is None else
+                           (f"**met** (≤ {lim} µs)" if o <= lim * 1e3 else f"not met (≤ {lim} µs)"))
+            elif o is None or best is None:
                 row.append("–")
             else:
                 row.append("**met**" if o <= TARGET * best else "not met")

@@ -1,8 +1,12 @@
 //! Inverse kinematics of a frame by damped least squares (Levenberg–Marquardt), within the
-//! joint limits, with an optional null-space posture for redundant arms.
+//! joint limits, with an optional null-space posture for redundant arms; for closed-loop
+//! mechanisms on the actuated coordinates with the loops closed at every trial.
 use crate::pose_error::pose_error;
 use crate::ToolFrame;
-use ambf_algorithms::{forward_kinematics, frame_jacobian_from_kinematics, Data, ReferenceFrame};
+use ambf_algorithms::{
+    forward_kinematics, frame_jacobian_from_kinematics, solve_closure, velocity_map, Data,
+    LoopData, ReferenceFrame,
+};
 use ambf_model::Model;
 use ambf_spatial::{Mat6, Se3, Vec6};
 use nalgebra::{DMatrix, DVector};
@@ -81,6 +85,81 @@ pub fn solve_ik(
     q0: &[f64],
     opts: &IkOptions,
 ) -> Result<IkResult, String> {
+    check_inputs(model, &tool, target, q0, opts)?;
+    let n = model.nv;
+    let all: Vec<usize> = (0..n).collect();
+    let mut q = q0.to_vec();
+    clamp(model, &all, &mut q);
+    levenberg_marquardt(
+        model,
+        data,
+        &tool,
+        target,
+        mode,
+        q,
+        opts,
+        &all,
+        &mut |_, _| {},
+        &mut |_, _| true,
+    )
+}
+
+/// As [`solve_ik`] for a closed-loop mechanism: the iteration runs on the actuated
+/// coordinates with the tool Jacobian `J_a = J G`, and every trial is closed (passive joints
+/// solved from the actuated ones); a trial whose loops do not close is rejected like one that
+/// does not reduce the error. `q0`'s passive entries are the closure's first guess.
+#[allow(clippy::too_many_arguments)]
+pub fn solve_ik_closed(
+    model: &Model,
+    data: &mut Data,
+    loops: &mut LoopData,
+    tool: ToolFrame,
+    target: &Se3,
+    mode: IkMode,
+    q0: &[f64],
+    opts: &IkOptions,
+) -> Result<IkResult, String> {
+    check_inputs(model, &tool, target, q0, opts)?;
+    let actuated = loops.actuated.clone();
+    let mut q = q0.to_vec();
+    clamp(model, &actuated, &mut q);
+    solve_closure(model, data, loops, &mut q, 1e-12, 50)
+        .map_err(|e| format!("the start configuration: {e}"))?;
+    let cell = std::cell::RefCell::new(loops);
+    levenberg_marquardt(
+        model,
+        data,
+        &tool,
+        target,
+        mode,
+        q,
+        opts,
+        &actuated,
+        &mut |(data, q): (&mut Data, &[f64]), j: &mut DMatrix<f64>| {
+            // J_a = J G: the tree Jacobian in `j` (6 × n) times the velocity map.
+            let mut ld = cell.borrow_mut();
+            if let Ok(g) = velocity_map(model, data, &mut ld, q) {
+                let ja = &*j * g;
+                *j = ja;
+            }
+        },
+        &mut |data, trial: &mut Vec<f64>| {
+            let mut ld = cell.borrow_mut();
+            solve_closure(model, data, &mut ld, trial, 1e-12, 50).is_ok()
+        },
+    )
+}
+
+/// Turns the tree Jacobian at (data, q) into the IK coordinates' Jacobian, in place.
+type CoordinateJacobian<'a> = dyn FnMut((&mut Data, &[f64]), &mut DMatrix<f64>) + 'a;
+
+fn check_inputs(
+    model: &Model,
+    tool: &ToolFrame,
+    target: &Se3,
+    q0: &[f64],
+    opts: &IkOptions,
+) -> Result<(), String> {
     let n = model.nv;
     if q0.len() != n {
         return Err(format!(
@@ -108,15 +187,37 @@ pub fn solve_ik(
     {
         return Err("the start configuration or the target is not finite".into());
     }
-    let clamp = |q: &mut [f64]| {
-        for k in 0..n {
-            q[k] = q[k].clamp(model.lower[k], model.upper[k]);
-        }
-    };
-    let mut q = q0.to_vec();
-    clamp(&mut q);
+    Ok(())
+}
+
+fn clamp(model: &Model, coords: &[usize], q: &mut [f64]) {
+    for &k in coords {
+        q[k] = q[k].clamp(model.lower[k], model.upper[k]);
+    }
+}
+
+/// Damped least squares on the coordinates `coords`: `Δu = J_uᵀ (J_u J_uᵀ + λ² 1)⁻¹ e` with
+/// λ adapted (halved after a step that reduces the error, doubled and the step retried
+/// otherwise), the null-space posture `(1 − J_u⁺ J_u) k (u_p − u)`, steps capped at
+/// `max_step`, limits clamped. `jacobian` turns the tree Jacobian (6 × n) into the
+/// coordinates' (6 × |coords|; a no-op when they are all the tree's); `accept` completes a
+/// trial (e.g. closes the loops) and may reject it.
+#[allow(clippy::too_many_arguments)]
+fn levenberg_marquardt(
+    model: &Model,
+    data: &mut Data,
+    tool: &ToolFrame,
+    target: &Se3,
+    mode: IkMode,
+    mut q: Vec<f64>,
+    opts: &IkOptions,
+    coords: &[usize],
+    jacobian: &mut CoordinateJacobian,
+    accept: &mut dyn FnMut(&mut Data, &mut Vec<f64>) -> bool,
+) -> Result<IkResult, String> {
+    let (n, k) = (model.nv, coords.len());
     let mut lambda = opts.damping;
-    let mut e = masked_error(model, data, &tool, target, &q, mode);
+    let mut e = masked_error(model, data, tool, target, &q, mode);
     let mut iterations = 0;
     let done = |e: &Vec6| {
         e.fixed_rows::<3>(0).norm() < opts.tolerance && e.fixed_rows::<3>(3).norm() < opts.tolerance
@@ -132,6 +233,7 @@ pub fn solve_ik(
             ReferenceFrame::LocalWorldAligned,
         );
         let mut j = DMatrix::from_column_slice(6, n, data.j.as_slice());
+        jacobian((data, &q), &mut j);
         if mode == IkMode::Position {
             j.rows_mut(3, 3).fill(0.0);
         }
@@ -139,23 +241,31 @@ pub fn solve_ik(
             + Mat6::identity() * (lambda * lambda);
         let Some(chol) = jjt.cholesky() else { break };
         let y = chol.solve(&e);
-        let mut dq: DVector<f64> = j.transpose() * DVector::from_column_slice(y.as_slice());
+        let mut du: DVector<f64> = j.transpose() * DVector::from_column_slice(y.as_slice());
         if let Some(p) = &opts.posture {
-            // (1 − J⁺J)(k (q_p − q)), J⁺ = Jᵀ (J Jᵀ + λ²)⁻¹
-            let z = DVector::from_iterator(n, (0..n).map(|k| opts.posture_gain * (p[k] - q[k])));
+            // (1 − J⁺J)(k (u_p − u)), J⁺ = Jᵀ (J Jᵀ + λ²)⁻¹
+            let z = DVector::from_iterator(
+                k,
+                coords.iter().map(|&c| opts.posture_gain * (p[c] - q[c])),
+            );
             let jz = Vec6::from_column_slice((&j * &z).as_slice());
             let w = chol.solve(&jz);
-            dq += z - j.transpose() * DVector::from_column_slice(w.as_slice());
+            du += z - j.transpose() * DVector::from_column_slice(w.as_slice());
         }
-        let big = dq.amax();
+        let big = du.amax();
         if big > opts.max_step {
-            dq *= opts.max_step / big;
+            du *= opts.max_step / big;
         }
-        let mut trial: Vec<f64> = q.iter().zip(dq.iter()).map(|(a, b)| a + b).collect();
-        clamp(&mut trial);
-        let e_trial = masked_error(model, data, &tool, target, &trial, mode);
-        if e_trial.norm() < e.norm()
-            || opts.posture.is_some() && e_trial.norm() <= e.norm() * (1.0 + 1e-12)
+        let mut trial = q.clone();
+        for (i, &c) in coords.iter().enumerate() {
+            trial[c] += du[i];
+        }
+        clamp(model, coords, &mut trial);
+        let ok = accept(data, &mut trial);
+        let e_trial = masked_error(model, data, tool, target, &trial, mode);
+        if ok
+            && (e_trial.norm() < e.norm()
+                || opts.posture.is_some() && e_trial.norm() <= e.norm() * (1.0 + 1e-12))
         {
             q = trial;
             e = e_trial;

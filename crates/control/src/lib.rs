@@ -36,7 +36,7 @@ pub use closed_view::ClosedView;
 pub use computed_torque::ComputedTorque;
 pub use controller::{ControlError, ControlStatus, Controller, RobotState};
 pub use gravity_compensation::{Friction, GravityCompensation};
-pub use ik::{solve_ik, IkMode, IkOptions, IkResult};
+pub use ik::{solve_ik, solve_ik_closed, IkMode, IkOptions, IkResult};
 pub use joint_pd::{JointImpedance, JointPd};
 pub use pose_error::{log_so3, pose_error};
 pub use safety::{SafeReason, Safety};

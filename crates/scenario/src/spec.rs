@@ -9,7 +9,8 @@ use ambf_control::trajectory::{
     MinimumJerk,
 };
 use ambf_control::{
-    solve_ik, CartesianImpedanceGains, Friction, IkMode, IkOptions, TaskMode, ToolFrame,
+    solve_ik, solve_ik_closed, CartesianImpedanceGains, Friction, IkMode, IkOptions, TaskMode,
+    ToolFrame,
 };
 use ambf_description::{InertiaMode, LoadOptions};
 use ambf_model::Model;
@@ -358,13 +359,6 @@ fn read(root: &Node, path: &Path) -> Result<Scenario, ScenarioError> {
             joint_values(&ictx, qd, "initial.qd", &model, &mut qd0)?;
         }
         if let Some(tp) = init.get("tool_pose") {
-            if closed {
-                return Err(ictx.err(
-                    tp,
-                    "`initial.tool_pose` (IK) is not supported with `loops: closed` yet: give \
-                     `initial.q` (the actuated joints; the passive ones are solved by the closure)",
-                ));
-            }
             let (pose, has_orientation) = read_pose(&ictx, tp, "initial.tool_pose")?;
             // Orientation not given: the one at the seed q.
             let mut target = pose;
@@ -383,7 +377,8 @@ fn read(root: &Node, path: &Path) -> Result<Scenario, ScenarioError> {
             } else {
                 IkMode::Position
             };
-            let r = ik(&model, &mut data, tool, &start, mode, &q0).map_err(|e| ictx.err(tp, e))?;
+            let r = ik(&model, &mut data, closed, tool, &start, mode, &q0)
+                .map_err(|e| ictx.err(tp, e))?;
             if !r.converged {
                 return Err(ictx.err(
                     tp,
@@ -589,20 +584,28 @@ fn read_loops(top: &Ctx, root: &Node, model: &Model) -> Result<Loops, ScenarioEr
     })
 }
 
+/// IK from `seed` with the seed as null-space posture, then without it if that fails; with
+/// `closed`, on the closed mechanism (actuated coordinates, loops closed at every trial).
 fn ik(
     model: &Model,
     data: &mut Data,
+    closed: bool,
     tool: ToolFrame,
     target: &Se3,
     mode: IkMode,
     seed: &[f64],
 ) -> Result<ambf_control::IkResult, String> {
+    let mut loops = closed.then(|| LoopData::new(model));
+    let mut solve = |data: &mut Data, q0: &[f64], opts: &IkOptions| match &mut loops {
+        Some(ld) => solve_ik_closed(model, data, ld, tool, target, mode, q0, opts),
+        None => solve_ik(model, data, tool, target, mode, q0, opts),
+    };
     let opts = IkOptions {
         posture: Some(seed.to_vec()),
         max_iterations: 2000,
         ..IkOptions::default()
     };
-    let r = solve_ik(model, data, tool, target, mode, seed, &opts)?;
+    let r = solve(data, seed, &opts)?;
     if r.converged {
         return Ok(r);
     }
@@ -611,7 +614,7 @@ fn ik(
         max_iterations: 2000,
         ..IkOptions::default()
     };
-    solve_ik(model, data, tool, target, mode, &r.q, &opts)
+    solve(data, &r.q, &opts)
 }
 
 fn body_names(model: &Model) -> impl Iterator<Item = &str> {
@@ -1212,14 +1215,8 @@ fn resolve_trajectory(
     };
     let cartesian = controller.is_cartesian();
     let to_joint = |data: &mut Data, target: &Se3| -> Result<Vec<f64>, ScenarioError> {
-        if closed {
-            return Err(c.err(
-                node,
-                "a joint target given as a tool pose (IK) is not supported with `loops: closed` \
-                 yet: use `joint_quintic`",
-            ));
-        }
-        let r = ik(model, data, tool, target, IkMode::Pose, q0).map_err(|e| c.err(node, e))?;
+        let r =
+            ik(model, data, closed, tool, target, IkMode::Pose, q0).map_err(|e| c.err(node, e))?;
         if !r.converged {
             return Err(c.err(
                 node,

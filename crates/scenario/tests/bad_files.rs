@@ -277,8 +277,8 @@ fn override_errors_name_the_override() {
     assert_eq!(s.sim.dt, 0.002);
 }
 
-/// `loops: closed` refuses IK (not yet closed-loop), `controller_model: serial` needs a
-/// closed plant, and a loop-free model has nothing to close; the messages say why.
+/// `loops: closed` reports an unreachable tool pose (closed-loop IK), `controller_model:
+/// serial` needs a closed plant, and a loop-free model has nothing to close; the messages say why.
 #[test]
 fn closed_loop_options_are_checked() {
     let mtm = "\
@@ -293,8 +293,8 @@ controller:
     assert!(load("").is_ok());
     for (extra, needle) in [
         (
-            "initial: {tool_pose: [0, 0, -0.3]}\n",
-            "`initial.tool_pose` (IK) is not supported",
+            "initial: {tool_pose: {position: [0, 0, 3.0]}}\n",
+            "not reachable",
         ),
         ("controller_model: partial\n", "controller_model"),
         ("closure: springy\n", "closure"),

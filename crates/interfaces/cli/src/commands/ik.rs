@@ -3,7 +3,7 @@
 use crate::args::ModelArgs;
 use crate::values::joint_values;
 use ambf_algorithms::Data;
-use ambf_control::{solve_ik, IkMode, IkOptions, ToolFrame};
+use ambf_control::{solve_ik, solve_ik_closed, IkMode, IkOptions, ToolFrame};
 use ambf_spatial::{rpy_to_matrix, Se3, Vec3};
 
 #[derive(clap::Args, Debug)]
@@ -28,6 +28,10 @@ pub struct Args {
     /// Convergence tolerance (m and rad).
     #[arg(long, default_value_t = 1e-9)]
     pub tolerance: f64,
+    /// Solve on the closed mechanism: the actuated joints move, the passive ones follow from
+    /// the loop closures (for the MTM, PSM, ECM).
+    #[arg(long)]
+    pub closed: bool,
 }
 
 fn numbers(s: &str) -> Result<Vec<f64>, String> {
@@ -100,7 +104,15 @@ pub fn run(a: &Args) -> Result<(), String> {
         max_iterations: 2000,
         ..IkOptions::default()
     };
-    let r = solve_ik(&model, &mut data, tool, &target, mode, &q0, &opts)?;
+    let r = if a.closed {
+        if model.loops.is_empty() {
+            return Err("--closed: the model has no loop closures".into());
+        }
+        let mut ld = ambf_algorithms::LoopData::new(&model);
+        solve_ik_closed(&model, &mut data, &mut ld, tool, &target, mode, &q0, &opts)?
+    } else {
+        solve_ik(&model, &mut data, tool, &target, mode, &q0, &opts)?
+    };
     let q: serde_json::Map<String, serde_json::Value> = model
         .joint_names()
         .zip(&r.q)

@@ -5,14 +5,16 @@
 //! rebuilds the Rust controller, which re-validates everything (not a per-step operation).
 use crate::convert::{check_scalar, out_se3, out_vec, read_vec, se3_of, vec3_of, vec6_of, vec_of};
 use crate::model::{resolve_frame, PyModel};
+use ambf_algorithms::LoopData;
 use ambf_control::trajectory::{
     CartesianHold, CartesianLine, CartesianTrajectory, JointHold, JointQuintic, JointTrajectory,
     MinimumJerk,
 };
 use ambf_control::{
-    CartesianImpedance, CartesianImpedanceGains, ClosedGravityCompensation, ComputedTorque,
-    ControlError, ControlStatus, Controller, Friction, GravityCompensation, JointImpedance,
-    JointPd, RobotState, SafeReason, Safety, TaskMode, ToolFrame,
+    CartesianImpedance, CartesianImpedanceGains, ClosedGravityCompensation, ClosedView,
+    ComputedTorque, ControlError, ControlStatus, Controller, DynamicsView, Friction,
+    GravityCompensation, JointImpedance, JointPd, RobotState, SafeReason, Safety, TaskMode,
+    ToolFrame,
 };
 use ambf_model::Model;
 use ambf_spatial::{Force, Se3, Vec6};
@@ -329,6 +331,122 @@ fn cart_traj_of(obj: &Bound<'_, PyAny>) -> PyResult<CartTraj> {
 }
 
 // ------------------------------------------------------------------------------------------
+// Loops: the tree law or the closed-loop law behind one Python class
+// ------------------------------------------------------------------------------------------
+
+/// The dynamics a law uses on a model with kinematic loops: `loops="cut"` (the spanning tree,
+/// every joint a coordinate) or `loops="closed"` (the actuated joints, the loops closed from
+/// the measured state at every update).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Loops {
+    Cut,
+    Closed,
+}
+
+impl Loops {
+    fn parse(s: &str) -> PyResult<Self> {
+        match s {
+            "cut" => Ok(Self::Cut),
+            "closed" => Ok(Self::Closed),
+            _ => Err(PyValueError::new_err(format!(
+                "loops must be 'cut' or 'closed', got {s:?}"
+            ))),
+        }
+    }
+    fn name(self) -> &'static str {
+        match self {
+            Self::Cut => "cut",
+            Self::Closed => "closed",
+        }
+    }
+    /// The model indices of the joints that receive efforts: every joint, or the actuated
+    /// ones (the ADF's non-passive tree joints, as `ClosedView::new` and `ClosedLoops`).
+    fn coordinates(self, model: &Model) -> Vec<usize> {
+        match self {
+            Self::Cut => (0..model.nv).collect(),
+            Self::Closed => LoopData::new(model).actuated,
+        }
+    }
+}
+
+/// A law over the tree (`Cut`) or over the closed-loop view (`Closed`).
+enum Law<T, C> {
+    Cut(T),
+    Closed(C),
+}
+
+/// `$body` with `$c` bound to whichever law `$law` holds (the arms have different types).
+macro_rules! on_law {
+    ($law:expr, $c:ident => $body:expr) => {
+        match $law {
+            Law::Cut($c) => $body,
+            Law::Closed($c) => $body,
+        }
+    };
+}
+
+impl<T: Controller, C: Controller> Controller for Law<T, C> {
+    fn update(&mut self, s: &RobotState, tau: &mut [f64]) -> Result<ControlStatus, ControlError> {
+        on_law!(self, c => c.update(s, tau))
+    }
+    fn name(&self) -> &str {
+        on_law!(self, c => c.name())
+    }
+}
+
+/// The safety layer of a controller (a public field of every law of `ambf-control`).
+trait Guarded: Controller {
+    fn safety(&self) -> &Safety;
+    fn safety_mut(&mut self) -> &mut Safety;
+}
+
+macro_rules! guarded_law {
+    ($($law:ident),*) => {
+        $(impl<V: DynamicsView> Guarded for $law<V> {
+            fn safety(&self) -> &Safety {
+                &self.safety
+            }
+            fn safety_mut(&mut self) -> &mut Safety {
+                &mut self.safety
+            }
+        })*
+    };
+}
+guarded_law!(
+    JointPd,
+    JointImpedance,
+    ComputedTorque,
+    CartesianImpedance,
+    GravityCompensation
+);
+
+impl Guarded for ClosedGravityCompensation {
+    fn safety(&self) -> &Safety {
+        &self.safety
+    }
+    fn safety_mut(&mut self) -> &mut Safety {
+        &mut self.safety
+    }
+}
+
+impl<T: Guarded, C: Guarded> Guarded for Law<T, C> {
+    fn safety(&self) -> &Safety {
+        on_law!(self, c => c.safety())
+    }
+    fn safety_mut(&mut self) -> &mut Safety {
+        on_law!(self, c => c.safety_mut())
+    }
+}
+
+/// The names of the joints `coords` (model indices).
+fn joint_names_of(model: &Model, coords: &[usize]) -> Vec<String> {
+    coords
+        .iter()
+        .map(|&k| model.joints[k + 1].name.clone())
+        .collect()
+}
+
+// ------------------------------------------------------------------------------------------
 // The shared update path
 // ------------------------------------------------------------------------------------------
 
@@ -471,23 +589,23 @@ macro_rules! controller_common {
                 py: Python<'py>,
             ) -> PyResult<Bound<'py, PyUntypedArray>> {
                 let g = lock(&self.inner)?;
-                out_vec(py, None, &g.ctrl.safety.effort_limit)
+                out_vec(py, None, &g.ctrl.safety().effort_limit)
             }
             #[setter]
             fn set_effort_limit(&self, v: &Bound<'_, PyAny>) -> PyResult<()> {
                 let mut g = lock(&self.inner)?;
                 let g = &mut *g;
-                set_effort_limit(&self.model, &mut g.ctrl.safety, v)
+                set_effort_limit(&self.model, g.ctrl.safety_mut(), v)
             }
             /// How far (rad or m) beyond a joint limit the state may be before the safe
             /// output replaces the control law.
             #[getter]
             fn get_limit_margin(&self) -> PyResult<f64> {
-                Ok(lock(&self.inner)?.ctrl.safety.limit_margin)
+                Ok(lock(&self.inner)?.ctrl.safety().limit_margin)
             }
             #[setter]
             fn set_limit_margin(&self, m: f64) -> PyResult<()> {
-                set_margin(&mut lock(&self.inner)?.ctrl.safety, m)
+                set_margin(lock(&self.inner)?.ctrl.safety_mut(), m)
             }
             #[getter]
             fn name(&self) -> PyResult<String> {
@@ -502,30 +620,67 @@ struct Inner<C> {
     io: Io,
 }
 
+/// The getters of the classes with a `loops=` keyword (fields `loops`, `coords`, `model`).
+macro_rules! loops_common {
+    ($ty:ty) => {
+        #[pymethods]
+        impl $ty {
+            /// "cut" (the spanning tree: every joint driven) or "closed" (the actuated joints
+            /// of the closed-loop mechanism, zero effort on the passive ones).
+            #[getter]
+            fn loops(&self) -> &'static str {
+                self.loops.name()
+            }
+            /// Model-order indices of the joints that receive efforts (every joint with
+            /// loops="cut").
+            #[getter]
+            fn actuated_indices(&self) -> Vec<usize> {
+                self.coords.clone()
+            }
+            /// Names of the joints that receive efforts.
+            #[getter]
+            fn actuated(&self) -> Vec<String> {
+                joint_names_of(&self.model, &self.coords)
+            }
+        }
+    };
+}
+
 // ------------------------------------------------------------------------------------------
 // Gravity compensation
 // ------------------------------------------------------------------------------------------
 
 /// τ = g(q) (q̇ = 0 in the model), plus an optional friction feed-forward
-/// `viscous·q̇ + coulomb·tanh(q̇/epsilon)` per joint.
+/// `viscous·q̇ + coulomb·tanh(q̇/epsilon)` per joint (N·m·s/rad or N·s/m; N·m or N; rad/s or
+/// m/s). `loops="closed"`: on the actuated joints of a closed-loop model, u = Gᵀ g(q) at the
+/// configuration closed from the measured actuated joints, zero on the passive ones; the
+/// friction arrays stay per joint in model order (passive entries ignored). Unlike
+/// `ClosedGravityCompensation`, raises ValueError when the loops do not close at q = 0.
 #[pyclass(name = "GravityCompensation", module = "ambf_force")]
 pub struct PyGravityCompensation {
     model: Arc<Model>,
-    inner: Mutex<Inner<GravityCompensation>>,
+    loops: Loops,
+    coords: Vec<usize>,
+    inner: Mutex<Inner<Law<GravityCompensation, GravityCompensation<ClosedView>>>>,
 }
 
 #[pymethods]
 impl PyGravityCompensation {
     #[new]
-    #[pyo3(signature = (model, viscous=None, coulomb=None, epsilon=0.01))]
+    #[pyo3(signature = (model, viscous=None, coulomb=None, epsilon=0.01, *, loops="cut"))]
     fn new(
         model: PyRef<'_, PyModel>,
         viscous: Option<&Bound<'_, PyAny>>,
         coulomb: Option<&Bound<'_, PyAny>>,
         epsilon: f64,
+        loops: &str,
     ) -> PyResult<Self> {
         let m = model.model.clone();
-        let mut ctrl = GravityCompensation::new(m.clone());
+        let loops = Loops::parse(loops)?;
+        let mut ctrl = match loops {
+            Loops::Cut => Law::Cut(GravityCompensation::new(m.clone())),
+            Loops::Closed => Law::Closed(GravityCompensation::closed(m.clone()).map_err(ctl_err)?),
+        };
         if viscous.is_some() || coulomb.is_some() {
             let zero = vec![0.0; m.nv];
             let friction = Friction {
@@ -539,18 +694,24 @@ impl PyGravityCompensation {
                 },
                 epsilon,
             };
-            ctrl = ctrl.with_friction(friction).map_err(ctl_err)?;
+            ctrl = match ctrl {
+                Law::Cut(c) => Law::Cut(c.with_friction(friction).map_err(ctl_err)?),
+                Law::Closed(c) => Law::Closed(c.with_friction(friction).map_err(ctl_err)?),
+            };
         }
         Ok(Self {
             inner: Mutex::new(Inner {
                 ctrl,
                 io: Io::new(m.nv),
             }),
+            coords: loops.coordinates(&m),
+            loops,
             model: m,
         })
     }
 }
 controller_common!(PyGravityCompensation);
+loops_common!(PyGravityCompensation);
 
 /// Gravity compensation of a closed-loop mechanism (the full MTM, PSM, ECM): each update
 /// closes the loops from the measured q (the actuated entries are measured, the passive ones
@@ -601,63 +762,96 @@ controller_common!(PyClosedGravityCompensation);
 // ------------------------------------------------------------------------------------------
 
 macro_rules! joint_controller {
-    ($py:ident, $pyname:literal, $rust:ty, $g1:ident, $g2:ident, $doc:literal) => {
+    ($py:ident, $pyname:literal, $law:ident, $g1:ident, $g2:ident, $doc:literal) => {
         #[doc = $doc]
+        #[doc = ""]
+        #[doc = "`target`: a JointHold, a JointQuintic or a posture array (held); gains per joint \
+                 in model order (array of nv) or one scalar for all. `loops=\"cut\"` (default): \
+                 the law on the spanning tree, every joint driven. `loops=\"closed\"`: the same \
+                 law in the actuated coordinates of a closed-loop model (the full MTM, PSM, ECM): \
+                 each update closes the loops from the measured actuated joints (the passive \
+                 entries of q are only the closure's starting guess), uses the constrained \
+                 dynamics M_a = GᵀMG, h_a, g_a = Gᵀg, and returns the actuated efforts in model \
+                 order with zero on the passive joints. Targets and gains stay per joint in \
+                 model order; their passive entries are ignored. Raises ValueError if the loops \
+                 do not close at q = 0; on a model without loops \"closed\" is the tree law."]
         #[pyclass(name = $pyname, module = "ambf_force")]
         pub struct $py {
             model: Arc<Model>,
+            loops: Loops,
+            coords: Vec<usize>,
             traj: Mutex<JointTraj>,
-            inner: Mutex<Inner<$rust>>,
+            inner: Mutex<Inner<Law<$law, $law<ClosedView>>>>,
         }
 
         impl $py {
+            fn build(
+                model: &Arc<Model>,
+                loops: Loops,
+                traj: &JointTraj,
+                g1: Vec<f64>,
+                g2: Vec<f64>,
+            ) -> PyResult<Law<$law, $law<ClosedView>>> {
+                let m = model.clone();
+                match loops {
+                    Loops::Cut => $law::new(m, traj.boxed(), g1, g2).map(Law::Cut),
+                    Loops::Closed => $law::closed(m, traj.boxed(), g1, g2).map(Law::Closed),
+                }
+                .map_err(ctl_err)
+            }
             fn rebuild(&self, traj: JointTraj, g1: Vec<f64>, g2: Vec<f64>) -> PyResult<()> {
-                let mut ctrl =
-                    <$rust>::new(self.model.clone(), traj.boxed(), g1, g2).map_err(ctl_err)?;
+                let mut ctrl = Self::build(&self.model, self.loops, &traj, g1, g2)?;
                 let mut g = lock(&self.inner)?;
-                ctrl.safety = g.ctrl.safety.clone();
+                *ctrl.safety_mut() = g.ctrl.safety().clone();
                 g.ctrl = ctrl;
                 *lock(&self.traj)? = traj;
                 Ok(())
+            }
+            fn gains(&self) -> PyResult<(Vec<f64>, Vec<f64>)> {
+                let g = lock(&self.inner)?;
+                Ok(on_law!(&g.ctrl, c => (c.$g1.clone(), c.$g2.clone())))
             }
         }
 
         #[pymethods]
         impl $py {
-            /// `target`: a JointHold, a JointQuintic or a posture array (held); gains per
-            /// joint (array of nv) or one scalar for all.
             #[new]
+            #[pyo3(signature = (model, target, $g1, $g2, *, loops="cut"))]
             fn new(
                 model: PyRef<'_, PyModel>,
                 target: &Bound<'_, PyAny>,
                 $g1: &Bound<'_, PyAny>,
                 $g2: &Bound<'_, PyAny>,
+                loops: &str,
             ) -> PyResult<Self> {
                 let m = model.model.clone();
+                let loops = Loops::parse(loops)?;
                 let traj = joint_traj_of(target, m.nv)?;
-                let ctrl = <$rust>::new(
-                    m.clone(),
-                    traj.boxed(),
+                let ctrl = Self::build(
+                    &m,
+                    loops,
+                    &traj,
                     gains_of(&m, $g1, stringify!($g1))?,
                     gains_of(&m, $g2, stringify!($g2))?,
-                )
-                .map_err(ctl_err)?;
+                )?;
                 Ok(Self {
                     inner: Mutex::new(Inner {
                         ctrl,
                         io: Io::new(m.nv),
                     }),
                     traj: Mutex::new(traj),
+                    coords: loops.coordinates(&m),
+                    loops,
                     model: m,
                 })
             }
             #[getter]
             fn $g1<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyUntypedArray>> {
-                out_vec(py, None, &lock(&self.inner)?.ctrl.$g1)
+                out_vec(py, None, &self.gains()?.0)
             }
             #[getter]
             fn $g2<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyUntypedArray>> {
-                out_vec(py, None, &lock(&self.inner)?.ctrl.$g2)
+                out_vec(py, None, &self.gains()?.1)
             }
             /// Sets both gains at once (validated; each an array of nv or a scalar).
             fn set_gains(&self, $g1: &Bound<'_, PyAny>, $g2: &Bound<'_, PyAny>) -> PyResult<()> {
@@ -669,10 +863,7 @@ macro_rules! joint_controller {
             /// Replaces the target (JointHold, JointQuintic or a posture array).
             fn set_target(&self, target: &Bound<'_, PyAny>) -> PyResult<()> {
                 let traj = joint_traj_of(target, self.model.nv)?;
-                let (a, b) = {
-                    let g = lock(&self.inner)?;
-                    (g.ctrl.$g1.clone(), g.ctrl.$g2.clone())
-                };
+                let (a, b) = self.gains()?;
                 self.rebuild(traj, a, b)
             }
             /// The desired (q, qd, qdd) at time t.
@@ -685,6 +876,7 @@ macro_rules! joint_controller {
             }
         }
         controller_common!($py);
+        loops_common!($py);
     };
 }
 
@@ -695,7 +887,8 @@ joint_controller!(
     kp,
     kd,
     "Joint PD with gravity compensation: τ = kp (q_d − q) + kd (q̇_d − q̇) + g(q); kp in N·m/rad \
-     (N/m), kd in N·m·s/rad (N·s/m)."
+     (N/m), kd in N·m·s/rad (N·s/m). loops=\"closed\": τ_a = kp (q_d,a − q_a) + kd (q̇_d,a − \
+     q̇_a) + Gᵀ g(q), which holds a closed-loop arm exactly at its set-point."
 );
 joint_controller!(
     PyJointImpedance,
@@ -703,7 +896,9 @@ joint_controller!(
     JointImpedance,
     stiffness,
     damping,
-    "Joint impedance: τ = K (q_d − q) + D (q̇_d − q̇) + RNEA(q, q̇, q̈_d)."
+    "Joint impedance: τ = K (q_d − q) + D (q̇_d − q̇) + RNEA(q, q̇, q̈_d); K in N·m/rad (N/m), \
+     D in N·m·s/rad (N·s/m). loops=\"closed\": the feed-forward is the closed inverse dynamics \
+     M_a q̈_d,a + h_a."
 );
 joint_controller!(
     PyComputedTorque,
@@ -712,7 +907,8 @@ joint_controller!(
     kp,
     kd,
     "Computed torque: τ = M(q)(q̈_d + kd ė + kp e) + C q̇ + g, e = q_d − q; kp in 1/s², kd in \
-     1/s (critical damping at ω: kp = ω², kd = 2ω)."
+     1/s (critical damping at ω: kp = ω², kd = 2ω). loops=\"closed\": τ_a = M_a (q̈_d,a + kd ė_a \
+     + kp e_a) + h_a by the closed inverse dynamics Gᵀ RNEA(q, G q̇_a, G q̈_a + c)."
 );
 
 // ------------------------------------------------------------------------------------------
@@ -733,11 +929,21 @@ struct CartSpec {
 /// `damping_ratio` ζ); inertia M_d: 6 values (kg, kg·m²) or None (M_d = Λ, no force sensor
 /// needed); `mode`: "pose" or "position"; optional null-space `posture` with per-joint
 /// stiffness/damping.
+///
+/// `loops="closed"`: the same law on the actuated joints of a closed-loop model (the full
+/// MTM, PSM, ECM), every term in actuated coordinates: J_a = J G, J̇_a q̇_a = J̇ q̇ + J c,
+/// M_a = Gᵀ M G, h_a, Λ_a = (J_a M_a⁻¹ J_aᵀ)⁻¹, τ_a = J_aᵀ F + h_a plus the posture torque
+/// projected by N_aᵀ. Each update closes the loops from the measured actuated joints; the
+/// result is in model order with zero on the passive joints. The tool may be on any link, a
+/// loop link included; posture and posture gains stay per joint in model order (passive
+/// entries ignored). Raises ValueError if the loops do not close at q = 0.
 #[pyclass(name = "CartesianImpedance", module = "ambf_force")]
 pub struct PyCartesianImpedance {
     model: Arc<Model>,
+    loops: Loops,
+    coords: Vec<usize>,
     spec: Mutex<CartSpec>,
-    inner: Mutex<Inner<CartesianImpedance>>,
+    inner: Mutex<Inner<Law<CartesianImpedance, CartesianImpedance<ClosedView>>>>,
 }
 
 fn opt_vec6(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<Vec6>> {
@@ -756,22 +962,27 @@ fn vec6_or_scalar(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec6> {
 }
 
 impl PyCartesianImpedance {
-    fn build(model: &Arc<Model>, spec: &CartSpec) -> PyResult<CartesianImpedance> {
-        CartesianImpedance::new(
-            model.clone(),
-            spec.tool,
-            spec.mode,
-            spec.traj.boxed(),
-            spec.gains.clone(),
-        )
+    fn build(
+        model: &Arc<Model>,
+        loops: Loops,
+        spec: &CartSpec,
+    ) -> PyResult<Law<CartesianImpedance, CartesianImpedance<ClosedView>>> {
+        let (m, tool, mode, gains) = (model.clone(), spec.tool, spec.mode, spec.gains.clone());
+        let traj = spec.traj.boxed();
+        match loops {
+            Loops::Cut => CartesianImpedance::new(m, tool, mode, traj, gains).map(Law::Cut),
+            Loops::Closed => {
+                CartesianImpedance::closed(m, tool, mode, traj, gains).map(Law::Closed)
+            }
+        }
         .map_err(ctl_err)
     }
     fn modify(&self, f: impl FnOnce(&mut CartSpec) -> PyResult<()>) -> PyResult<()> {
         let mut spec = lock(&self.spec)?.clone();
         f(&mut spec)?;
-        let mut ctrl = Self::build(&self.model, &spec)?;
+        let mut ctrl = Self::build(&self.model, self.loops, &spec)?;
         let mut g = lock(&self.inner)?;
-        ctrl.safety = g.ctrl.safety.clone();
+        *ctrl.safety_mut() = g.ctrl.safety().clone();
         g.ctrl = ctrl;
         *lock(&self.spec)? = spec;
         Ok(())
@@ -783,7 +994,8 @@ impl PyCartesianImpedance {
     #[new]
     #[pyo3(signature = (model, body, target, stiffness, *, point=None, mode="pose",
         damping=None, damping_ratio=1.0, inertia=None, compensate_coriolis=true,
-        singularity_damping=1e-3, posture=None, posture_stiffness=None, posture_damping=None))]
+        singularity_damping=1e-3, posture=None, posture_stiffness=None, posture_damping=None,
+        loops="cut"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: PyRef<'_, PyModel>,
@@ -800,8 +1012,10 @@ impl PyCartesianImpedance {
         posture: Option<&Bound<'_, PyAny>>,
         posture_stiffness: Option<&Bound<'_, PyAny>>,
         posture_damping: Option<&Bound<'_, PyAny>>,
+        loops: &str,
     ) -> PyResult<Self> {
         let m = model.model.clone();
+        let loops = Loops::parse(loops)?;
         let (link, placement) = resolve_frame(&m, body, point)?;
         let mode = match mode {
             "pose" => TaskMode::Pose,
@@ -834,12 +1048,14 @@ impl PyCartesianImpedance {
             traj: cart_traj_of(target)?,
             gains,
         };
-        let ctrl = Self::build(&m, &spec)?;
+        let ctrl = Self::build(&m, loops, &spec)?;
         Ok(Self {
             inner: Mutex::new(Inner {
                 ctrl,
                 io: Io::new(m.nv),
             }),
+            coords: loops.coordinates(&m),
+            loops,
             spec: Mutex::new(spec),
             model: m,
         })
@@ -951,15 +1167,18 @@ impl PyCartesianImpedance {
     /// The task wrench F (6) commanded in the last update (world axes, tool origin).
     #[getter]
     fn last_force<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyUntypedArray>> {
-        out_vec(py, None, lock(&self.inner)?.ctrl.last_force.as_slice())
+        let g = lock(&self.inner)?;
+        out_vec(py, None, on_law!(&g.ctrl, c => c.last_force).as_slice())
     }
     /// The pose error e = x − x_0 (6: m, rad) of the last update.
     #[getter]
     fn last_error<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyUntypedArray>> {
-        out_vec(py, None, lock(&self.inner)?.ctrl.last_error.as_slice())
+        let g = lock(&self.inner)?;
+        out_vec(py, None, on_law!(&g.ctrl, c => c.last_error).as_slice())
     }
 }
 controller_common!(PyCartesianImpedance);
+loops_common!(PyCartesianImpedance);
 
 // ------------------------------------------------------------------------------------------
 // Inverse kinematics

@@ -278,14 +278,39 @@ class _Controller:
     @property
     def name(self) -> str: ...
 
-class GravityCompensation(_Controller):
-    """τ = g(q) + viscous·q̇ + coulomb·tanh(q̇/epsilon)."""
+Loops = Literal["cut", "closed"]
+"""How a law treats a model's kinematic loops. ``"cut"`` (default): the spanning tree, every
+joint a coordinate and driven. ``"closed"``: the law in the actuated coordinates of the
+closed-loop mechanism (the full MTM, PSM, ECM): each update closes the loops from the
+measured actuated joints (the passive entries of q are only the closure's starting guess;
+AMBF does not publish them), uses the constrained dynamics (M_a = GᵀMG, h_a, g_a = Gᵀg,
+J_a = JG; Featherstone 2008 §8.3) and returns the actuated efforts in model order with zero
+on the passive joints. Gains, targets and postures stay per joint in model order; their
+passive entries are ignored. Construction raises ValueError if the loops do not close at
+q = 0; on a model without loops ``"closed"`` equals the tree law."""
+
+class _LoopsLaw:
+    """The ``loops=`` keyword's properties (mixed into the controllers that take it)."""
+    @property
+    def loops(self) -> Loops: ...
+    @property
+    def actuated_indices(self) -> list[int]:
+        """Model-order indices of the joints that receive efforts (all with "cut")."""
+    @property
+    def actuated(self) -> list[str]:
+        """Names of the joints that receive efforts."""
+
+class GravityCompensation(_Controller, _LoopsLaw):
+    """τ = g(q) + viscous·q̇ + coulomb·tanh(q̇/epsilon); loops="closed": u = Gᵀ g(q) (+
+    friction) on the actuated joints, zero on the passive ones."""
     def __init__(
         self,
         model: Model,
         viscous: Optional[Gains] = None,
         coulomb: Optional[Gains] = None,
         epsilon: float = 0.01,
+        *,
+        loops: Loops = "cut",
     ) -> None: ...
 
 class ClosedGravityCompensation(_Controller):
@@ -299,9 +324,12 @@ class ClosedGravityCompensation(_Controller):
     @property
     def actuated_indices(self) -> list[int]: ...
 
-class JointPd(_Controller):
-    """τ = kp (q_d − q) + kd (q̇_d − q̇) + g(q); kp in N·m/rad (N/m), kd in N·m·s/rad."""
-    def __init__(self, model: Model, target: JointTarget, kp: Gains, kd: Gains) -> None: ...
+class JointPd(_Controller, _LoopsLaw):
+    """τ = kp (q_d − q) + kd (q̇_d − q̇) + g(q); kp in N·m/rad (N/m), kd in N·m·s/rad;
+    loops="closed": τ_a = kp (q_d,a − q_a) + kd (q̇_d,a − q̇_a) + Gᵀ g(q)."""
+    def __init__(
+        self, model: Model, target: JointTarget, kp: Gains, kd: Gains, *, loops: Loops = "cut"
+    ) -> None: ...
     @property
     def kp(self) -> Vec: ...
     @property
@@ -310,9 +338,18 @@ class JointPd(_Controller):
     def set_target(self, target: JointTarget) -> None: ...
     def target(self, t: float) -> tuple[Vec, Vec, Vec]: ...
 
-class JointImpedance(_Controller):
-    """τ = K (q_d − q) + D (q̇_d − q̇) + RNEA(q, q̇, q̈_d)."""
-    def __init__(self, model: Model, target: JointTarget, stiffness: Gains, damping: Gains) -> None: ...
+class JointImpedance(_Controller, _LoopsLaw):
+    """τ = K (q_d − q) + D (q̇_d − q̇) + RNEA(q, q̇, q̈_d); loops="closed": the feed-forward
+    is the closed inverse dynamics M_a q̈_d,a + h_a."""
+    def __init__(
+        self,
+        model: Model,
+        target: JointTarget,
+        stiffness: Gains,
+        damping: Gains,
+        *,
+        loops: Loops = "cut",
+    ) -> None: ...
     @property
     def stiffness(self) -> Vec: ...
     @property
@@ -321,9 +358,12 @@ class JointImpedance(_Controller):
     def set_target(self, target: JointTarget) -> None: ...
     def target(self, t: float) -> tuple[Vec, Vec, Vec]: ...
 
-class ComputedTorque(_Controller):
-    """τ = M (q̈_d + kd ė + kp e) + C q̇ + g; kp in 1/s², kd in 1/s."""
-    def __init__(self, model: Model, target: JointTarget, kp: Gains, kd: Gains) -> None: ...
+class ComputedTorque(_Controller, _LoopsLaw):
+    """τ = M (q̈_d + kd ė + kp e) + C q̇ + g; kp in 1/s², kd in 1/s; loops="closed":
+    τ_a = M_a (q̈_d,a + kd ė_a + kp e_a) + h_a (actuated error: ë + kd ė + kp e = 0)."""
+    def __init__(
+        self, model: Model, target: JointTarget, kp: Gains, kd: Gains, *, loops: Loops = "cut"
+    ) -> None: ...
     @property
     def kp(self) -> Vec: ...
     @property
@@ -332,10 +372,12 @@ class ComputedTorque(_Controller):
     def set_target(self, target: JointTarget) -> None: ...
     def target(self, t: float) -> tuple[Vec, Vec, Vec]: ...
 
-class CartesianImpedance(_Controller):
+class CartesianImpedance(_Controller, _LoopsLaw):
     """Target dynamics M_d ë + D_d ė + K_d e = F_ext of a tool frame (world axes, tool
     origin). stiffness K_d (N/m ×3, N·m/rad ×3); damping D_d or None (from
-    ``damping_ratio``); inertia M_d (kg ×3, kg·m² ×3) or None (M_d = Λ, no sensor needed)."""
+    ``damping_ratio``); inertia M_d (kg ×3, kg·m² ×3) or None (M_d = Λ, no sensor needed).
+    loops="closed": every term in actuated coordinates (J_a = JG, Λ_a = (J_a M_a⁻¹ J_aᵀ)⁻¹,
+    τ_a = J_aᵀ F + h_a, posture projected by N_aᵀ); the tool may be on a loop link."""
     def __init__(
         self,
         model: Model,
@@ -353,6 +395,7 @@ class CartesianImpedance(_Controller):
         posture: Optional[ArrayLike] = None,
         posture_stiffness: Optional[Gains] = None,
         posture_damping: Optional[Gains] = None,
+        loops: Loops = "cut",
     ) -> None: ...
     stiffness: Vec
     damping: Optional[Vec]

@@ -40,6 +40,13 @@ def test_closed_gravity_mtm():
     assert drift < 1e-6 < 1e-3 < fall, out
 
 
+def test_closed_pd_mtm():
+    out = run(EXAMPLES / "closed_pd_mtm.py", "--seconds", "3")
+    closed = float(out.split("loops='closed'")[1].split("s: ")[1].split()[0])
+    cut = float(out.split("loops='cut'")[1].split("s: ")[1].split()[0])
+    assert closed < 1e-6 < 1e-4 < cut, out
+
+
 @pytest.mark.skipif(importlib.util.find_spec("matplotlib") is None,
                     reason="matplotlib is only needed by the plotting example")
 def test_plot_example(tmp_path):

@@ -371,5 +371,5 @@ def test_type_stub_matches_the_module():
         elif callable(obj):
             assert name in funcs, f"function {name} missing from the stub"
     for name in classes:
-        if not name.startswith("_") and name not in ("LoopInfo", "Status", "IkResult", "ClosureReport"):
+        if not name.startswith("_") and name not in ("LoopInfo", "Status", "IkResult", "ClosureReport", "ScenarioSteady"):
             assert name in public, f"the stub names {name}, which the module lacks"

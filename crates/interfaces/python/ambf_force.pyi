@@ -22,7 +22,7 @@ Conventions
 """
 
 from os import PathLike
-from typing import Literal, Optional, Sequence, TypedDict, Union
+from typing import Any, Dict, Literal, Optional, Sequence, TypedDict, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -414,6 +414,29 @@ class CartesianImpedance(_Controller, _LoopsLaw):
     @property
     def last_error(self) -> Vec:
         """Pose error e = x − x_0 (m, rad) of the last update."""
+
+class ScenarioSteady(TypedDict):
+    disturbance: int
+    axis: Literal["x", "y", "z"]
+    force: float
+    stiffness: float
+    predicted: float
+    measured: float
+    error_percent: float
+
+def run_scenario(
+    path: str,
+    overrides: Optional[Dict[str, Any]] = None,
+    *,
+    duration: Optional[float] = None,
+    out: Optional[str] = None,
+) -> Dict[str, Any]:
+    """Runs a scenario file (as `ambf-force run`) and returns a dict: ``name``, ``summary``
+    (drift and tracking errors in rad/m, forces in N, ``steady``: the steady-state checks of
+    force windows, safe/saturated step counts), ``columns`` (log header), ``log`` (float64
+    array, one row per step: t in s, then the columns), ``elapsed_s`` and ``files`` (written
+    to ``out`` when given: log.csv, summary.txt, plots). ``overrides`` replaces keys as
+    ``--sweep key=value`` does. ValueError names the file, line and key of a bad file."""
 
 def solve_ik(
     model: Model,

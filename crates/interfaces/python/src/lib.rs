@@ -10,6 +10,7 @@ mod control;
 mod convert;
 mod loops;
 mod model;
+mod scenario;
 mod sim;
 
 use pyo3::prelude::*;
@@ -32,5 +33,6 @@ fn ambf_force(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::PyMinimumJerk>()?;
     m.add_class::<sim::PySimulator>()?;
     m.add_function(wrap_pyfunction!(control::solve_ik, m)?)?;
+    m.add_function(wrap_pyfunction!(scenario::run_scenario, m)?)?;
     Ok(())
 }

@@ -1,0 +1,115 @@
+//! `run_scenario`: a shipped or user scenario file run by the Rust runner (the same as
+//! `ambf-force run`), its summary and log returned to Python.
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use std::path::PathBuf;
+
+/// Runs the scenario file `path` (YAML, see scenarios/README.md) in the built-in simulator and
+/// returns a dict: `name`, `summary` (drift and tracking errors in rad/m, forces in N, the
+/// steady-state checks of force windows, counts of safe/saturated steps), `columns` (the log
+/// header) and `log` (a float64 array, one row per step: time in s, then the columns), and
+/// `elapsed_s` (wall time of the stepping loop). `overrides` replaces keys as the CLI's
+/// `--sweep key=value` does (e.g. `{"controller.stiffness_scale": 0.3}`); `duration` (s)
+/// shortens the run. With `out` (a folder) the log CSV, the summary and the scenario's plots
+/// are written there too, and their paths are listed under `files`. Bad files raise
+/// ValueError naming the file, line and key.
+#[pyfunction]
+#[pyo3(signature = (path, overrides=None, *, duration=None, out=None))]
+pub fn run_scenario<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    overrides: Option<&Bound<'py, PyDict>>,
+    duration: Option<f64>,
+    out: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut kv: Vec<(String, String)> = Vec::new();
+    if let Some(d) = overrides {
+        for (k, v) in d.iter() {
+            let key: String = k.extract().map_err(|_| {
+                PyValueError::new_err(
+                    "overrides: keys must be strings like \"controller.stiffness_scale\"",
+                )
+            })?;
+            kv.push((key, v.str()?.to_string()));
+        }
+    }
+    if let Some(d) = duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "duration must be positive and finite, got {d}"
+            )));
+        }
+    }
+    let opts = ambf_scenario::RunOptions {
+        duration,
+        ..Default::default()
+    };
+    let err = |e: ambf_scenario::ScenarioError| PyValueError::new_err(e.to_string());
+    let (result, files) = py
+        .detach(|| match &out {
+            Some(dir) => {
+                ambf_scenario::execute(&path, &kv, dir, &opts).map(|o| (o.result, o.files))
+            }
+            None => ambf_scenario::Scenario::load_with(&path, &kv)
+                .and_then(|s| ambf_scenario::run_scenario(s, &opts))
+                .map(|r| (r, Vec::new())),
+        })
+        .map_err(err)?;
+    let s = &result.summary;
+    let summary = PyDict::new(py);
+    summary.set_item("controller", &s.controller)?;
+    summary.set_item("steps", s.steps)?;
+    summary.set_item("duration", s.duration)?;
+    summary.set_item("joint_rms", s.joint_rms)?;
+    summary.set_item("joint_max", s.joint_max)?;
+    summary.set_item("cartesian_rms", s.cartesian_rms)?;
+    summary.set_item("cartesian_max", s.cartesian_max)?;
+    summary.set_item("orientation_max", s.orientation_max)?;
+    summary.set_item("drift", s.drift)?;
+    summary.set_item("drift_per_joint", s.drift_per_joint.clone())?;
+    summary.set_item("hold", s.hold)?;
+    summary.set_item("settling_time", s.settling_time)?;
+    summary.set_item("peak_contact_force", s.peak_contact_force)?;
+    summary.set_item("final_contact_force", s.final_contact_force)?;
+    summary.set_item("peak_external_force", s.peak_external_force)?;
+    summary.set_item("peak_task_force", s.peak_task_force)?;
+    summary.set_item("peak_sensor_force", s.peak_sensor_force)?;
+    summary.set_item("safe_steps", s.safe_steps)?;
+    summary.set_item("saturated_steps", s.saturated_steps)?;
+    let steady = PyList::empty(py);
+    for st in &s.steady {
+        let d = PyDict::new(py);
+        d.set_item("disturbance", st.disturbance)?;
+        d.set_item("axis", ["x", "y", "z"][st.axis.min(2)])?;
+        d.set_item("force", st.force)?;
+        d.set_item("stiffness", st.stiffness)?;
+        d.set_item("predicted", st.predicted)?;
+        d.set_item("measured", st.measured)?;
+        d.set_item("error_percent", st.error_percent)?;
+        steady.append(d)?;
+    }
+    summary.set_item("steady", steady)?;
+    let log = &result.log;
+    let (rows, width) = (log.rows(), log.header.len());
+    let mut flat = Vec::with_capacity(rows * width);
+    for r in 0..rows {
+        flat.extend_from_slice(log.row(r));
+    }
+    let array = PyArray1::from_vec(py, flat).reshape([rows, width])?;
+    let d = PyDict::new(py);
+    d.set_item("name", &s.name)?;
+    d.set_item("summary", summary)?;
+    d.set_item("columns", log.header.clone())?;
+    d.set_item("log", array)?;
+    d.set_item("elapsed_s", result.elapsed.as_secs_f64())?;
+    d.set_item(
+        "files",
+        files
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>(),
+    )?;
+    Ok(d)
+}

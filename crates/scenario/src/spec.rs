@@ -195,6 +195,8 @@ pub struct Scenario {
     /// Residual of the IK that placed the tool at `initial.tool_pose` (position m, orientation rad).
     pub ik_residual: Option<(f64, f64)>,
     pub loops: Loops,
+    /// What the loader found suspicious but not wrong (printed by `ambf-force run`).
+    pub warnings: Vec<String>,
 }
 
 impl Scenario {
@@ -522,6 +524,7 @@ fn read(root: &Node, path: &Path) -> Result<Scenario, ScenarioError> {
         effort_limits = g;
     }
 
+    let warnings = stiffness_warnings(&model, &mut data, &controller, tool, &q0, sim.dt);
     Ok(Scenario {
         path: path.to_path_buf(),
         name,
@@ -545,7 +548,67 @@ fn read(root: &Node, path: &Path) -> Result<Scenario, ScenarioError> {
         effort_limits,
         ik_residual,
         loops,
+        warnings,
     })
+}
+
+/// A Cartesian impedance whose target dynamics are too fast for the step: the fastest mode
+/// of `M_d ë + K e = 0` at q0, `ω_max² = λ_max(K^½ M_d⁻¹ K^½)` with M_d = Λ (the tree's, at
+/// q0) unless `inertia` is given; an explicit 1-step-latency loop loses stability near
+/// `ω·dt ≈ 1`, so `ω_max·dt > 0.5` is reported.
+fn stiffness_warnings(
+    model: &Model,
+    data: &mut Data,
+    controller: &ControllerSpec,
+    tool: ToolFrame,
+    q0: &[f64],
+    dt: f64,
+) -> Vec<String> {
+    let ControllerSpec::CartesianImpedance { gains, mode } = controller else {
+        return Vec::new();
+    };
+    if ambf_algorithms::task_space_inertia(
+        model,
+        data,
+        q0,
+        tool.link,
+        &tool.placement,
+        ambf_algorithms::ReferenceFrame::LocalWorldAligned,
+        gains.singularity_damping,
+    )
+    .is_err()
+    {
+        return Vec::new();
+    }
+    let axes = if *mode == TaskMode::Position { 3 } else { 6 };
+    let m_inv = match gains.inertia {
+        Some(md) => {
+            ambf_spatial::Mat6::from_diagonal(&md.map(|m| if m > 0.0 { 1.0 / m } else { 0.0 }))
+        }
+        None => data.lambda_inv,
+    };
+    let k = gains.stiffness.map(|x| x.max(0.0).sqrt());
+    let s = nalgebra::DMatrix::from_fn(axes, axes, |i, j| k[i] * m_inv[(i, j)] * k[j]);
+    let Some(top) = s
+        .symmetric_eigen()
+        .eigenvalues
+        .iter()
+        .copied()
+        .reduce(f64::max)
+    else {
+        return Vec::new();
+    };
+    let w = top.max(0.0).sqrt();
+    if w * dt > 0.5 {
+        vec![format!(
+            "cartesian_impedance: the stiffest mode of the target dynamics at the initial pose has \
+             ω_n·dt = {:.2} (ω_n = {w:.0} rad/s, dt = {dt} s); a sampled loop is unstable near 1 \
+             (lower the stiffness, set `inertia`, or use `mode: position`)",
+            w * dt
+        )]
+    } else {
+        Vec::new()
+    }
 }
 
 /// `loops: cut | closed` and `controller_model: full | serial`.

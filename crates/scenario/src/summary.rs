@@ -50,6 +50,8 @@ pub struct Summary {
     pub steady: Vec<SteadyState>,
     pub safe_steps: usize,
     pub saturated_steps: usize,
+    /// The scenario loader's warnings (e.g. a stiffness too high for the step).
+    pub warnings: Vec<String>,
 }
 
 fn norm3(log: &Log, r: usize, c0: usize) -> f64 {
@@ -71,6 +73,7 @@ impl Summary {
             duration: rows as f64 * s.sim.dt,
             hold: s.reference.is_hold(),
             drift_per_joint: vec![0.0; n],
+            warnings: s.warnings.clone(),
             ..Summary::default()
         };
         if rows == 0 {
@@ -242,6 +245,9 @@ impl fmt::Display for Summary {
                 "  safety                     {} safe-output steps, {} saturated steps",
                 self.safe_steps, self.saturated_steps
             )?;
+        }
+        for w in &self.warnings {
+            writeln!(f, "  warning: {w}")?;
         }
         Ok(())
     }

@@ -319,3 +319,44 @@ controller:
         .expect("no loops to close");
     assert!(e.to_string().contains("no loop closures"), "{e}");
 }
+
+/// A Cartesian stiffness too high for the step is reported at load (the MTM's light wrist
+/// under a 50 N·m/rad pose task: the stiffest mode of K^½ Λ⁻¹ K^½ has ω_n·dt > 0.5), a soft
+/// rotational stiffness is not, and the shipped scenarios load without warnings.
+#[test]
+fn too_stiff_cartesian_axes_are_warned_about() {
+    let mtm = "\
+model: ../models/blender-mtm.yaml
+gravity: [0, 0, -9.81]
+duration: 0.05
+initial:
+  q: {OutPitchShoulder-ArmParallel: 0.3, ArmParallel-BottomArm: -0.3, WristPlatform-WristPitch: 0.4}
+tool:
+  body: WristRoll
+controller:
+  type: cartesian_impedance
+  mode: pose
+  stiffness_reference: {translational: 1000, rotational: 50}
+";
+    let s = Scenario::from_str_with(mtm, &path(), &[]).unwrap();
+    assert!(
+        s.warnings.iter().any(|w| w.contains("ω_n·dt")),
+        "{:?}",
+        s.warnings
+    );
+    let soft = Scenario::from_str_with(
+        &mtm.replace("rotational: 50", "rotational: 0.0001"),
+        &path(),
+        &[],
+    )
+    .unwrap();
+    assert!(soft.warnings.is_empty(), "{:?}", soft.warnings);
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "yaml") {
+            let s = Scenario::load(&p).unwrap();
+            assert!(s.warnings.is_empty(), "{}: {:?}", p.display(), s.warnings);
+        }
+    }
+}

@@ -78,6 +78,7 @@ pub fn run_scenario<'py>(
     summary.set_item("peak_sensor_force", s.peak_sensor_force)?;
     summary.set_item("safe_steps", s.safe_steps)?;
     summary.set_item("saturated_steps", s.saturated_steps)?;
+    summary.set_item("warnings", s.warnings.clone())?;
     let steady = PyList::empty(py);
     for st in &s.steady {
         let d = PyDict::new(py);

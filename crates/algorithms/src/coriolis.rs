@@ -1,66 +1,72 @@
 //! The Coriolis matrix C(q, q̇) with Ṁ − 2C skew-symmetric (Echeandia & Wensing 2021,
 //! "Numerical methods to compute the Coriolis matrix and Christoffel symbols for rigid-body
-//! systems"), from the body-level factorisation `C = Σ_i J_iᵀ (I_i J̇_i + (v_i ×*) I_i J_i)`.
-use crate::error::DynamicsError;
-use crate::kinematics::forward_kinematics_velocity;
+//! systems"), from the body-level factorisation `C = Σ_i J_iᵀ (I_i J̇_i + B_i J_i)`.
+//!
+//! Any `B_i` with `B_i + B_iᵀ = İ_i` (Ṁ − 2C skew) and `B_i v_i = v_i ×* I_i v_i` (C q̇ = h − g)
+//! will do. We take `B_i = ½ (İ_i + (I_i v_i) ×̄)`, where `f ×̄` is the skew matrix with
+//! `(f ×̄) m = m ×* f`: both terms are linear in per-body quantities, so the subtree sums
+//! (composites) are again an inertia rate `İ^c` and a momentum `h^c`, and no 6×6 matrix is
+//! ever formed.
+use crate::error::{check, DynamicsError};
+use crate::kinematics::{world_axis, world_placements_padded};
 use crate::Data;
-use ambf_model::{JointKind, Model};
-use ambf_spatial::{skew, Mat6, Motion, Vec3, Vec6};
+use ambf_model::Model;
+use ambf_spatial::PaddedMotion;
 use nalgebra::DMatrix;
 
-/// The 6×6 force cross-product matrix `v ×*` on `[f; n]`: `[[ω×, 0], [v×, ω×]]`.
-fn cross_force_matrix(v: &Motion) -> Mat6 {
-    let mut m = Mat6::zeros();
-    let w = skew(&v.ang);
-    m.fixed_view_mut::<3, 3>(0, 0).copy_from(&w);
-    m.fixed_view_mut::<3, 3>(3, 0).copy_from(&skew(&v.lin));
-    m.fixed_view_mut::<3, 3>(3, 3).copy_from(&w);
-    m
-}
-
-/// C(q, q̇) into `data.c`. In world coordinates, with joint axes `s_j`, `ṡ_j = v_j × s_j`,
-/// composite inertias `I^c_i` and composite `B^c_i = Σ (v_k ×*) I_k` over the subtree of i:
-/// `C_kj = s_kᵀ (I^c_d ṡ_j + B^c_d s_j)`, d the deeper of k and j (zero off the support).
+/// C(q, q̇) into `data.c`, in world coordinates. Forward: joint axes `s_i = oS_i`, velocities
+/// `v_i = v_λ + s_i q̇_i`, axis rates `ṡ_i = v_i × s_i`, inertias `I_i = oI_i`, their rates
+/// `İ_i = v_i ×* I_i − I_i v_i×` and momenta `h_i = I_i v_i`; backward: the subtree sums
+/// `I^c`, `İ^c`, `h^c`. With `B^c = ½ (İ^c + h^c ×̄)`, for k in the support of i (k = i too):
+/// `C_ik = s_iᵀ (I^c_i ṡ_k + B^c_i s_k) = ṡ_k · (I^c_i s_i) + s_k · ½ (İ^c_i s_i − s_i ×* h^c_i)`,
+/// `C_ki = s_kᵀ (I^c_i ṡ_i + B^c_i s_i) = s_k · (I^c_i ṡ_i + ½ (İ^c_i s_i + s_i ×* h^c_i))`,
+/// and zero off the support. (`data.o_m_i`, `data.li_m_i` and the link-frame `data.v` are left
+/// as they were.)
 pub fn coriolis_matrix<'d>(
     model: &Model,
     data: &'d mut Data,
     q: &[f64],
     qd: &[f64],
 ) -> Result<&'d DMatrix<f64>, DynamicsError> {
-    forward_kinematics_velocity(model, data, q, qd)?;
+    check("q", q, model.nv)?;
+    check("qd", qd, model.nv)?;
+    world_placements_padded(model, data, q);
+    data.ov[0] = PaddedMotion::default();
     for i in 1..=model.nv {
-        let o = data.o_m_i[i];
-        let v = o.act_motion(&data.v[i]);
-        let z = o.rot.column(2).into_owned();
-        let s = match model.kinds[i] {
-            JointKind::Revolute => Motion::new(o.trans.cross(&z), z),
-            JointKind::Prismatic => Motion::new(z, Vec3::zeros()),
-        };
-        data.axis[i] = s.to_vec6();
-        data.axis_dot[i] = v.cross(&s).to_vec6();
-        let inertia = model.inertias[i].transformed(&o).to_matrix();
-        data.mat6_b[i] = cross_force_matrix(&v) * inertia;
-        data.mat6[i] = inertia;
+        let o = &data.o_m_i_padded[i];
+        let s = world_axis(model.kinds[i], o);
+        let v = s.scale_add(qd[i - 1], &data.ov[model.parents[i]]);
+        let y = o.act_inertia(&model.inertias[i]);
+        data.o_axis[i] = s;
+        data.o_axis_dot[i] = v.cross(&s);
+        data.doycrb[i] = y.variation(&v);
+        data.of[i] = y.mul_motion(&v);
+        data.oycrb[i] = y;
+        data.ov[i] = v;
     }
     for i in (1..=model.nv).rev() {
         let p = model.parents[i];
         if p > 0 {
-            let (ic, bc) = (data.mat6[i], data.mat6_b[i]);
-            data.mat6[p] += ic;
-            data.mat6_b[p] += bc;
+            let (y, dy, h) = (data.oycrb[i], data.doycrb[i], data.of[i]);
+            data.oycrb[p] += y;
+            data.doycrb[p] += dy;
+            data.of[p] += h;
         }
     }
     data.c.fill(0.0);
     for i in 1..=model.nv {
-        let (ic, bc) = (&data.mat6[i], &data.mat6_b[i]);
-        let si: Vec6 = data.axis[i];
-        let fi: Vec6 = ic * data.axis_dot[i] + bc * si;
-        let mut a = i;
-        while a > 0 {
-            let sa = data.axis[a];
-            data.c[(i - 1, a - 1)] = si.dot(&(ic * data.axis_dot[a] + bc * sa));
-            data.c[(a - 1, i - 1)] = sa.dot(&fi);
-            a = model.parents[a];
+        let (s, s_dot) = (&data.o_axis[i], &data.o_axis_dot[i]);
+        let (yc, half_dyc_s) = (&data.oycrb[i], data.doycrb[i].mul_motion(s) * 0.5);
+        let half_s_hc = s.cross_force(&data.of[i]) * 0.5;
+        let row = yc.mul_motion(s);
+        let row_b = half_dyc_s - half_s_hc;
+        let col = yc.mul_motion(s_dot) + half_dyc_s + half_s_hc;
+        let mut k = i;
+        while k > 0 {
+            let (sk, sk_dot) = (&data.o_axis[k], &data.o_axis_dot[k]);
+            data.c[(i - 1, k - 1)] = sk_dot.dot(&row) + sk.dot(&row_b);
+            data.c[(k - 1, i - 1)] = sk.dot(&col);
+            k = model.parents[k];
         }
     }
     Ok(&data.c)

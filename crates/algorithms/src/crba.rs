@@ -1,9 +1,9 @@
 //! Composite-rigid-body algorithm for the joint-space inertia M(q) (Featherstone 2008, §6.2;
 //! `spatial_v2` `HandC.m`), with every quantity in world coordinates.
 use crate::error::{check, DynamicsError};
-use crate::kinematics::world_placements_padded;
+use crate::kinematics::{world_axis, world_placements_padded};
 use crate::Data;
-use ambf_model::{JointKind, Model};
+use ambf_model::Model;
 use nalgebra::DMatrix;
 
 /// M(q) into `data.m` (full symmetric). In world coordinates the composite inertias are plain
@@ -22,10 +22,7 @@ pub fn crba<'d>(
     for i in 1..=model.nv {
         let o = &data.o_m_i_padded[i];
         data.oycrb[i] = o.act_inertia(&model.inertias[i]);
-        data.o_axis[i] = match model.kinds[i] {
-            JointKind::Revolute => o.rot_z_axis(),
-            JointKind::Prismatic => o.trans_z_axis(),
-        };
+        data.o_axis[i] = world_axis(model.kinds[i], o);
     }
     for i in (1..=model.nv).rev() {
         let f = data.oycrb[i].mul_motion(&data.o_axis[i]);

@@ -1,6 +1,8 @@
 //! The reusable workspace of the algorithms (Pinocchio's `Data`).
 use ambf_model::Model;
-use ambf_spatial::{Force, Mat6, Motion, PaddedInertia, PaddedMotion, PaddedSe3, Se3, Vec6};
+use ambf_spatial::{
+    Force, Mat6, Motion, PaddedForce, PaddedInertia, PaddedMotion, PaddedSe3, Se3, Vec6,
+};
 use nalgebra::{DMatrix, DVector, Matrix6, Matrix6xX};
 
 /// Everything the algorithms compute, allocated once per model. Arrays indexed by link have
@@ -37,18 +39,22 @@ pub struct Data {
     pub(crate) cos_q: Vec<f64>,
     /// `o_m_i` in the SIMD layout, the running values of the forward-kinematics chain.
     pub(crate) o_m_i_padded: Vec<PaddedSe3>,
-    /// World-frame composite inertias and joint axes of CRBA.
+    /// World-frame (composite) inertias and joint axes `oS_i` of CRBA, RNEA and the Coriolis
+    /// matrix; the axes' rates `oṠ_i = ov_i × oS_i` and the composite inertia rates.
     pub(crate) oycrb: Vec<PaddedInertia>,
     pub(crate) o_axis: Vec<PaddedMotion>,
+    pub(crate) o_axis_dot: Vec<PaddedMotion>,
+    pub(crate) doycrb: Vec<PaddedInertia>,
+    /// World-frame velocities of the Coriolis matrix; world-frame forces of gravity (momenta
+    /// of the Coriolis matrix).
+    pub(crate) ov: Vec<PaddedMotion>,
+    pub(crate) of: Vec<PaddedForce>,
     pub(crate) ia: Vec<Mat6>,
     pub(crate) pa: Vec<Vec6>,
     pub(crate) u_col: Vec<Vec6>,
     pub(crate) d_inv: Vec<f64>,
     pub(crate) u: Vec<f64>,
-    pub(crate) mat6: Vec<Mat6>,
-    pub(crate) mat6_b: Vec<Mat6>,
     pub(crate) axis: Vec<Vec6>,
-    pub(crate) axis_dot: Vec<Vec6>,
     pub(crate) jt: Matrix6xX<f64>,
 }
 
@@ -75,15 +81,16 @@ impl Data {
             o_m_i_padded: vec![PaddedSe3::default(); nl],
             oycrb: vec![PaddedInertia::default(); nl],
             o_axis: vec![PaddedMotion::default(); nl],
+            o_axis_dot: vec![PaddedMotion::default(); nl],
+            doycrb: vec![PaddedInertia::default(); nl],
+            ov: vec![PaddedMotion::default(); nl],
+            of: vec![PaddedForce::default(); nl],
             ia: vec![Mat6::zeros(); nl],
             pa: vec![Vec6::zeros(); nl],
             u_col: vec![Vec6::zeros(); nl],
             d_inv: vec![0.0; nl],
             u: vec![0.0; nl],
-            mat6: vec![Mat6::zeros(); nl],
-            mat6_b: vec![Mat6::zeros(); nl],
             axis: vec![Vec6::zeros(); nl],
-            axis_dot: vec![Vec6::zeros(); nl],
             chol: DMatrix::zeros(n, n),
             jt: Matrix6xX::zeros(n),
         }

@@ -1,38 +1,29 @@
-//! Generalised gravity g(q): RNEA with q̇ = q̈ = 0, where every link acceleration is the pure
-//! linear `a_i = −ⁱR₀ g` and the link force is `f_i = I_i a_i`.
+//! Generalised gravity g(q): RNEA with q̇ = q̈ = 0, in world coordinates, where every link
+//! acceleration is the same `a₀ = (−g, 0)`.
 use crate::error::{check, DynamicsError};
-use crate::kinematics::joint_placement;
-use crate::rnea::joint_force;
+use crate::kinematics::{world_axis, world_placements_padded};
+use crate::rnea::{base_acceleration, world_backward_pass};
 use crate::Data;
 use ambf_model::Model;
-use ambf_spatial::{Force, Motion, Vec3};
 use nalgebra::DVector;
 
-/// g(q) = ∂V/∂q, into `data.g` (also updates `data.li_m_i`).
+/// g(q) = ∂V/∂q, into `data.g`. With `a_i = a₀` the world-frame link force is
+/// `f_i = oI_i a₀ = (m_i a₀, h_i × a₀)`, `h_i = oR_i h_i + m_i ot_i` the world first moment;
+/// backward `g_i = oS_iᵀ f_i`, `f_λ += f_i`.
+/// (`data.o_m_i`, `data.li_m_i` and the link-frame `data.a`, `data.f` are left as they were.)
 pub fn gravity<'d>(
     model: &Model,
     data: &'d mut Data,
     q: &[f64],
 ) -> Result<&'d DVector<f64>, DynamicsError> {
     check("q", q, model.nv)?;
-    data.a[0] = Motion::new(-model.gravity, Vec3::zeros());
+    world_placements_padded(model, data, q);
+    let a0 = base_acceleration(model).lin;
     for i in 1..=model.nv {
-        let p = model.parents[i];
-        let li = joint_placement(model.kinds[i], &model.joint_placements[i], q[i - 1]);
-        data.li_m_i[i] = li;
-        // Only the linear part is non-zero: a_i = Rᵀ a_λ.
-        let a = li.rot.tr_mul(&data.a[p].lin);
-        data.a[i] = Motion::new(a, Vec3::zeros());
-        let inertia = &model.inertias[i];
-        data.f[i] = Force::new(a * inertia.mass, inertia.h.cross(&a));
+        let o = &data.o_m_i_padded[i];
+        data.o_axis[i] = world_axis(model.kinds[i], o);
+        data.of[i] = o.act_inertia_on_linear(&model.inertias[i], &a0);
     }
-    for i in (1..=model.nv).rev() {
-        data.g[i - 1] = joint_force(model.kinds[i], &data.f[i]);
-        let p = model.parents[i];
-        if p > 0 {
-            let fp = data.li_m_i[i].act_force(&data.f[i]);
-            data.f[p] += fp;
-        }
-    }
+    world_backward_pass(model, &data.o_axis, &mut data.of, &mut data.g);
     Ok(&data.g)
 }

@@ -3,7 +3,7 @@ use crate::error::{check, DynamicsError};
 use crate::trig::sin_cos_all;
 use crate::Data;
 use ambf_model::{JointKind, Model};
-use ambf_spatial::{Motion, PaddedSe3, Se3, Vec3};
+use ambf_spatial::{Motion, PaddedMotion, PaddedSe3, Se3, Vec3};
 
 /// `X_tree · X_J(q)`: rotation about or translation along the local z axis.
 #[inline(always)]
@@ -30,6 +30,15 @@ pub(crate) fn joint_placement_of(model: &Model, data: &Data, i: usize, q: &[f64]
     match model.kinds[i] {
         JointKind::Revolute => x_tree.mul_rot_z(data.sin_q[i - 1], data.cos_q[i - 1]),
         JointKind::Prismatic => x_tree.mul_trans_z(q[i - 1]),
+    }
+}
+
+/// The world-frame axis `oS_i = oX_i S_i` of joint i from its world placement `o` (of link i).
+#[inline(always)]
+pub(crate) fn world_axis(kind: JointKind, o: &PaddedSe3) -> PaddedMotion {
+    match kind {
+        JointKind::Revolute => o.rot_z_axis(),
+        JointKind::Prismatic => o.trans_z_axis(),
     }
 }
 

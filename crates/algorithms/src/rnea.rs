@@ -1,9 +1,9 @@
 //! Recursive Newton–Euler inverse dynamics (Featherstone 2008, §5.3; `spatial_v2` `ID.m`).
 use crate::error::{check, DynamicsError};
-use crate::kinematics::{cross_joint_motion, joint_motion, joint_placement};
+use crate::kinematics::{cross_joint_motion, joint_motion, joint_placement_of, joint_sin_cos};
 use crate::Data;
 use ambf_model::{JointKind, Model};
-use ambf_spatial::{Force, Motion, Vec3};
+use ambf_spatial::{Force, Motion, PaddedForce, PaddedMotion, Vec3};
 use nalgebra::DVector;
 
 /// `Sᵀ f` for a z-axis joint.
@@ -49,10 +49,11 @@ fn rnea_impl<'d>(
 ) -> Result<&'d DVector<f64>, DynamicsError> {
     check("q", q, model.nv)?;
     check("qd", qd, model.nv)?;
+    joint_sin_cos(data, q);
     data.a[0] = Motion::new(-model.gravity, Vec3::zeros());
     for i in 1..=model.nv {
         let (p, kind) = (model.parents[i], model.kinds[i]);
-        let li = joint_placement(kind, &model.joint_placements[i], q[i - 1]);
+        let li = joint_placement_of(model, data, i, q);
         data.li_m_i[i] = li;
         let v = li.inv_act_motion(&data.v[p]) + joint_motion(kind, qd[i - 1]);
         let mut a = li.inv_act_motion(&data.a[p]) + cross_joint_motion(kind, &v, qd[i - 1]);
@@ -73,4 +74,31 @@ fn rnea_impl<'d>(
         }
     }
     Ok(&data.tau)
+}
+
+/// The base acceleration `a₀ = (−g, 0)` (gravity as a fictitious acceleration), padded.
+#[inline(always)]
+pub(crate) fn base_acceleration(model: &Model) -> PaddedMotion {
+    let g = &model.gravity;
+    PaddedMotion {
+        lin: [-g.x, -g.y, -g.z, 0.0],
+        ang: [0.0; 4],
+    }
+}
+
+/// `τ_i = oS_iᵀ f_i`, `f_λ += f_i` for world-frame axes `s` and forces `f` (consumed).
+#[inline(always)]
+pub(crate) fn world_backward_pass(
+    model: &Model,
+    s: &[PaddedMotion],
+    f: &mut [PaddedForce],
+    tau: &mut DVector<f64>,
+) {
+    for i in (1..=model.nv).rev() {
+        tau[i - 1] = s[i].dot(&f[i]);
+        let (p, fi) = (model.parents[i], f[i]);
+        if p > 0 {
+            f[p] += fi;
+        }
+    }
 }

@@ -4,8 +4,8 @@
 //! broadcast-and-FMA steps on whole registers, and a value one step of a recursion stores is
 //! reloaded by the next with the same width (no store-forwarding stalls). The interface types
 //! stay [`Se3`], [`Inertia`], [`Motion`] and [`Force`]; convert with `From`.
-use crate::{Inertia, Mat3, Se3, Vec3};
-use std::ops::AddAssign;
+use crate::{Force, Inertia, Mat3, Motion, Se3, Vec3};
+use std::ops::{Add, AddAssign, Mul, Sub};
 
 /// A 3-vector padded to four lanes (the last lane is zero).
 pub type Lanes = [f64; 4];
@@ -26,6 +26,23 @@ fn cross(a: &Lanes, b: &Lanes) -> Lanes {
 #[inline(always)]
 fn dot(a: &Lanes, b: &Lanes) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+#[inline(always)]
+fn add(a: &Lanes, b: &Lanes) -> Lanes {
+    std::array::from_fn(|l| a[l] + b[l])
+}
+#[inline(always)]
+fn sub(a: &Lanes, b: &Lanes) -> Lanes {
+    std::array::from_fn(|l| a[l] - b[l])
+}
+/// `a · s + b`.
+#[inline(always)]
+fn scale_add(a: &Lanes, s: f64, b: &Lanes) -> Lanes {
+    std::array::from_fn(|l| a[l].mul_add(s, b[l]))
+}
+#[inline(always)]
+fn xyz(v: &Lanes) -> [f64; 3] {
+    [v[0], v[1], v[2]]
 }
 /// `Σ_k cols[k] · v[k] + w`: a 3×3 matrix given by its columns times v, plus w.
 #[inline(always)]
@@ -108,6 +125,18 @@ impl PaddedSe3 {
             ang: [0.0; 4],
         }
     }
+    /// `(X* I X⁻¹) (a, 0) = (m a, h' × a)` with `h' = R h + m t`: an inertia given in the local
+    /// frame, in parent coordinates, times a pure linear acceleration `a` (parent coordinates);
+    /// the part of [`act_inertia`](Self::act_inertia) that gravity needs.
+    #[inline(always)]
+    pub fn act_inertia_on_linear(&self, y: &Inertia, a: &Lanes) -> PaddedForce {
+        let mt = self.trans.map(|x| x * y.mass);
+        let h = mat_vec(&self.rot, &y.h.into(), &mt);
+        PaddedForce {
+            lin: a.map(|x| x * y.mass),
+            ang: cross(&h, a),
+        }
+    }
     /// An inertia given in the local frame, in parent coordinates (`X* I X⁻¹`; the formula of
     /// [`Inertia::transformed`]): with `h_r = R h`, `h' = h_r + m t`,
     /// `I' = R I Rᵀ − t h'ᵀ − h_r tᵀ + (h_r·t + h'·t) 1`.
@@ -143,6 +172,36 @@ impl PaddedInertia {
     }
 }
 
+impl PaddedInertia {
+    /// The rate of change `İ = v ×* I − I v×` of this inertia (given in a fixed frame) when its
+    /// body moves with the spatial velocity `v = (v_o, ω)` in that frame. It is again of the
+    /// `(m, h, I_o)` form: `ṁ = 0`, `ḣ = m v_o + ω × h`,
+    /// `İ_o = ω× I_o − I_o ω× − h v_oᵀ − v_o hᵀ + 2 (v_o·h) 1`.
+    #[inline(always)]
+    pub fn variation(&self, v: &PaddedMotion) -> PaddedInertia {
+        let (w, vo, h) = (&v.ang, &v.lin, &self.h);
+        let io = &self.rot;
+        // I_o ω×: column k is I_o (ω × e_k).
+        let io_w = [
+            scale_add(&io[1], w[2], &io[2].map(|x| -x * w[1])),
+            scale_add(&io[2], w[0], &io[0].map(|x| -x * w[2])),
+            scale_add(&io[0], w[1], &io[1].map(|x| -x * w[0])),
+        ];
+        let diag = 2.0 * dot(vo, h);
+        let rot = [0, 1, 2].map(|k| {
+            let wi = sub(&cross(w, &io[k]), &io_w[k]);
+            let mut col: Lanes = std::array::from_fn(|l| wi[l] - h[l].mul_add(vo[k], vo[l] * h[k]));
+            col[k] += diag;
+            col
+        });
+        PaddedInertia {
+            rot,
+            h: scale_add(vo, self.mass, &cross(w, h)),
+            mass: 0.0,
+        }
+    }
+}
+
 impl PaddedMotion {
     /// The scalar pairing ⟨m, f⟩ = v·f + ω·n.
     #[inline(always)]
@@ -150,6 +209,115 @@ impl PaddedMotion {
         let p: Lanes =
             std::array::from_fn(|l| self.lin[l].mul_add(f.lin[l], self.ang[l] * f.ang[l]));
         (p[0] + p[1]) + (p[2] + p[3])
+    }
+    /// `self · s + m`.
+    #[inline(always)]
+    pub fn scale_add(&self, s: f64, m: &PaddedMotion) -> PaddedMotion {
+        PaddedMotion {
+            lin: scale_add(&self.lin, s, &m.lin),
+            ang: scale_add(&self.ang, s, &m.ang),
+        }
+    }
+    /// Motion cross product `self × m`: `(ω × v_m + v × ω_m, ω × ω_m)`.
+    #[inline(always)]
+    pub fn cross(&self, m: &PaddedMotion) -> PaddedMotion {
+        PaddedMotion {
+            lin: add(&cross(&self.ang, &m.lin), &cross(&self.lin, &m.ang)),
+            ang: cross(&self.ang, &m.ang),
+        }
+    }
+    /// Force cross product `self ×* f`: `(ω × f, ω × n + v × f)`.
+    #[inline(always)]
+    pub fn cross_force(&self, f: &PaddedForce) -> PaddedForce {
+        PaddedForce {
+            lin: cross(&self.ang, &f.lin),
+            ang: add(&cross(&self.ang, &f.ang), &cross(&self.lin, &f.lin)),
+        }
+    }
+}
+
+impl Add for PaddedMotion {
+    type Output = PaddedMotion;
+    #[inline(always)]
+    fn add(self, o: PaddedMotion) -> PaddedMotion {
+        PaddedMotion {
+            lin: add(&self.lin, &o.lin),
+            ang: add(&self.ang, &o.ang),
+        }
+    }
+}
+
+impl Add for PaddedForce {
+    type Output = PaddedForce;
+    #[inline(always)]
+    fn add(self, o: PaddedForce) -> PaddedForce {
+        PaddedForce {
+            lin: add(&self.lin, &o.lin),
+            ang: add(&self.ang, &o.ang),
+        }
+    }
+}
+
+impl Sub for PaddedForce {
+    type Output = PaddedForce;
+    #[inline(always)]
+    fn sub(self, o: PaddedForce) -> PaddedForce {
+        PaddedForce {
+            lin: sub(&self.lin, &o.lin),
+            ang: sub(&self.ang, &o.ang),
+        }
+    }
+}
+
+impl Mul<f64> for PaddedForce {
+    type Output = PaddedForce;
+    #[inline(always)]
+    fn mul(self, s: f64) -> PaddedForce {
+        PaddedForce {
+            lin: self.lin.map(|x| x * s),
+            ang: self.ang.map(|x| x * s),
+        }
+    }
+}
+
+impl AddAssign for PaddedForce {
+    #[inline(always)]
+    fn add_assign(&mut self, o: PaddedForce) {
+        *self = *self + o;
+    }
+}
+
+impl From<&Motion> for PaddedMotion {
+    #[inline(always)]
+    fn from(m: &Motion) -> Self {
+        PaddedMotion {
+            lin: lanes(&m.lin),
+            ang: lanes(&m.ang),
+        }
+    }
+}
+
+impl From<&PaddedMotion> for Motion {
+    #[inline(always)]
+    fn from(m: &PaddedMotion) -> Self {
+        Motion::new(Vec3::from(xyz(&m.lin)), Vec3::from(xyz(&m.ang)))
+    }
+}
+
+impl From<&Force> for PaddedForce {
+    #[inline(always)]
+    fn from(f: &Force) -> Self {
+        PaddedForce {
+            lin: lanes(&f.lin),
+            ang: lanes(&f.ang),
+        }
+    }
+}
+
+impl From<&PaddedForce> for Force {
+    #[inline(always)]
+    fn from(f: &PaddedForce) -> Self {
+        Force::new(Vec3::from(xyz(&f.lin)), Vec3::from(xyz(&f.ang)))
     }
 }
 
@@ -225,6 +393,55 @@ mod tests {
         assert_relative_eq!(ab.rot, expected.rot, epsilon = 1e-15);
         assert_relative_eq!(ab.trans, expected.trans, epsilon = 1e-15);
         assert_eq!(Se3::from(&PaddedSe3::from(&a)), a);
+    }
+
+    fn motion(v: [f64; 6]) -> Motion {
+        Motion::new(Vec3::new(v[0], v[1], v[2]), Vec3::new(v[3], v[4], v[5]))
+    }
+
+    #[test]
+    fn cross_products_and_variation_match_the_matrices() {
+        let x = sample([0.2, 1.0, -0.6], -0.7, [0.5, 0.1, -0.3]);
+        let ic = Mat3::new(0.3, 0.01, -0.02, 0.01, 0.2, 0.03, -0.02, 0.03, 0.25);
+        let y = Inertia::from_com(1.7, Vec3::new(-0.1, 0.25, 0.05), ic);
+        let yw = PaddedSe3::from(&x).act_inertia(&y);
+        let v = motion([0.4, -1.1, 0.3, 0.9, 0.2, -0.7]);
+        let m = motion([-0.2, 0.5, 1.3, -0.4, 0.8, 0.6]);
+        let f = Force::new(Vec3::new(0.3, 0.7, -0.2), Vec3::new(1.1, -0.5, 0.4));
+        let (pv, pm, pf) = (
+            PaddedMotion::from(&v),
+            PaddedMotion::from(&m),
+            PaddedForce::from(&f),
+        );
+        assert_relative_eq!(
+            Motion::from(&pv.cross(&pm)).to_vec6(),
+            v.cross(&m).to_vec6(),
+            epsilon = 1e-15
+        );
+        assert_relative_eq!(
+            Force::from(&pv.cross_force(&pf)).to_vec6(),
+            v.cross_force(&f).to_vec6(),
+            epsilon = 1e-15
+        );
+        // İ = v×* I − I v×, as 6×6 matrices (columns: the unit motions).
+        let yi = Inertia::from(&yw);
+        let dy = Inertia::from(&yw.variation(&pv));
+        assert_eq!(dy.mass, 0.0);
+        for k in 0..6 {
+            let mut e = [0.0; 6];
+            e[k] = 1.0;
+            let e = motion(e);
+            let expected = v.cross_force(&yi.mul_motion(&e)) - yi.mul_motion(&v.cross(&e));
+            assert_relative_eq!(
+                dy.mul_motion(&e).to_vec6(),
+                expected.to_vec6(),
+                epsilon = 1e-14
+            );
+        }
+        let a = [0.3, -0.2, -9.8, 0.0];
+        let g = Force::from(&PaddedSe3::from(&x).act_inertia_on_linear(&y, &a));
+        let expected = yi.mul_motion(&Motion::new(Vec3::from(xyz(&a)), Vec3::zeros()));
+        assert_relative_eq!(g.to_vec6(), expected.to_vec6(), epsilon = 1e-14);
     }
 
     #[test]

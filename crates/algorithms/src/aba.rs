@@ -1,7 +1,7 @@
 //! Articulated-body algorithm for forward dynamics (Featherstone 2008, §7.3; `spatial_v2`
 //! `FDab.m`).
 use crate::error::{check, DynamicsError};
-use crate::kinematics::{cross_joint_motion, joint_motion, joint_placement};
+use crate::kinematics::{cross_joint_motion, joint_motion, joint_placement_of, joint_sin_cos};
 use crate::linalg::inertia_to_parent;
 use crate::Data;
 use ambf_model::{JointKind, Model};
@@ -31,9 +31,10 @@ pub fn aba<'d>(
     check("q", q, model.nv)?;
     check("qd", qd, model.nv)?;
     check("tau", tau, model.nv)?;
+    joint_sin_cos(data, q);
     for i in 1..=model.nv {
         let (p, kind) = (model.parents[i], model.kinds[i]);
-        let li = joint_placement(kind, &model.joint_placements[i], q[i - 1]);
+        let li = joint_placement_of(model, data, i, q);
         data.li_m_i[i] = li;
         let v = li.inv_act_motion(&data.v[p]) + joint_motion(kind, qd[i - 1]);
         data.a[i] = cross_joint_motion(kind, &v, qd[i - 1]); // c_i, the velocity-product term
@@ -84,9 +85,10 @@ pub fn aba_world<'d>(
     check("q", q, model.nv)?;
     check("qd", qd, model.nv)?;
     check("tau", tau, model.nv)?;
+    joint_sin_cos(data, q);
     for i in 1..=model.nv {
         let (p, kind) = (model.parents[i], model.kinds[i]);
-        let li = joint_placement(kind, &model.joint_placements[i], q[i - 1]);
+        let li = joint_placement_of(model, data, i, q);
         let o = data.o_m_i[p] * li;
         data.o_m_i[i] = o;
         let z = o.rot.column(2).into_owned();

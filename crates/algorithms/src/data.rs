@@ -45,6 +45,11 @@ pub struct Data {
     pub(crate) o_axis: Vec<PaddedMotion>,
     pub(crate) o_axis_dot: Vec<PaddedMotion>,
     pub(crate) doycrb: Vec<PaddedInertia>,
+    /// `li_m_i`, `v`, `a` and `f` in the padded layout (RNEA and nonlinear effects).
+    pub(crate) li_m_i_padded: Vec<PaddedSe3>,
+    pub(crate) v_padded: Vec<PaddedMotion>,
+    pub(crate) a_padded: Vec<PaddedMotion>,
+    pub(crate) f_padded: Vec<PaddedForce>,
     /// World-frame velocities of the Coriolis matrix; world-frame forces of gravity (momenta
     /// of the Coriolis matrix).
     pub(crate) ov: Vec<PaddedMotion>,
@@ -83,6 +88,10 @@ impl Data {
             o_axis: vec![PaddedMotion::default(); nl],
             o_axis_dot: vec![PaddedMotion::default(); nl],
             doycrb: vec![PaddedInertia::default(); nl],
+            li_m_i_padded: vec![PaddedSe3::default(); nl],
+            v_padded: vec![PaddedMotion::default(); nl],
+            a_padded: vec![PaddedMotion::default(); nl],
+            f_padded: vec![PaddedForce::default(); nl],
             ov: vec![PaddedMotion::default(); nl],
             of: vec![PaddedForce::default(); nl],
             ia: vec![Mat6::zeros(); nl],

@@ -1,7 +1,9 @@
 //! Frame Jacobians and the Jacobian-derivative bias J̇ q̇ (Pinocchio's `getFrameJacobian` and
 //! `getFrameClassicalAcceleration`).
 use crate::error::{check, DynamicsError};
-use crate::kinematics::{cross_joint_motion, forward_kinematics, joint_motion, joint_placement};
+use crate::kinematics::{
+    cross_joint_motion, forward_kinematics, joint_motion, joint_placement_of, joint_sin_cos,
+};
 use crate::Data;
 use ambf_model::{JointKind, Model};
 use ambf_spatial::{Motion, Se3, Vec3};
@@ -92,10 +94,11 @@ pub fn frame_acceleration_bias(
     if link > model.nv {
         return Err(DynamicsError::UnknownLink(link));
     }
-    data.a[0] = Motion::zero(); // no gravity here (RNEA leaves a₀ = −g)
+    data.a[0] = Motion::zero(); // no gravity here (ABA leaves a₀ = −g)
+    joint_sin_cos(data, q);
     for i in 1..=model.nv {
         let (p, kind) = (model.parents[i], model.kinds[i]);
-        let li = joint_placement(kind, &model.joint_placements[i], q[i - 1]);
+        let li = joint_placement_of(model, data, i, q);
         data.o_m_i[i] = data.o_m_i[p] * li;
         data.li_m_i[i] = li;
         let v = li.inv_act_motion(&data.v[p]) + joint_motion(kind, qd[i - 1]);

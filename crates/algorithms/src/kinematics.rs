@@ -33,6 +33,35 @@ pub(crate) fn joint_placement_of(model: &Model, data: &Data, i: usize, q: &[f64]
     }
 }
 
+/// [`joint_placement_of`] in the padded layout.
+#[inline(always)]
+pub(crate) fn joint_placement_padded(model: &Model, data: &Data, i: usize, q: &[f64]) -> PaddedSe3 {
+    let x_tree = PaddedSe3::from(&model.joint_placements[i]);
+    match model.kinds[i] {
+        JointKind::Revolute => x_tree.mul_rot_z(data.sin_q[i - 1], data.cos_q[i - 1]),
+        JointKind::Prismatic => x_tree.mul_trans_z(q[i - 1]),
+    }
+}
+
+/// `m + S q̇` for a z-axis joint (padded).
+#[inline(always)]
+pub(crate) fn plus_joint_motion(kind: JointKind, mut m: PaddedMotion, qd: f64) -> PaddedMotion {
+    match kind {
+        JointKind::Revolute => m.ang[2] += qd,
+        JointKind::Prismatic => m.lin[2] += qd,
+    }
+    m
+}
+
+/// `v × S` for a z-axis joint (padded; times q̇ it is the velocity-product acceleration).
+#[inline(always)]
+pub(crate) fn cross_joint_axis(kind: JointKind, v: &PaddedMotion) -> PaddedMotion {
+    match kind {
+        JointKind::Revolute => v.cross_rot_z(),
+        JointKind::Prismatic => v.cross_trans_z(),
+    }
+}
+
 /// The world-frame axis `oS_i = oX_i S_i` of joint i from its world placement `o` (of link i).
 #[inline(always)]
 pub(crate) fn world_axis(kind: JointKind, o: &PaddedSe3) -> PaddedMotion {
@@ -95,9 +124,10 @@ pub fn forward_kinematics_velocity(
 ) -> Result<(), DynamicsError> {
     check("q", q, model.nv)?;
     check("qd", qd, model.nv)?;
+    joint_sin_cos(data, q);
     for i in 1..=model.nv {
         let p = model.parents[i];
-        let li = joint_placement(model.kinds[i], &model.joint_placements[i], q[i - 1]);
+        let li = joint_placement_of(model, data, i, q);
         data.o_m_i[i] = data.o_m_i[p] * li;
         data.li_m_i[i] = li;
         let vp = data.v[p];

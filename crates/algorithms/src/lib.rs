@@ -4,9 +4,11 @@
 //!
 //! Conventions: motion vectors are `[v; ω]`, force vectors `[f; n]` (Pinocchio's order);
 //! Jacobian rows are (linear xyz, angular xyz); joint i moves about / along the z axis of
-//! link i, coordinate `q[i − 1]`. The dynamics passes update the link placements in their
-//! parents (`data.li_m_i`), except CRBA, which works in world coordinates on its own scratch
-//! and leaves both placement arrays as they were; the kinematics, Jacobian and task-space
+//! link i, coordinate `q[i − 1]`. ABA and [`forward_kinematics_velocity`] update the link
+//! placements in their parents (`data.li_m_i`) and the link-frame velocities (`data.v`);
+//! RNEA, nonlinear effects, gravity, CRBA and the Coriolis matrix work on their own scratch
+//! (padded link-frame or world-frame quantities) and leave `data.li_m_i`, `data.o_m_i`,
+//! `data.v`, `data.a` and `data.f` as they were; the kinematics, Jacobian and task-space
 //! functions update the world placements (`data.o_m_i`).
 //!
 //! Hot loops use the padded 4-lane types of `ambf_spatial` ([`ambf_spatial::PaddedSe3`] …)

@@ -1,24 +1,19 @@
 //! Recursive Newton–Euler inverse dynamics (Featherstone 2008, §5.3; `spatial_v2` `ID.m`).
 use crate::error::{check, DynamicsError};
-use crate::kinematics::{cross_joint_motion, joint_motion, joint_placement_of, joint_sin_cos};
+use crate::kinematics::{
+    cross_joint_axis, joint_placement_padded, joint_sin_cos, plus_joint_motion,
+};
 use crate::Data;
 use ambf_model::{JointKind, Model};
-use ambf_spatial::{Force, Motion, PaddedForce, PaddedMotion, Vec3};
+use ambf_spatial::{PaddedForce, PaddedInertia, PaddedMotion};
 use nalgebra::DVector;
-
-/// `Sᵀ f` for a z-axis joint.
-#[inline(always)]
-pub(crate) fn joint_force(kind: JointKind, f: &Force) -> f64 {
-    match kind {
-        JointKind::Revolute => f.ang.z,
-        JointKind::Prismatic => f.lin.z,
-    }
-}
 
 /// τ = M(q) q̈ + C(q, q̇) q̇ + g(q), with gravity as a fictitious base acceleration a₀ = −g:
 /// forward pass `v_i = iX_λ v_λ + S q̇_i`, `a_i = iX_λ a_λ + S q̈_i + v_i × S q̇_i`,
 /// `f_i = I_i a_i + v_i ×* I_i v_i`; backward pass `τ_i = Sᵀ f_i`, `f_λ += λX_i f_i`.
-/// Result in `data.tau`.
+/// Result in `data.tau`. The passes run on the padded layout (`iX_λ` from the batched sines
+/// and cosines); the link-frame `data.li_m_i`, `data.v`, `data.a`, `data.f` and `data.o_m_i`
+/// are left as they were.
 pub fn rnea<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -50,30 +45,39 @@ fn rnea_impl<'d>(
     check("q", q, model.nv)?;
     check("qd", qd, model.nv)?;
     joint_sin_cos(data, q);
-    data.a[0] = Motion::new(-model.gravity, Vec3::zeros());
+    data.v_padded[0] = PaddedMotion::default();
+    data.a_padded[0] = base_acceleration(model);
     for i in 1..=model.nv {
         let (p, kind) = (model.parents[i], model.kinds[i]);
-        let li = joint_placement_of(model, data, i, q);
-        data.li_m_i[i] = li;
-        let v = li.inv_act_motion(&data.v[p]) + joint_motion(kind, qd[i - 1]);
-        let mut a = li.inv_act_motion(&data.a[p]) + cross_joint_motion(kind, &v, qd[i - 1]);
+        let li = joint_placement_padded(model, data, i, q);
+        let v = plus_joint_motion(kind, li.inv_act_motion(&data.v_padded[p]), qd[i - 1]);
+        let mut a =
+            cross_joint_axis(kind, &v).scale_add(qd[i - 1], &li.inv_act_motion(&data.a_padded[p]));
         if let Some(qdd) = qdd {
-            a += joint_motion(kind, qdd[i - 1]);
+            a = plus_joint_motion(kind, a, qdd[i - 1]);
         }
-        let inertia = &model.inertias[i];
-        data.f[i] = inertia.mul_motion(&a) + v.cross_force(&inertia.mul_motion(&v));
-        data.v[i] = v;
-        data.a[i] = a;
+        let inertia = PaddedInertia::from(&model.inertias[i]);
+        data.f_padded[i] = inertia.mul_motion(&a) + v.cross_force(&inertia.mul_motion(&v));
+        (data.li_m_i_padded[i], data.v_padded[i], data.a_padded[i]) = (li, v, a);
     }
     for i in (1..=model.nv).rev() {
-        data.tau[i - 1] = joint_force(model.kinds[i], &data.f[i]);
+        let f = data.f_padded[i];
+        data.tau[i - 1] = joint_force(model.kinds[i], &f);
         let p = model.parents[i];
         if p > 0 {
-            let fp = data.li_m_i[i].act_force(&data.f[i]);
-            data.f[p] += fp;
+            data.f_padded[p] += data.li_m_i_padded[i].act_force(&f);
         }
     }
     Ok(&data.tau)
+}
+
+/// `Sᵀ f` for a z-axis joint and a force in the joint's link frame.
+#[inline(always)]
+fn joint_force(kind: JointKind, f: &PaddedForce) -> f64 {
+    match kind {
+        JointKind::Revolute => f.ang[2],
+        JointKind::Prismatic => f.lin[2],
+    }
 }
 
 /// The base acceleration `a₀ = (−g, 0)` (gravity as a fictitious acceleration), padded.

@@ -109,6 +109,54 @@ impl PaddedSe3 {
             trans: mat_vec(&self.rot, &x.trans.into(), &self.trans),
         }
     }
+    /// `self · Rz(q)` given `(sin q, cos q)`: only the first two columns change.
+    #[inline(always)]
+    pub fn mul_rot_z(&self, s: f64, c: f64) -> PaddedSe3 {
+        let [c0, c1, c2] = &self.rot;
+        PaddedSe3 {
+            rot: [
+                std::array::from_fn(|l| c0[l].mul_add(c, c1[l] * s)),
+                std::array::from_fn(|l| c1[l].mul_add(c, -c0[l] * s)),
+                *c2,
+            ],
+            trans: self.trans,
+        }
+    }
+    /// `self · Tz(d)`: a translation by d along the local z axis.
+    #[inline(always)]
+    pub fn mul_trans_z(&self, d: f64) -> PaddedSe3 {
+        PaddedSe3 {
+            rot: self.rot,
+            trans: scale_add(&self.rot[2], d, &self.trans),
+        }
+    }
+    /// `Rᵀ x`: the three column dot products.
+    #[inline(always)]
+    fn rot_tr_mul(&self, x: &Lanes) -> Lanes {
+        [
+            dot(&self.rot[0], x),
+            dot(&self.rot[1], x),
+            dot(&self.rot[2], x),
+            0.0,
+        ]
+    }
+    /// Motion vector from parent to local coordinates: `ω' = Rᵀω`, `v' = Rᵀ(v − t × ω)`.
+    #[inline(always)]
+    pub fn inv_act_motion(&self, m: &PaddedMotion) -> PaddedMotion {
+        PaddedMotion {
+            lin: self.rot_tr_mul(&sub(&m.lin, &cross(&self.trans, &m.ang))),
+            ang: self.rot_tr_mul(&m.ang),
+        }
+    }
+    /// Force vector from local to parent coordinates: `f' = Rf`, `n' = Rn + t × Rf`.
+    #[inline(always)]
+    pub fn act_force(&self, f: &PaddedForce) -> PaddedForce {
+        let lin = mat_vec(&self.rot, &xyz(&f.lin), &[0.0; 4]);
+        PaddedForce {
+            lin,
+            ang: mat_vec(&self.rot, &xyz(&f.ang), &cross(&self.trans, &lin)),
+        }
+    }
     /// The unit rotation about the local z axis, in parent coordinates: `(t × R e_z, R e_z)`.
     #[inline(always)]
     pub fn rot_z_axis(&self) -> PaddedMotion {
@@ -216,6 +264,22 @@ impl PaddedMotion {
         PaddedMotion {
             lin: scale_add(&self.lin, s, &m.lin),
             ang: scale_add(&self.ang, s, &m.ang),
+        }
+    }
+    /// `self × (0, e_z)`: the motion cross product with a unit rotation about z.
+    #[inline(always)]
+    pub fn cross_rot_z(&self) -> PaddedMotion {
+        PaddedMotion {
+            lin: [self.lin[1], -self.lin[0], 0.0, 0.0],
+            ang: [self.ang[1], -self.ang[0], 0.0, 0.0],
+        }
+    }
+    /// `self × (e_z, 0)`: the motion cross product with a unit translation along z.
+    #[inline(always)]
+    pub fn cross_trans_z(&self) -> PaddedMotion {
+        PaddedMotion {
+            lin: [self.ang[1], -self.ang[0], 0.0, 0.0],
+            ang: [0.0; 4],
         }
     }
     /// Motion cross product `self × m`: `(ω × v_m + v × ω_m, ω × ω_m)`.
@@ -361,6 +425,18 @@ impl From<&PaddedSe3> for Se3 {
     }
 }
 
+impl From<&Inertia> for PaddedInertia {
+    #[inline(always)]
+    fn from(y: &Inertia) -> Self {
+        let c = |j: usize| lanes(&y.rot.column(j).into_owned());
+        PaddedInertia {
+            rot: [c(0), c(1), c(2)],
+            h: lanes(&y.h),
+            mass: y.mass,
+        }
+    }
+}
+
 impl From<&PaddedInertia> for Inertia {
     fn from(y: &PaddedInertia) -> Self {
         let [c0, c1, c2] = &y.rot;
@@ -423,6 +499,31 @@ mod tests {
             v.cross_force(&f).to_vec6(),
             epsilon = 1e-15
         );
+        let px = PaddedSe3::from(&x);
+        assert_relative_eq!(
+            Motion::from(&px.inv_act_motion(&pv)).to_vec6(),
+            x.inv_act_motion(&v).to_vec6(),
+            epsilon = 1e-15
+        );
+        assert_relative_eq!(
+            Force::from(&px.act_force(&pf)).to_vec6(),
+            x.act_force(&f).to_vec6(),
+            epsilon = 1e-15
+        );
+        let (sq, cq) = 0.7f64.sin_cos();
+        assert_relative_eq!(
+            Se3::from(&px.mul_rot_z(sq, cq)).rot,
+            x.mul_rot_z(sq, cq).rot,
+            epsilon = 1e-15
+        );
+        assert_relative_eq!(
+            Se3::from(&px.mul_trans_z(0.3)).trans,
+            x.mul_trans_z(0.3).trans,
+            epsilon = 1e-15
+        );
+        assert_eq!(Motion::from(&pv.cross_rot_z()), v.cross_rot_z(),);
+        assert_eq!(Motion::from(&pv.cross_trans_z()), v.cross_trans_z(),);
+        assert_eq!(Inertia::from(&PaddedInertia::from(&y)), y);
         // İ = v×* I − I v×, as 6×6 matrices (columns: the unit motions).
         let yi = Inertia::from(&yw);
         let dy = Inertia::from(&yw.variation(&pv));

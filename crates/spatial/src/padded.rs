@@ -35,6 +35,13 @@ fn add(a: &Lanes, b: &Lanes) -> Lanes {
 fn sub(a: &Lanes, b: &Lanes) -> Lanes {
     std::array::from_fn(|l| a[l] - b[l])
 }
+/// `s a` (written out: `[T; N]::map` is not always inlined, and the call costs more than the
+/// arithmetic in these hot paths).
+#[inline(always)]
+fn scale(a: &Lanes, s: f64) -> Lanes {
+    [a[0] * s, a[1] * s, a[2] * s, a[3] * s]
+}
+
 /// `a · s + b`.
 #[inline(always)]
 fn scale_add(a: &Lanes, s: f64, b: &Lanes) -> Lanes {
@@ -178,10 +185,10 @@ impl PaddedSe3 {
     /// the part of [`act_inertia`](Self::act_inertia) that gravity needs.
     #[inline(always)]
     pub fn act_inertia_on_linear(&self, y: &Inertia, a: &Lanes) -> PaddedForce {
-        let mt = self.trans.map(|x| x * y.mass);
+        let mt = scale(&self.trans, y.mass);
         let h = mat_vec(&self.rot, &y.h.into(), &mt);
         PaddedForce {
-            lin: a.map(|x| x * y.mass),
+            lin: scale(a, y.mass),
             ang: cross(&h, a),
         }
     }
@@ -195,15 +202,20 @@ impl PaddedSe3 {
         let h: Lanes = std::array::from_fn(|l| t[l].mul_add(m, hr[l]));
         let diag = dot(&hr, t) + dot(&h, t);
         // R I: columns R · I_k; then (R I) Rᵀ: column k is Σ_j (R I)_j R_kj.
-        let ri = [0, 1, 2].map(|k| mat_vec(r, &y.rot.column(k).into(), &[0.0; 4]));
-        let rot = [0, 1, 2].map(|k| {
+        let ri_col = |k: usize| mat_vec(r, &y.rot.column(k).into(), &[0.0; 4]);
+        let ri = [ri_col(0), ri_col(1), ri_col(2)];
+        let col = |k: usize| {
             let rirt = mat_vec(&ri, &[r[0][k], r[1][k], r[2][k]], &[0.0; 4]);
             let mut col: Lanes =
                 std::array::from_fn(|l| rirt[l] - t[l].mul_add(h[k], hr[l] * t[k]));
             col[k] += diag;
             col
-        });
-        PaddedInertia { rot, h, mass: m }
+        };
+        PaddedInertia {
+            rot: [col(0), col(1), col(2)],
+            h,
+            mass: m,
+        }
     }
 }
 
@@ -231,17 +243,18 @@ impl PaddedInertia {
         let io = &self.rot;
         // I_o ω×: column k is I_o (ω × e_k).
         let io_w = [
-            scale_add(&io[1], w[2], &io[2].map(|x| -x * w[1])),
-            scale_add(&io[2], w[0], &io[0].map(|x| -x * w[2])),
-            scale_add(&io[0], w[1], &io[1].map(|x| -x * w[0])),
+            scale_add(&io[1], w[2], &scale(&io[2], -w[1])),
+            scale_add(&io[2], w[0], &scale(&io[0], -w[2])),
+            scale_add(&io[0], w[1], &scale(&io[1], -w[0])),
         ];
         let diag = 2.0 * dot(vo, h);
-        let rot = [0, 1, 2].map(|k| {
+        let col = |k: usize| {
             let wi = sub(&cross(w, &io[k]), &io_w[k]);
             let mut col: Lanes = std::array::from_fn(|l| wi[l] - h[l].mul_add(vo[k], vo[l] * h[k]));
             col[k] += diag;
             col
-        });
+        };
+        let rot = [col(0), col(1), col(2)];
         PaddedInertia {
             rot,
             h: scale_add(vo, self.mass, &cross(w, h)),
@@ -338,8 +351,8 @@ impl Mul<f64> for PaddedForce {
     #[inline(always)]
     fn mul(self, s: f64) -> PaddedForce {
         PaddedForce {
-            lin: self.lin.map(|x| x * s),
-            ang: self.ang.map(|x| x * s),
+            lin: scale(&self.lin, s),
+            ang: scale(&self.ang, s),
         }
     }
 }

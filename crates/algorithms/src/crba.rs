@@ -24,14 +24,17 @@ pub fn crba<'d>(
         data.oycrb[i] = o.act_inertia(&model.inertias[i]);
         data.o_axis[i] = world_axis(model.kinds[i], o);
     }
-    for i in (1..=model.nv).rev() {
-        let f = data.oycrb[i].mul_motion(&data.o_axis[i]);
+    let n = model.nv;
+    let (m, axes, parents) = (data.m.as_mut_slice(), &data.o_axis, &model.parents);
+    for i in (1..=n).rev() {
+        let f = data.oycrb[i].mul_motion(&axes[i]);
         let mut j = i;
         while j > 0 {
-            let mji = data.o_axis[j].dot(&f);
-            data.m[(j - 1, i - 1)] = mji;
-            data.m[(i - 1, j - 1)] = mji;
-            j = model.parents[j];
+            // Column-major n × n: entry (r, c) at r + n c.
+            let mji = axes[j].dot(&f);
+            m[(j - 1) + n * (i - 1)] = mji;
+            m[(i - 1) + n * (j - 1)] = mji;
+            j = parents[j];
         }
         let p = model.parents[i];
         if p > 0 {

@@ -166,6 +166,7 @@ impl LoopData {
             .map(|l| rows_of(l.kind))
             .fold((0, 0), |a, r| (a.0 + r.0, a.1 + r.1));
         let (na, np) = (actuated.len(), passive.len());
+        let support = closure_support(model);
         Ok(Self {
             actuated: actuated.to_vec(),
             passive,
@@ -199,7 +200,6 @@ impl LoopData {
                 .loops
                 .iter()
                 .map(|l| {
-                    let support = closure_support(model);
                     support
                         .iter()
                         .map(|&j| {
@@ -211,8 +211,8 @@ impl LoopData {
                         .collect()
                 })
                 .collect(),
-            cols: vec![[Vec3::zeros(); 3]; closure_support(model).len()],
-            support: closure_support(model),
+            cols: vec![[Vec3::zeros(); 3]; support.len()],
+            support,
             kp1: vec![0.0; m1 * np],
             kp2: vec![0.0; m2 * np],
         })

@@ -15,11 +15,11 @@ mod joint;
 mod load;
 pub mod mesh;
 pub mod paths;
-mod urdf;
+mod urdf_parse;
 mod yaml;
 
 pub use load::{load_adf, load_adf_str};
-pub use urdf::{
+pub use urdf_parse::{
     load_urdf, load_urdf_str, UrdfDynamics, UrdfError, UrdfInertial, UrdfJoint, UrdfJointType,
     UrdfLimit, UrdfLink, UrdfMimic, UrdfOrigin, UrdfRobot,
 };

@@ -8,22 +8,22 @@
 //! URDF files build the same kind of model ([`Model::from_urdf`]).
 
 mod active;
-mod build;
+mod build_adf;
+mod build_urdf;
 mod error;
+mod export_mjcf;
+mod export_urdf;
 mod frame;
-mod from_urdf;
 mod joint;
 mod loops;
-mod mjcf;
 mod model;
-mod urdf;
 
-pub use build::{build_model, BuildOptions};
+pub use build_adf::{build_model, BuildOptions};
+pub use build_urdf::{build_from_urdf, UrdfOptions};
 pub use error::ModelError;
+pub use export_mjcf::{to_mjcf, to_mjcf_closed, MJCF_MAX_CLOSURE_GAP};
+pub use export_urdf::to_urdf;
 pub use frame::{BodyFrame, FrameId};
-pub use from_urdf::{build_from_urdf, UrdfOptions};
 pub use joint::{JointInfo, JointKind};
 pub use loops::{ClosureKind, LoopClosure};
-pub use mjcf::{to_mjcf, to_mjcf_closed, MJCF_MAX_CLOSURE_GAP};
 pub use model::{LinkSpec, Model, SourceFormat};
-pub use urdf::to_urdf;

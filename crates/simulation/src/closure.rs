@@ -2,9 +2,9 @@
 //! independent coordinates the integrators advance, the constrained accelerations, the
 //! damping projection and the soft-closure impulse. Allocation-free after construction.
 use crate::damping::BodyDamping;
+use crate::dynamics::Dynamics;
 use crate::error::SimError;
 use crate::options::LoopMode;
-use crate::plant::Plant;
 use ambf_algorithms::linalg::{cholesky_in_place, cholesky_solve};
 use ambf_algorithms::{
     closed_forward_dynamics, closed_mass_matrix, loop_impulse, solve_closure, velocity_map, Data,
@@ -90,7 +90,7 @@ impl Closure {
     #[allow(clippy::too_many_arguments)]
     pub fn accel(
         &mut self,
-        plant: &mut Plant,
+        dynamics: &mut Dynamics,
         t: f64,
         q: &[f64],
         qd: &[f64],
@@ -99,16 +99,16 @@ impl Closure {
         qdd_a: &mut [f64],
         record: bool,
     ) -> Result<(), SimError> {
-        let total = plant.total_effort(t, q, qd, tau, record)?;
+        let total = dynamics.total_effort(t, q, qd, tau, record)?;
         self.momentum.copy_from_slice(total);
-        let g = velocity_map(&plant.model, &mut plant.data, &mut self.loops, q)?;
+        let g = velocity_map(&dynamics.model, &mut dynamics.data, &mut self.loops, q)?;
         let total = &self.momentum;
         for (c, ta) in self.tau_a.iter_mut().enumerate() {
             *ta = (0..total.len()).map(|r| g[(r, c)] * total[r]).sum();
         }
         let a = closed_forward_dynamics(
-            &plant.model,
-            &mut plant.data,
+            &dynamics.model,
+            &mut dynamics.data,
             &mut self.loops,
             q,
             qd_a,

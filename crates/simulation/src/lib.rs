@@ -30,12 +30,12 @@ mod closure;
 mod contact;
 pub mod damping;
 mod disturbance;
+mod dynamics;
 mod error;
 mod external;
 mod latency;
 mod limits;
 mod options;
-mod plant;
 mod report;
 mod simulator;
 

@@ -3,11 +3,11 @@ use crate::closure::Closure;
 use crate::contact::{ContactReport, Obstacle};
 use crate::damping::BodyDamping;
 use crate::disturbance::Disturbance;
+use crate::dynamics::Dynamics;
 use crate::error::{check_finite, check_len, SimError};
 use crate::latency::CommandQueue;
 use crate::limits;
 use crate::options::{Integrator, SimOptions};
-use crate::plant::Plant;
 use crate::report::StepReport;
 use ambf_algorithms::{kinetic_energy, potential_energy};
 use ambf_model::Model;
@@ -24,7 +24,7 @@ enum Stage {
 
 #[derive(Clone, Debug)]
 pub struct Simulator {
-    plant: Plant,
+    dynamics: Dynamics,
     opts: SimOptions,
     damping: BodyDamping,
     queue: CommandQueue,
@@ -105,10 +105,10 @@ impl Simulator {
             acc_u: vec![0.0; ni],
             acc_ud: vec![0.0; ni],
             qdd: vec![0.0; n],
-            plant: Plant::new(model),
+            dynamics: Dynamics::new(model),
         };
         if let Some(c) = s.closure.as_mut().filter(|c| c.exact()) {
-            let _ = c.close(&s.plant.model, &mut s.plant.data, &mut s.q);
+            let _ = c.close(&s.dynamics.model, &mut s.dynamics.data, &mut s.q);
         }
         s
     }
@@ -117,12 +117,12 @@ impl Simulator {
     /// passive entries of `q` are the closure's starting guess and the velocities are
     /// projected onto the loops, `q̇ = G q̇_a` (the actuated entries of `qd` are kept).
     pub fn reset(&mut self, q: &[f64], qd: &[f64]) -> Result<(), SimError> {
-        let n = self.plant.model.nv;
+        let n = self.dynamics.model.nv;
         check_len("q", q, n)?;
         check_len("qd", qd, n)?;
         self.q_new.copy_from_slice(q);
         if let Some(c) = self.closure.as_mut().filter(|c| c.exact()) {
-            let p = &mut self.plant;
+            let p = &mut self.dynamics;
             c.close(&p.model, &mut p.data, &mut self.q_new)?;
             for (c_, &k) in self.ind.iter().enumerate() {
                 self.ud[c_] = qd[k];
@@ -143,8 +143,8 @@ impl Simulator {
         self.queue.clear();
         self.applied.fill(0.0);
         self.limits_hit.fill(false);
-        self.plant.reports.fill(ContactReport::default());
-        self.plant.ext.wrench_world.fill(Force::zero());
+        self.dynamics.reports.fill(ContactReport::default());
+        self.dynamics.ext.wrench_world.fill(Force::zero());
         Ok(())
     }
 
@@ -159,13 +159,13 @@ impl Simulator {
                 why: "t_start and t_end must not be NaN",
             });
         }
-        self.plant.disturbances.push(d);
+        self.dynamics.disturbances.push(d);
         Ok(())
     }
 
     /// Removes all disturbances.
     pub fn clear_disturbances(&mut self) {
-        self.plant.disturbances.clear();
+        self.dynamics.disturbances.clear();
     }
 
     /// Adds an obstacle; returns its index in [`Simulator::contact_reports`].
@@ -180,13 +180,13 @@ impl Simulator {
         if let Obstacle::Plane { normal, .. } = &mut obstacle {
             *normal = normal.normalize();
         }
-        self.plant.obstacles.push(obstacle);
-        self.plant.reports.push(ContactReport::default());
-        Ok(self.plant.obstacles.len() - 1)
+        self.dynamics.obstacles.push(obstacle);
+        self.dynamics.reports.push(ContactReport::default());
+        Ok(self.dynamics.obstacles.len() - 1)
     }
 
     fn check_link(&self, link: usize) -> Result<(), SimError> {
-        if link == 0 || link > self.plant.model.nv {
+        if link == 0 || link > self.dynamics.model.nv {
             Err(SimError::UnknownLink(link))
         } else {
             Ok(())
@@ -197,7 +197,7 @@ impl Simulator {
     /// at rest before t = 0 (as a controller streaming to AMBF does): the first `latency_steps`
     /// steps then apply it instead of zero.
     pub fn hold_command(&mut self, tau: &[f64]) -> Result<(), SimError> {
-        check_len("tau", tau, self.plant.model.nv)?;
+        check_len("tau", tau, self.dynamics.model.nv)?;
         check_finite("tau", tau)?;
         self.queue.fill(tau);
         Ok(())
@@ -210,7 +210,7 @@ impl Simulator {
             Stage::Start => (&self.u, &self.ud),
             Stage::Inner => (&self.us, &self.uds),
         };
-        let p = &mut self.plant;
+        let p = &mut self.dynamics;
         match self.closure.as_mut().filter(|c| c.exact()) {
             None => {
                 // All coordinates are independent (ind = 0..n).
@@ -242,7 +242,7 @@ impl Simulator {
     /// Advances one step of `dt` with the joint-effort command `tau` (which acts
     /// `latency_steps` steps later). On a non-finite result the state is left unchanged.
     pub fn step(&mut self, tau: &[f64]) -> Result<StepReport<'_>, SimError> {
-        let n = self.plant.model.nv;
+        let n = self.dynamics.model.nv;
         check_len("tau", tau, n)?;
         self.queue.push(tau, &mut self.applied);
         let dt = self.opts.dt;
@@ -250,7 +250,7 @@ impl Simulator {
             self.u[i] = self.q[k];
         }
         // 1. Body damping on q̇ₖ (Bullet: predictUnconstraintMotion → applyDamping).
-        let p = &mut self.plant;
+        let p = &mut self.dynamics;
         match (&mut self.closure, self.opts.body_damping) {
             (Some(c), true) if c.exact() => {
                 c.damp(
@@ -301,7 +301,7 @@ impl Simulator {
         }
         // 4. The tree state: the passive coordinates from the closure and q̇ = G q̇_a (exact);
         // else every coordinate, with the soft-closure impulse `Δq̇` (q⁺ += dt Δq̇).
-        let p = &mut self.plant;
+        let p = &mut self.dynamics;
         match &mut self.closure {
             Some(c) if c.exact() => {
                 self.q_new.copy_from_slice(&self.q);
@@ -345,7 +345,7 @@ impl Simulator {
             t: self.t,
             applied_tau: &self.applied,
             limits_hit: &self.limits_hit,
-            contacts: &self.plant.reports,
+            contacts: &self.dynamics.reports,
         })
     }
 
@@ -390,7 +390,7 @@ impl Simulator {
     /// loops or with the loops cut.
     pub fn closure_residual(&mut self) -> f64 {
         match &mut self.closure {
-            Some(c) => c.residual(&self.plant.model, &mut self.plant.data, &self.q),
+            Some(c) => c.residual(&self.dynamics.model, &mut self.dynamics.data, &self.q),
             None => 0.0,
         }
     }
@@ -406,7 +406,7 @@ impl Simulator {
         self.t
     }
     pub fn model(&self) -> &Model {
-        &self.plant.model
+        &self.dynamics.model
     }
     pub fn options(&self) -> &SimOptions {
         &self.opts
@@ -421,18 +421,18 @@ impl Simulator {
     }
     /// Per obstacle: total force and deepest penetration of the last step.
     pub fn contact_reports(&self) -> &[ContactReport] {
-        &self.plant.reports
+        &self.dynamics.reports
     }
     pub fn disturbances(&self) -> &[Disturbance] {
-        &self.plant.disturbances
+        &self.dynamics.disturbances
     }
     pub fn obstacles(&self) -> &[Obstacle] {
-        &self.plant.obstacles
+        &self.dynamics.obstacles
     }
 
     /// Mechanical energy T + V of the current state (J).
     pub fn energy(&mut self) -> f64 {
-        let p = &mut self.plant;
+        let p = &mut self.dynamics;
         let t = kinetic_energy(&p.model, &mut p.data, &self.q, &self.qd).unwrap_or(f64::NAN);
         let v = potential_energy(&p.model, &mut p.data, &self.q).unwrap_or(f64::NAN);
         t + v
@@ -443,8 +443,8 @@ impl Simulator {
     /// with the moment about the sensor origin: `n_s = n_o − o_s × f` (o_s in the world).
     pub fn sensor_wrench(&self, link: usize, placement: &Se3) -> Result<Force, SimError> {
         self.check_link(link)?;
-        let w = self.plant.ext.wrench_world[link];
-        let o_s = self.plant.ext.placements[link].act_point(&placement.trans);
+        let w = self.dynamics.ext.wrench_world[link];
+        let o_s = self.dynamics.ext.placements[link].act_point(&placement.trans);
         Ok(Force::new(w.lin, w.ang - o_s.cross(&w.lin)))
     }
 }

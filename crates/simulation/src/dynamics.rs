@@ -8,7 +8,7 @@ use ambf_algorithms::{aba, forward_kinematics_velocity, Data};
 use ambf_model::Model;
 
 #[derive(Clone, Debug)]
-pub(crate) struct Plant {
+pub(crate) struct Dynamics {
     pub model: Model,
     pub data: Data,
     pub ext: ExternalForces,
@@ -18,7 +18,7 @@ pub(crate) struct Plant {
     tau_total: Vec<f64>,
 }
 
-impl Plant {
+impl Dynamics {
     pub fn new(model: Model) -> Self {
         let nv = model.nv;
         Self {
@@ -48,7 +48,7 @@ impl Plant {
     ) -> Result<&[f64], SimError> {
         if self.has_external() {
             forward_kinematics_velocity(&self.model, &mut self.data, q, qd)?;
-            let Plant {
+            let Dynamics {
                 model,
                 data,
                 ext,

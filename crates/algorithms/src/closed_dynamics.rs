@@ -7,7 +7,7 @@
 use crate::error::DynamicsError;
 use crate::jacobian::frame_acceleration_bias;
 use crate::linalg::{cholesky_in_place, cholesky_solve};
-use crate::loops::{pivot_axes, prepare, LoopData};
+use crate::loops::{pivot_axes, prepare, solve_closure, velocity_map, LoopData, LoopError};
 use crate::{crba, rnea, Data};
 use ambf_model::{ClosureKind, Model};
 use ambf_spatial::{Se3, Vec3};
@@ -250,4 +250,33 @@ pub fn closed_forward_dynamics<'l>(
     }
     cholesky_solve(&ld.chol, &mut ld.qdd_actuated);
     Ok(&ld.qdd_actuated)
+}
+
+/// A closed mechanism's tree state from its actuated coordinates (what a robot link measures:
+/// AMBF does not publish the passive joints): the passive entries of `q` — their values are
+/// the closure's starting guess — solved from the loop closure, and the passive entries of
+/// `qd` from `q̇ = G q̇_a` (the actuated rows of G are the identity, so the actuated entries of
+/// `q` and `qd` are kept). Allocation-free.
+pub fn close_state(
+    model: &Model,
+    data: &mut Data,
+    ld: &mut LoopData,
+    q: &mut [f64],
+    qd: &mut [f64],
+    tol: f64,
+    max_iter: usize,
+) -> Result<(), LoopError> {
+    crate::error::check("qd", qd, model.nv)?;
+    solve_closure(model, data, ld, q, tol, max_iter)?;
+    velocity_map(model, data, ld, q)?;
+    let g = &ld.g_map;
+    for &k in &ld.passive {
+        qd[k] = ld
+            .actuated
+            .iter()
+            .enumerate()
+            .map(|(c, &a)| g[(k, c)] * qd[a])
+            .sum();
+    }
+    Ok(())
 }

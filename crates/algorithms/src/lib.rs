@@ -35,7 +35,8 @@ mod trig;
 
 pub use aba::{aba, aba_world};
 pub use closed_dynamics::{
-    closed_forward_dynamics, closed_inverse_dynamics, closed_mass_matrix, closed_motion, loop_bias,
+    close_state, closed_forward_dynamics, closed_inverse_dynamics, closed_mass_matrix,
+    closed_motion, loop_bias,
 };
 pub use coriolis::coriolis_matrix;
 pub use crba::crba;

@@ -147,6 +147,31 @@ impl LoopData {
             .unwrap_or_else(|_| Self::with_actuated(model, &[]).expect("empty set is valid"))
     }
 
+    /// As [`LoopData::with_actuated`], checking also that a loop closure constrains every
+    /// passive coordinate (it is a closure link's or one of their ancestors'): only those can be
+    /// solved from the actuated ones. The check every interface that lets a user choose the
+    /// actuated set goes through.
+    pub fn with_constrained_actuation(
+        model: &Model,
+        actuated: &[usize],
+    ) -> Result<Self, LoopError> {
+        let ld = Self::with_actuated(model, actuated)?;
+        let support = closure_support(model);
+        if let Some(&k) = ld.passive.iter().find(|&&k| !support.contains(&(k + 1))) {
+            return Err(LoopError::BadActuation(format!(
+                "joint {:?} is passive (not actuated) but no loop closure constrains it{}; \
+                 make it actuated",
+                model.joints[k + 1].name,
+                if model.loops.is_empty() {
+                    " (the model has no loop closures)"
+                } else {
+                    ""
+                }
+            )));
+        }
+        Ok(ld)
+    }
+
     /// Workspace with an explicit actuated set (coordinate indices).
     pub fn with_actuated(model: &Model, actuated: &[usize]) -> Result<Self, LoopError> {
         let n = model.nv;

@@ -3,23 +3,11 @@
 //! the actuated gravity torques against finite differences of the potential energy along
 //! the constraint manifold.
 use ambf_algorithms::*;
-use ambf_description::LoadOptions;
 use ambf_model::Model;
 use ambf_spatial::Vec3;
-use std::path::PathBuf;
 
 fn load(name: &str) -> Model {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../models")
-        .join(format!("blender-{name}.yaml"));
-    Model::from_adf(
-        &p,
-        &LoadOptions {
-            gravity: Some(Vec3::new(0.0, 0.0, -9.81)),
-            ..Default::default()
-        },
-    )
-    .unwrap()
+    ambf_test_support::models::shipped(name)
 }
 
 struct Lcg(u64);

@@ -17,10 +17,11 @@
 //! `h_a = Gᵀ RNEA(q, q̇, c)`, `Λ_a = (J_a M_a⁻¹ J_aᵀ)⁻¹`, and `τ_a = J_aᵀ F + h_a` plus the
 //! posture torque projected by `N_aᵀ = 1 − J_aᵀ Λ_a J_a M_a⁻¹`.
 use crate::closed_view::ClosedView;
-use crate::controller::{check_io, check_len, ControlError, ControlStatus, Controller, RobotState};
-use crate::joint_pd::check_gains;
+use crate::controller::{check_io, check_len, ControlError, Controller, RobotState};
+use crate::joint_law::check_gains;
 use crate::pose_error::pose_error;
 use crate::safety::Safety;
+use crate::status::{ControlStatus, SafeReason};
 use crate::trajectory::CartesianTrajectory;
 use crate::view::{guarded, DynamicsView, TreeView};
 use crate::ToolFrame;
@@ -38,6 +39,22 @@ pub enum TaskMode {
     Pose,
     /// Position only (3-D); the orientation is left free.
     Position,
+}
+
+impl TaskMode {
+    /// Every spelling [`TaskMode::from_str`](std::str::FromStr) accepts.
+    pub const NAMES: [&'static str; 2] = ["pose", "position"];
+}
+
+impl std::str::FromStr for TaskMode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "pose" => Ok(Self::Pose),
+            "position" => Ok(Self::Position),
+            _ => Err(format!("mode must be 'pose' or 'position', got {s:?}")),
+        }
+    }
 }
 
 /// Gains of the target dynamics, per task axis (x, y, z, rx, ry, rz; world axes).
@@ -307,5 +324,23 @@ impl<V: DynamicsView> Controller for CartesianImpedance<V> {
     }
     fn name(&self) -> &str {
         "Cartesian impedance"
+    }
+    fn safety(&self) -> &Safety {
+        &self.safety
+    }
+    fn safety_mut(&mut self) -> &mut Safety {
+        &mut self.safety
+    }
+    fn coordinates(&self) -> &[usize] {
+        self.view.coordinates()
+    }
+    fn safe_output(&mut self, q: &[f64], tau: &mut [f64], reason: SafeReason) -> ControlStatus {
+        self.view.safe_output(&self.safety, q, tau, reason)
+    }
+    fn task_wrench(&self) -> Option<Vec6> {
+        Some(self.last_force)
+    }
+    fn task_error(&self) -> Option<Vec6> {
+        Some(self.last_error)
     }
 }

@@ -4,8 +4,10 @@
 //! [`GravityCompensation`] over a [`ClosedView`]; this type keeps the infallible
 //! constructor.
 use crate::closed_view::ClosedView;
-use crate::controller::{ControlError, ControlStatus, Controller, RobotState};
+use crate::controller::{ControlError, Controller, RobotState};
 use crate::gravity_compensation::GravityCompensation;
+use crate::safety::Safety;
+use crate::status::{ControlStatus, SafeReason};
 use crate::view::DynamicsView;
 use ambf_model::Model;
 use std::ops::{Deref, DerefMut};
@@ -51,5 +53,17 @@ impl Controller for ClosedGravityCompensation {
     }
     fn name(&self) -> &str {
         self.0.name()
+    }
+    fn safety(&self) -> &Safety {
+        self.0.safety()
+    }
+    fn safety_mut(&mut self) -> &mut Safety {
+        self.0.safety_mut()
+    }
+    fn coordinates(&self) -> &[usize] {
+        self.0.coordinates()
+    }
+    fn safe_output(&mut self, q: &[f64], tau: &mut [f64], reason: SafeReason) -> ControlStatus {
+        self.0.safe_output(q, tau, reason)
     }
 }

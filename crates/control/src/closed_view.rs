@@ -14,8 +14,9 @@
 //!
 //! Virtual work makes the actuated efforts τ_a act on the real arm as they are (the
 //! passive joints get none). Nothing allocates after [`ClosedView::new`].
-use crate::controller::{ControlError, ControlStatus};
-use crate::safety::{SafeReason, Safety};
+use crate::controller::ControlError;
+use crate::safety::Safety;
+use crate::status::{ControlStatus, SafeReason};
 use crate::view::{DynamicsView, TaskTerms};
 use crate::ToolFrame;
 use ambf_algorithms::linalg::{cholesky_in_place, forward_substitute};
@@ -60,9 +61,10 @@ impl ClosedView {
         Self::build(model, loops)
     }
 
-    /// The view with an explicit actuated set (coordinate indices in model order).
+    /// The view with an explicit actuated set (coordinate indices in model order); every
+    /// passive coordinate must be constrained by a loop closure.
     pub fn with_actuated(model: Arc<Model>, actuated: &[usize]) -> Result<Self, ControlError> {
-        let loops = LoopData::with_actuated(&model, actuated)
+        let loops = LoopData::with_constrained_actuation(&model, actuated)
             .map_err(|e| ControlError::Config(e.to_string()))?;
         Self::build(model, loops)
     }

@@ -4,8 +4,9 @@
 //! closed configuration — the virtual-work projection that holds every link, the loop links
 //! included, with the actuated joints alone (Featherstone 2008, §8.3).
 use crate::closed_view::ClosedView;
-use crate::controller::{check_io, check_len, ControlError, ControlStatus, Controller, RobotState};
+use crate::controller::{check_io, check_len, ControlError, Controller, RobotState};
 use crate::safety::Safety;
+use crate::status::{ControlStatus, SafeReason};
 use crate::view::{guarded, DynamicsView, TreeView};
 use ambf_model::Model;
 use std::sync::Arc;
@@ -76,10 +77,6 @@ impl<V: DynamicsView> GravityCompensation<V> {
         self.friction = Some(friction);
         Ok(self)
     }
-    /// The joints that receive efforts (model indices).
-    pub fn coordinates(&self) -> &[usize] {
-        self.view.coordinates()
-    }
     pub fn view(&self) -> &V {
         &self.view
     }
@@ -106,5 +103,17 @@ impl<V: DynamicsView> Controller for GravityCompensation<V> {
     }
     fn name(&self) -> &str {
         "gravity compensation"
+    }
+    fn safety(&self) -> &Safety {
+        &self.safety
+    }
+    fn safety_mut(&mut self) -> &mut Safety {
+        &mut self.safety
+    }
+    fn coordinates(&self) -> &[usize] {
+        self.view.coordinates()
+    }
+    fn safe_output(&mut self, q: &[f64], tau: &mut [f64], reason: SafeReason) -> ControlStatus {
+        self.view.safe_output(&self.safety, q, tau, reason)
     }
 }

@@ -11,12 +11,24 @@ use ambf_model::Model;
 use ambf_spatial::{Mat6, Se3, Vec6};
 use nalgebra::{DMatrix, DVector};
 
+/// What the IK reaches: the position of the frame, or its pose.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum IkMode {
     /// Reach the target position; orientation free.
     Position,
     /// Reach the full target pose.
     Pose,
+}
+
+impl std::str::FromStr for IkMode {
+    type Err = String;
+    /// `pose` or `position`, as [`crate::TaskMode`].
+    fn from_str(s: &str) -> Result<Self, String> {
+        Ok(match s.parse::<crate::TaskMode>()? {
+            crate::TaskMode::Pose => Self::Pose,
+            crate::TaskMode::Position => Self::Position,
+        })
+    }
 }
 
 #[derive(Clone, Debug)]

@@ -13,6 +13,10 @@
 //! h_a, J_a = JG of Featherstone 2008, §8.3). `Law::new` builds the tree law, `Law::closed`
 //! the closed-loop one; both take the same arguments (per-joint values in model order, the
 //! passive entries ignored on loops) and write τ of length nv, zero on the passive joints.
+//!
+//! A [`ControllerSpec`] is a law as a value (what a scenario file or a binding reads); its
+//! [`ControllerSpec::build`] is the one place a law is chosen and constructed, with
+//! [`Loops`] selecting the tree or the closed mechanism.
 
 // Control laws index several per-joint arrays by the same joint index k.
 #![allow(clippy::needless_range_loop)]
@@ -20,37 +24,49 @@
 mod cartesian_impedance;
 mod closed_gravity;
 mod closed_view;
-mod computed_torque;
 mod controller;
 mod gravity_compensation;
 mod ik;
-mod joint_pd;
+mod joint_law;
+mod loops;
 mod pose_error;
 mod safety;
+mod spec;
+mod status;
 pub mod trajectory;
 mod view;
 
 pub use cartesian_impedance::{CartesianImpedance, CartesianImpedanceGains, TaskMode};
 pub use closed_gravity::ClosedGravityCompensation;
 pub use closed_view::ClosedView;
-pub use computed_torque::ComputedTorque;
-pub use controller::{ControlError, ControlStatus, Controller, RobotState};
+pub use controller::{ControlError, Controller, RobotState};
 pub use gravity_compensation::{Friction, GravityCompensation};
 pub use ik::{solve_ik, solve_ik_closed, IkMode, IkOptions, IkResult};
-pub use joint_pd::{JointImpedance, JointPd};
+pub use joint_law::{
+    ComputedTorque, Impedance, InverseDynamics, JointFeedback, JointImpedance, JointLaw, JointPd,
+    JointSetpoint, Pd,
+};
+pub use loops::Loops;
 pub use pose_error::{log_so3, pose_error};
-pub use safety::{SafeReason, Safety};
+pub use safety::Safety;
+pub use spec::{ControllerSpec, JointLawKind};
+pub use status::{ControlStatus, SafeReason};
 pub use view::{DynamicsView, TaskTerms, TreeView};
 
 /// The laws on the actuated joints of a closed-loop model (see [`ClosedView`]).
 pub type ClosedJointPd = JointPd<ClosedView>;
+/// Joint impedance on the actuated joints of a closed-loop model.
 pub type ClosedJointImpedance = JointImpedance<ClosedView>;
+/// Computed torque on the actuated joints of a closed-loop model.
 pub type ClosedComputedTorque = ComputedTorque<ClosedView>;
+/// Cartesian impedance on the actuated joints of a closed-loop model.
 pub type ClosedCartesianImpedance = CartesianImpedance<ClosedView>;
 
 /// A frame fixed on a link of the model: the tool or any point of a body.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ToolFrame {
+    /// The link it is fixed on (1..=nv).
     pub link: usize,
+    /// Its placement in the link frame.
     pub placement: ambf_spatial::Se3,
 }

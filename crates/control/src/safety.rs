@@ -1,21 +1,12 @@
 //! The safety layer shared by every controller: a safe output when the state is not usable,
 //! and per-joint effort limits.
-use crate::controller::ControlStatus;
+use crate::controller::{check_len, ControlError};
+use crate::status::{ControlStatus, SafeReason};
 use ambf_algorithms::{gravity, Data};
 use ambf_model::Model;
 
-/// Why the safe output replaced the control law.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SafeReason {
-    /// q or q̇ holds NaN or ±∞.
-    NonFiniteState,
-    /// A joint is outside its limits by more than the margin.
-    OutsideJointLimits { joint: usize },
-    /// The control law produced a non-finite effort (e.g. a singular task).
-    NonFiniteOutput,
-}
-
-/// Effort limits and the joint-limit margin.
+/// Effort limits and the joint-limit margin. The fields are checked by the setters (and by the
+/// constructors of the laws); every interface sets them through these.
 #[derive(Clone, Debug)]
 pub struct Safety {
     /// |τ_i| ≤ effort_limit[i] (∞ = none).
@@ -25,11 +16,37 @@ pub struct Safety {
 }
 
 impl Safety {
+    /// No effort limits; a margin of 0.05 rad (or m) beyond the joint limits.
     pub fn new(model: &Model) -> Self {
         Self {
             effort_limit: vec![f64::INFINITY; model.nv],
             limit_margin: 0.05,
         }
+    }
+
+    /// Sets the per-joint effort limits (length nv, model order); each must be positive
+    /// (`∞`: no limit).
+    pub fn set_effort_limits(&mut self, limits: &[f64]) -> Result<(), ControlError> {
+        check_len("effort_limit", limits, self.effort_limit.len())?;
+        if let Some(k) = limits.iter().position(|x| x.is_nan() || *x <= 0.0) {
+            return Err(ControlError::Config(format!(
+                "effort_limit[{k}] = {} must be positive (inf: no limit)",
+                limits[k]
+            )));
+        }
+        self.effort_limit.copy_from_slice(limits);
+        Ok(())
+    }
+
+    /// Sets the joint-limit margin (rad or m); non-negative (`∞`: never leave the law).
+    pub fn set_limit_margin(&mut self, margin: f64) -> Result<(), ControlError> {
+        if margin.is_nan() || margin < 0.0 {
+            return Err(ControlError::Config(format!(
+                "limit_margin = {margin} must be non-negative (inf: never)"
+            )));
+        }
+        self.limit_margin = margin;
+        Ok(())
     }
 
     /// The reason the state must not be used, if any.

@@ -6,8 +6,9 @@
 //! (M_a = GᵀMG, h_a, g_a = Gᵀg, J_a = JG, J̇_a q̇_a) of Featherstone 2008 §8. A law computes
 //! the generalised efforts u (one per coordinate); [`guarded`] writes them into the tree
 //! efforts τ (zero on the joints that are not coordinates) behind the safety layer.
-use crate::controller::{ControlStatus, RobotState};
-use crate::safety::{SafeReason, Safety};
+use crate::controller::RobotState;
+use crate::safety::Safety;
+use crate::status::{ControlStatus, SafeReason};
 use crate::ToolFrame;
 use ambf_algorithms::{
     crba, frame_acceleration_bias, gravity, nonlinear_effects, rnea,
@@ -45,7 +46,7 @@ pub struct TaskTerms<'a> {
 /// control step with the measured tree state (model order, length nv); the other methods
 /// then refer to that state. Errors (a loop that does not close, a singular inertia) make
 /// the controller use its safe output.
-pub trait DynamicsView {
+pub trait DynamicsView: Send {
     fn model(&self) -> &Model;
     /// The model indices of the coordinates, in order (length m).
     fn coordinates(&self) -> &[usize];

@@ -2,39 +2,11 @@
 //! updates at a moving state of the full MTM.
 use ambf_control::trajectory::{CartesianHold, JointQuintic};
 use ambf_control::*;
-use ambf_description::LoadOptions;
-use ambf_model::Model;
-use ambf_spatial::{Se3, Vec3, Vec6};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::path::PathBuf;
-use std::sync::Arc;
+use ambf_spatial::{Se3, Vec6};
+use ambf_test_support::alloc::{allocations, Counting};
 
-struct Counting;
-thread_local! {
-    static COUNT: Cell<usize> = const { Cell::new(0) };
-}
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        COUNT.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        COUNT.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(p, l, n) }
-    }
-}
 #[global_allocator]
 static A: Counting = Counting;
-
-fn allocations(f: impl FnOnce()) -> usize {
-    let before = COUNT.with(|c| c.get());
-    f();
-    COUNT.with(|c| c.get()) - before
-}
 
 #[test]
 fn closed_laws_do_not_allocate_per_update() {
@@ -43,17 +15,7 @@ fn closed_laws_do_not_allocate_per_update() {
             std::hint::black_box(vec![0u8; 16]);
         }) >= 1
     );
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../models/blender-mtm.yaml");
-    let m = Arc::new(
-        Model::from_adf(
-            &p,
-            &LoadOptions {
-                gravity: Some(Vec3::new(0.0, 0.0, -9.81)),
-                ..Default::default()
-            },
-        )
-        .unwrap(),
-    );
+    let m = ambf_test_support::models::shipped_arc("mtm");
     let n = m.nv;
     let view = ClosedView::new(m.clone()).unwrap();
     let act = view.actuated().to_vec();

@@ -3,22 +3,11 @@
 //! on the same targets ignores the loops (its answer does not close).
 use ambf_algorithms::{forward_kinematics, loop_constraints, solve_closure, Data, LoopData};
 use ambf_control::{solve_ik, solve_ik_closed, IkMode, IkOptions, ToolFrame};
-use ambf_description::LoadOptions;
 use ambf_model::Model;
-use ambf_spatial::{Se3, Vec3};
-use std::path::PathBuf;
+use ambf_spatial::Se3;
 
 fn load(name: &str) -> Model {
-    let p =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../models/blender-{name}.yaml"));
-    Model::from_adf(
-        &p,
-        &LoadOptions {
-            gravity: Some(Vec3::new(0.0, 0.0, -9.81)),
-            ..Default::default()
-        },
-    )
-    .unwrap()
+    ambf_test_support::models::shipped(name)
 }
 
 fn closed_pose(m: &Model, d: &mut Data, ld: &mut LoopData, s: f64) -> Vec<f64> {

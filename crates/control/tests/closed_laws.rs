@@ -12,28 +12,14 @@ use ambf_algorithms::{
 };
 use ambf_control::trajectory::{CartesianHold, JointHold, JointQuintic};
 use ambf_control::*;
-use ambf_description::LoadOptions;
 use ambf_model::Model;
 use ambf_simulation::{ClosedLoopSimulator, Integrator};
 use ambf_spatial::{Force, Mat6, Se3, Vec3, Vec6};
 use nalgebra::DMatrix;
-use std::path::PathBuf;
 use std::sync::Arc;
 
 fn load(name: &str) -> Arc<Model> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../models")
-        .join(format!("blender-{name}.yaml"));
-    Arc::new(
-        Model::from_adf(
-            &p,
-            &LoadOptions {
-                gravity: Some(Vec3::new(0.0, 0.0, -9.81)),
-                ..Default::default()
-            },
-        )
-        .unwrap(),
-    )
+    ambf_test_support::models::shipped_arc(name)
 }
 
 /// Every actuated joint at `frac` of the way from the middle of its range to its upper limit
@@ -306,6 +292,23 @@ impl<C: Controller> Controller for Serial<C> {
     }
     fn name(&self) -> &str {
         "serial"
+    }
+    fn safety(&self) -> &ambf_control::Safety {
+        self.inner.safety()
+    }
+    fn safety_mut(&mut self) -> &mut ambf_control::Safety {
+        self.inner.safety_mut()
+    }
+    fn coordinates(&self) -> &[usize] {
+        self.inner.coordinates()
+    }
+    fn safe_output(
+        &mut self,
+        q: &[f64],
+        tau: &mut [f64],
+        reason: ambf_control::SafeReason,
+    ) -> ControlStatus {
+        self.inner.safe_output(q, tau, reason)
     }
 }
 

@@ -29,6 +29,22 @@ pub enum InertiaMode {
     Mesh,
 }
 
+impl InertiaMode {
+    /// Every spelling [`InertiaMode::from_str`](std::str::FromStr) accepts.
+    pub const NAMES: [&'static str; 2] = ["ambf", "mesh"];
+}
+
+impl std::str::FromStr for InertiaMode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "ambf" => Ok(Self::Ambf),
+            "mesh" => Ok(Self::Mesh),
+            _ => Err(format!("inertia must be 'ambf' or 'mesh', got {s:?}")),
+        }
+    }
+}
+
 /// Options for [`load_adf`].
 #[derive(Clone, Debug, Default)]
 pub struct LoadOptions {

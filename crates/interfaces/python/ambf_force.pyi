@@ -90,6 +90,15 @@ class Model:
         Units: m, kg, kg·m², rad. ``gravity``: (gx, gy, gz) in m/s², default (0, 0, −9.81).
         Raises ``FileNotFoundError`` for a missing file and ``ValueError`` (naming the file,
         line and link/joint) for a bad one; floating and planar joints are not supported."""
+    @staticmethod
+    def load(
+        path: Union[str, PathLike[str]],
+        gravity: Optional[ArrayLike] = None,
+        inertia: Literal["ambf", "mesh"] = "ambf",
+    ) -> Model:
+        """Loads a model file of either format, told by its extension (``.urdf``: URDF,
+        anything else: ADF) — the loader the CLI and scenario files use. Arguments as
+        ``from_adf``; ``inertia="mesh"`` on a URDF file raises ``ValueError``."""
     @property
     def nv(self) -> int:
         """Number of joint coordinates (moving links)."""

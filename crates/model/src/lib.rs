@@ -15,6 +15,7 @@ mod export_mjcf;
 mod export_urdf;
 mod frame;
 mod joint;
+mod load;
 mod loops;
 mod model;
 
@@ -25,5 +26,6 @@ pub use export_mjcf::{to_mjcf, to_mjcf_closed, MJCF_MAX_CLOSURE_GAP};
 pub use export_urdf::to_urdf;
 pub use frame::{BodyFrame, FrameId};
 pub use joint::{JointInfo, JointKind};
+pub use load::is_urdf;
 pub use loops::{ClosureKind, LoopClosure};
 pub use model::{LinkSpec, Model, SourceFormat};

@@ -81,11 +81,15 @@ impl Model {
             .skip(1)
             .position(|j| j.name == name || j.id == name || j.name == squeezed)
     }
-    /// Index of an ADF body by AMBF name or YAML identifier.
+    /// Index of an ADF body by AMBF name (`toollink`), by the name as written in the file with
+    /// its spaces (`tool link`), or by YAML identifier (`BODY tool link`) — the spellings
+    /// [`Model::joint_index`] accepts.
     pub fn body_index(&self, name: &str) -> Option<FrameId> {
+        let squeezed: String = name.chars().filter(|c| *c != ' ').collect();
         self.bodies
             .iter()
             .position(|b| b.name == name || b.id == name)
+            .or_else(|| self.bodies.iter().position(|b| b.name == squeezed))
     }
     /// Link index of a link name.
     pub fn link_index(&self, name: &str) -> Option<usize> {
@@ -107,6 +111,12 @@ impl Model {
             }
             j = self.parents[j];
         }
+    }
+    /// The first joint (coordinate index) whose value in `q` lies outside its limits by more
+    /// than 1e-12 (slack for values read back from text), if any.
+    pub fn limit_violation(&self, q: &[f64]) -> Option<usize> {
+        (0..self.nv.min(q.len()))
+            .find(|&k| q[k] < self.lower[k] - 1e-12 || q[k] > self.upper[k] + 1e-12)
     }
     /// The q = 0 configuration clamped into the joint limits.
     pub fn neutral(&self) -> Vec<f64> {

@@ -1,5 +1,5 @@
 //! Scenario errors: file, line, column, the object being read and what is wrong.
-use crate::tree::Origin;
+use crate::origin::Origin;
 use std::fmt;
 use std::path::{Path, PathBuf};
 

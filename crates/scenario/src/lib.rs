@@ -2,15 +2,18 @@
 //! files (YAML): the model, the simulation options, the initial state (joint values and/or a
 //! tool pose solved by IK), the controller and its gains, the reference trajectory,
 //! disturbances, obstacles and plots. [`Scenario::load`] resolves and checks everything
-//! (errors name file, line, column and object); [`Prepared`] builds the simulator and the
-//! controller; [`Prepared::run`] steps the loop into a preallocated [`Log`] and summarises it
-//! ([`Summary`]); [`plot`] draws PNG and SVG figures; [`execute`] does all of it into a
-//! folder, and [`execute_sweep`] overlays the runs of a parameter sweep.
+//! (errors name file, line, column and object); [`Prepared`] builds the controller (through
+//! `ambf_control::ControllerSpec::build`) for a plant — the built-in simulator
+//! ([`simulated_plant`]) or any other `ambf_simulation::Plant`; [`Prepared::run`] steps the
+//! loop into a preallocated [`Log`] and summarises it ([`Summary`]); [`plot`] draws PNG and
+//! SVG figures; [`execute`] does all of it into a folder, and [`execute_sweep`] runs the
+//! values of a parameter sweep in parallel and overlays them.
 // Per-joint arrays are indexed by the same joint index k.
 #![allow(clippy::needless_range_loop)]
 
 mod error;
 pub mod log;
+mod origin;
 pub mod plot;
 mod runner;
 mod spec;
@@ -20,9 +23,9 @@ pub mod tree;
 
 pub use error::ScenarioError;
 pub use log::{Columns, Log};
-pub use runner::{build_controller, run_scenario, AnyController, Prepared, RunOptions, RunResult};
-pub use spec::{
-    ControllerSpec, Loops, Reference, Scenario, CONTROLLERS, PLOTS, STIFFNESS_REFERENCE, TOP_KEYS,
+pub use runner::{
+    build_controller, run_scenario, simulated_plant, Prepared, RunOptions, RunResult,
 };
+pub use spec::{Scenario, PLOTS, STIFFNESS_REFERENCE, TOP_KEYS};
 pub use summary::{SteadyState, Summary};
 pub use sweep::{execute, execute_sweep, parse_sweep, Outcome, Sweep};

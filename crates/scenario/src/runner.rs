@@ -1,23 +1,27 @@
-//! The closed loop: the controller reads the simulator's state after every step; the
-//! simulator applies the command latency. Everything is built before the first step, and
-//! every row of the log is preallocated.
+//! The closed loop, generic over the [`Plant`]: measure, control, command, log. The
+//! controller reads the plant's measurement before every period; the plant applies whatever
+//! latency it has. Everything is built before the first step, and every row of the log is
+//! preallocated. Nothing here knows which plant it drives: the built-in simulator
+//! ([`simulated_plant`]) is one, a recorded-state replay (the tests) another, a robot over ROS
+//! a third.
 use crate::error::ScenarioError;
 use crate::log::Log;
-use crate::spec::{ControllerSpec, Loops, Scenario};
+use crate::spec::Scenario;
 use crate::summary::Summary;
 use ambf_algorithms::{
-    closed_motion, forward_kinematics, frame_jacobian_from_kinematics, solve_closure, Data,
-    LoopData, ReferenceFrame,
+    close_state, forward_kinematics, frame_jacobian_from_kinematics, Data, LoopData, ReferenceFrame,
 };
 use ambf_control::trajectory::{CartesianTrajectory, JointTrajectory};
-use ambf_control::{
-    pose_error, CartesianImpedance, ClosedView, ComputedTorque, ControlStatus, Controller,
-    GravityCompensation, JointImpedance, JointPd, RobotState, Safety,
-};
-use ambf_simulation::{Simulator, Vec3};
+use ambf_control::{pose_error, ControlStatus, Controller, RobotState, SafeReason, ToolFrame};
+use ambf_simulation::{Freshness, Paced, Plant, Simulator, Vec3};
 use ambf_spatial::{Force, Vec6};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+
+/// Tolerance (m) and iteration cap of the loop closures the runner solves (the desired
+/// configuration's and an unmeasured passive joint's).
+const CLOSURE_TOL: f64 = 1e-12;
+const CLOSURE_ITER: usize = 50;
 
 /// How to run.
 #[derive(Clone, Debug, Default)]
@@ -26,148 +30,41 @@ pub struct RunOptions {
     pub realtime: bool,
     /// Show a progress bar (on a terminal).
     pub progress: bool,
+    /// Advance this bar instead of a bar of the run's own (one display for a sweep).
+    pub shared_progress: Option<indicatif::ProgressBar>,
     /// Replace the scenario's duration.
     pub duration: Option<f64>,
+    /// The oldest measurement (s) the law may act on; an older or missing one gives the
+    /// safe output (default: two control periods).
+    pub max_state_age: Option<f64>,
 }
 
-/// The controller, kept by type so the Cartesian task force can be logged.
-pub enum AnyController {
-    Cartesian(Box<CartesianImpedance>),
-    /// Cartesian impedance on the actuated joints of a closed-loop model.
-    ClosedCartesian(Box<CartesianImpedance<ClosedView>>),
-    Other(Box<dyn Controller>),
+/// Builds the controller of a scenario (errors point at the `controller` entry): the tree
+/// law, or the closed-loop law on the actuated joints, behind the scenario's safety layer.
+pub fn build_controller(s: &Scenario) -> Result<Box<dyn Controller>, ScenarioError> {
+    s.controller
+        .build(
+            Arc::clone(&s.model),
+            s.controller_loops,
+            &s.reference,
+            Some(&s.safety),
+        )
+        .map_err(|e| ScenarioError::at(&s.path, &s.controller_origin, "controller", e.to_string()))
 }
 
-impl AnyController {
-    pub fn update(
-        &mut self,
-        s: &RobotState,
-        tau: &mut [f64],
-    ) -> Result<ControlStatus, ambf_control::ControlError> {
-        match self {
-            AnyController::Cartesian(c) => c.update(s, tau),
-            AnyController::ClosedCartesian(c) => c.update(s, tau),
-            AnyController::Other(c) => c.update(s, tau),
-        }
+/// The built-in simulator set up as the scenario says: its options, the initial state, the
+/// disturbances and obstacles.
+pub fn simulated_plant(s: &Scenario) -> Result<Simulator, ScenarioError> {
+    let sim_err = |e: ambf_simulation::SimError| ScenarioError::file(&s.path, e.to_string());
+    let mut sim = Simulator::new((*s.model).clone(), s.sim);
+    sim.reset(&s.q0, &s.qd0).map_err(sim_err)?;
+    for d in &s.disturbances {
+        sim.add_disturbance(*d).map_err(sim_err)?;
     }
-    /// The commanded task wrench (Cartesian impedance), else zero.
-    pub fn task_force(&self) -> Vec6 {
-        match self {
-            AnyController::Cartesian(c) => c.last_force,
-            AnyController::ClosedCartesian(c) => c.last_force,
-            AnyController::Other(_) => Vec6::zeros(),
-        }
+    for o in &s.obstacles {
+        sim.add_obstacle(o.clone()).map_err(sim_err)?;
     }
-    pub fn name(&self) -> &str {
-        match self {
-            AnyController::Cartesian(c) => c.name(),
-            AnyController::ClosedCartesian(c) => c.name(),
-            AnyController::Other(c) => c.name(),
-        }
-    }
-}
-
-fn safety(s: &Scenario) -> Safety {
-    let mut safety = Safety::new(&s.model);
-    safety.effort_limit.clone_from(&s.effort_limits);
-    safety
-}
-
-/// Builds the controller of a scenario (errors point at the `controller` entry): the tree law,
-/// or with `loops: closed` the closed-loop law on the actuated joints.
-pub fn build_controller(s: &Scenario) -> Result<AnyController, ScenarioError> {
-    let m = Arc::clone(&s.model);
-    let closed = s.loops == Loops::Closed;
-    let err = |e: ambf_control::ControlError| {
-        ScenarioError::at(&s.path, &s.controller_origin, "controller", e.to_string())
-    };
-    let joint_traj = || -> Result<Box<dyn JointTrajectory>, ScenarioError> {
-        s.reference.joint().ok_or_else(|| {
-            ScenarioError::at(
-                &s.path,
-                &s.controller_origin,
-                "controller",
-                "this controller needs a joint-space trajectory",
-            )
-        })
-    };
-    Ok(match &s.controller {
-        ControllerSpec::GravityCompensation { friction } if closed => {
-            let mut c = GravityCompensation::closed(m).map_err(err)?;
-            if let Some(f) = friction {
-                c = c.with_friction(f.clone()).map_err(err)?;
-            }
-            c.safety = safety(s);
-            AnyController::Other(Box::new(c))
-        }
-        ControllerSpec::GravityCompensation { friction } => {
-            let mut c = GravityCompensation::new(m);
-            if let Some(f) = friction {
-                c = c.with_friction(f.clone()).map_err(err)?;
-            }
-            c.safety = safety(s);
-            AnyController::Other(Box::new(c))
-        }
-        ControllerSpec::JointPd { kp, kd } if closed => {
-            let mut c = JointPd::closed(m, joint_traj()?, kp.clone(), kd.clone()).map_err(err)?;
-            c.safety = safety(s);
-            AnyController::Other(Box::new(c))
-        }
-        ControllerSpec::JointPd { kp, kd } => {
-            let mut c = JointPd::new(m, joint_traj()?, kp.clone(), kd.clone()).map_err(err)?;
-            c.safety = safety(s);
-            AnyController::Other(Box::new(c))
-        }
-        ControllerSpec::JointImpedance { stiffness, damping } if closed => {
-            let mut c =
-                JointImpedance::closed(m, joint_traj()?, stiffness.clone(), damping.clone())
-                    .map_err(err)?;
-            c.safety = safety(s);
-            AnyController::Other(Box::new(c))
-        }
-        ControllerSpec::JointImpedance { stiffness, damping } => {
-            let mut c = JointImpedance::new(m, joint_traj()?, stiffness.clone(), damping.clone())
-                .map_err(err)?;
-            c.safety = safety(s);
-            AnyController::Other(Box::new(c))
-        }
-        ControllerSpec::ComputedTorque { kp, kd } if closed => {
-            let mut c =
-                ComputedTorque::closed(m, joint_traj()?, kp.clone(), kd.clone()).map_err(err)?;
-            c.safety = safety(s);
-            AnyController::Other(Box::new(c))
-        }
-        ControllerSpec::ComputedTorque { kp, kd } => {
-            let mut c =
-                ComputedTorque::new(m, joint_traj()?, kp.clone(), kd.clone()).map_err(err)?;
-            c.safety = safety(s);
-            AnyController::Other(Box::new(c))
-        }
-        ControllerSpec::CartesianImpedance { gains, mode } => {
-            let traj = s.reference.cartesian().ok_or_else(|| {
-                ScenarioError::at(
-                    &s.path,
-                    &s.controller_origin,
-                    "controller",
-                    "Cartesian impedance needs a Cartesian trajectory",
-                )
-            })?;
-            let mut gains = (**gains).clone();
-            if gains.posture.is_some() {
-                gains.posture = Some(s.q0.clone());
-            }
-            if closed {
-                let mut c =
-                    CartesianImpedance::closed(m, s.tool, *mode, traj, gains).map_err(err)?;
-                c.safety = safety(s);
-                AnyController::ClosedCartesian(Box::new(c))
-            } else {
-                let mut c = CartesianImpedance::new(m, s.tool, *mode, traj, gains).map_err(err)?;
-                c.safety = safety(s);
-                AnyController::Cartesian(Box::new(c))
-            }
-        }
-    })
+    Ok(sim)
 }
 
 /// Desired motion for the log: a joint or a Cartesian reference.
@@ -181,55 +78,71 @@ enum Desired {
     Cartesian(Box<dyn CartesianTrajectory>),
 }
 
-/// A scenario ready to step: simulator, controller, log, all built.
-pub struct Prepared {
+/// A scenario ready to run on a plant: controller, log and buffers, all built.
+pub struct Prepared<P: Plant = Simulator> {
+    /// The experiment.
     pub scenario: Scenario,
-    pub sim: Simulator,
-    pub controller: AnyController,
+    /// The plant it drives.
+    pub plant: P,
+    /// The scenario's controller.
+    pub controller: Box<dyn Controller>,
     desired: Desired,
     data: Data,
-    /// The closure of the desired joint motion (closed plants: the passive entries of q_des).
-    desired_loops: Option<(LoopData, Vec<f64>)>,
-    /// Joints whose commanded effort is dropped (the passive joints under a serial law).
-    dropped: Vec<usize>,
+    /// The closure of a closed mechanism (when the model has loops): it completes the desired
+    /// configuration's passive entries, and a measurement's unmeasured joints.
+    loops: Option<LoopData>,
+    /// Joints the plant has no motor on (they are sent zero effort).
+    idle: Vec<usize>,
+    /// The log (rows preallocated).
     pub log: Log,
     steps: usize,
     tau: Vec<f64>,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    unmeasured: Vec<usize>,
 }
 
 /// What a run produced.
 pub struct RunResult {
+    /// One row per control period.
     pub log: Log,
+    /// The figures of the run.
     pub summary: Summary,
     /// Wall-clock time of the stepping loop.
     pub elapsed: Duration,
 }
 
-impl Prepared {
-    /// Builds everything a run needs; nothing is stepped.
-    pub fn new(scenario: Scenario, opts: &RunOptions) -> Result<Prepared, ScenarioError> {
+impl Prepared<Simulator> {
+    /// Builds everything a run in the built-in simulator needs; nothing is stepped.
+    pub fn new(scenario: Scenario, opts: &RunOptions) -> Result<Self, ScenarioError> {
+        let sim = simulated_plant(&scenario)?;
+        Prepared::with_plant(scenario, sim, opts)
+    }
+}
+
+impl<P: Plant> Prepared<P> {
+    /// Builds everything a run on `plant` needs; nothing is stepped. The plant's model must
+    /// have the scenario model's joints, in its order.
+    pub fn with_plant(
+        scenario: Scenario,
+        plant: P,
+        opts: &RunOptions,
+    ) -> Result<Self, ScenarioError> {
         let s = scenario;
-        let duration = opts.duration.unwrap_or(s.duration);
+        let pm = plant.model();
+        if pm.nv != s.model.nv || !pm.joint_names().eq(s.model.joint_names()) {
+            return Err(ScenarioError::file(
+                &s.path,
+                format!(
+                    "the plant ({}) has the joints [{}], the scenario's model [{}]",
+                    plant.describe(),
+                    pm.joint_names().collect::<Vec<_>>().join(", "),
+                    s.model.joint_names().collect::<Vec<_>>().join(", ")
+                ),
+            ));
+        }
         let controller = build_controller(&s)?;
-        // The simulator applies the command latency; the run primes its pipeline with the
-        // first command (a robot at rest at t = 0 has been receiving it), see `hold_command`.
-        let sim_opts = s.sim;
-        let sim_err = |e: ambf_simulation::SimError| ScenarioError::file(&s.path, e.to_string());
         let n = s.model.nv;
-        // With `loops: closed` the options select the closed plant (LoopMode::Exact, or
-        // LoopMode::Soft with `closure: soft`).
-        let mut sim = Simulator::new((*s.model).clone(), sim_opts);
-        sim.reset(&s.q0, &s.qd0).map_err(sim_err)?;
-        for d in &s.disturbances {
-            sim.add_disturbance(*d).map_err(sim_err)?;
-        }
-        for o in &s.obstacles {
-            sim.add_obstacle(o.clone()).map_err(sim_err)?;
-        }
-        let dropped = match s.loops {
-            Loops::SerialOnClosed => LoopData::new(&s.model).passive,
-            _ => Vec::new(),
-        };
         let desired = match (s.reference.joint(), s.reference.cartesian()) {
             (Some(traj), _) => Desired::Joint {
                 traj,
@@ -240,36 +153,78 @@ impl Prepared {
             (None, Some(c)) => Desired::Cartesian(c),
             (None, None) => unreachable!("a reference is joint or Cartesian"),
         };
-        let steps = (duration / s.sim.dt).round().max(1.0) as usize;
+        let duration = opts.duration.unwrap_or(s.duration);
+        let steps = (duration / plant.period()).round().max(1.0) as usize;
         let names: Vec<String> = s.model.joint_names().map(str::to_string).collect();
+        let idle = (0..n).filter(|k| !plant.actuated().contains(k)).collect();
         Ok(Prepared {
             log: Log::new(&names, steps),
             data: Data::new(&s.model),
-            desired_loops: s.loops.closed_plant().then(|| {
-                let ld = LoopData::new(&s.model);
-                let na = ld.actuated.len();
-                (ld, vec![0.0; na])
-            }),
-            dropped,
+            loops: (!s.model.loops.is_empty()).then(|| LoopData::new(&s.model)),
+            idle,
             tau: vec![0.0; n],
+            q: s.q0.clone(),
+            qd: s.qd0.clone(),
+            unmeasured: Vec::with_capacity(n),
             scenario: s,
-            sim,
+            plant,
             controller,
             desired,
             steps,
         })
     }
 
+    /// The number of control periods the run takes.
     pub fn steps(&self) -> usize {
         self.steps
+    }
+
+    /// Reads the plant's measurement into `self.q`, `self.qd` (unmeasured joints completed
+    /// from the loop closure, warm-started at their last values); whether the law may act on
+    /// it (fresh enough, and complete).
+    fn measure(&mut self, max_age: f64) -> Result<(f64, bool), String> {
+        let m = self.plant.measure().map_err(|e| e.to_string())?;
+        let t = m.t;
+        let usable = match m.freshness {
+            Freshness::Fresh => true,
+            Freshness::Stale { age } => age <= max_age,
+            Freshness::Missing => return Ok((t, false)),
+        };
+        self.unmeasured.clear();
+        self.unmeasured.extend_from_slice(m.unmeasured);
+        for k in 0..self.q.len() {
+            if !self.unmeasured.contains(&k) {
+                self.q[k] = m.q[k];
+                self.qd[k] = m.qd[k];
+            }
+        }
+        if self.unmeasured.is_empty() {
+            return Ok((t, usable));
+        }
+        let model = &self.scenario.model;
+        let completed = match &mut self.loops {
+            // The closure solves the passive joints; any other unmeasured joint is unknown.
+            Some(ld) if self.unmeasured.iter().all(|k| ld.passive.contains(k)) => close_state(
+                model,
+                &mut self.data,
+                ld,
+                &mut self.q,
+                &mut self.qd,
+                CLOSURE_TOL,
+                CLOSURE_ITER,
+            )
+            .is_ok(),
+            _ => false,
+        };
+        Ok((t, usable && completed))
     }
 
     /// Runs the closed loop to the end and summarises it.
     pub fn run(mut self, opts: &RunOptions) -> Result<RunResult, ScenarioError> {
         let n = self.scenario.model.nv;
-        let dt = self.scenario.sim.dt;
         let tool = self.scenario.tool;
-        let bar = if opts.progress {
+        let max_age = opts.max_state_age.unwrap_or(2.0 * self.plant.period());
+        let own_bar = (opts.progress && opts.shared_progress.is_none()).then(|| {
             let b = indicatif::ProgressBar::new(self.steps as u64);
             b.set_style(
                 indicatif::ProgressStyle::with_template(
@@ -277,54 +232,60 @@ impl Prepared {
                 )
                 .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
             );
-            Some(b)
-        } else {
-            None
-        };
-        let mut q = vec![0.0; n];
-        let mut qd = vec![0.0; n];
+            b
+        });
+        let bar = opts.shared_progress.as_ref().or(own_bar.as_ref());
         let mut q_des = self.scenario.q0.clone();
         let mut qd_des = vec![0.0; n];
         let mut wrench: Option<Force> = self.scenario.force_sensor.then(Force::zero);
         let mut sensor = Force::zero();
+        let sense = self.scenario.force_sensor || !self.scenario.obstacles.is_empty();
         let start = Instant::now();
-        let err = |e: String| ScenarioError::file(&self.scenario.path, e);
+        let path = self.scenario.path.clone();
+        let err = |e: String| ScenarioError::file(&path, e);
         for k in 0..self.steps {
-            let t = self.sim.t();
-            q.copy_from_slice(self.sim.q());
-            qd.copy_from_slice(self.sim.qd());
-            let state = RobotState {
-                t,
-                q: &q,
-                qd: &qd,
-                wrench_ext: wrench,
+            let (t, usable) = self
+                .measure(max_age)
+                .map_err(|e| err(format!("the plant's measurement failed: {e}")))?;
+            let status: ControlStatus = if usable {
+                let state = RobotState {
+                    t,
+                    q: &self.q,
+                    qd: &self.qd,
+                    wrench_ext: wrench,
+                };
+                self.controller
+                    .update(&state, &mut self.tau)
+                    .map_err(|e| err(format!("controller failed at t = {t} s: {e}")))?
+            } else {
+                self.controller
+                    .safe_output(&self.q, &mut self.tau, SafeReason::StaleState)
             };
-            let status = self
-                .controller
-                .update(&state, &mut self.tau)
-                .map_err(|e| err(format!("controller failed at t = {t} s: {e}")))?;
-            for &k in &self.dropped {
-                self.tau[k] = 0.0;
+            for &j in &self.idle {
+                self.tau[j] = 0.0;
             }
             // Desired and actual tool motion.
             let (x_des, v_des) = match &mut self.desired {
                 Desired::Joint { traj, q, qd, qdd } => {
                     traj.sample(t, q, qd, qdd);
-                    if let Some((ld, qd_a)) = &mut self.desired_loops {
+                    if let (Some(ld), true) = (&mut self.loops, self.scenario.sim.loops.is_closed())
+                    {
                         // The passive entries of the desired configuration follow from its
                         // actuated ones (warm start: the last desired configuration).
-                        for &k in &ld.passive {
-                            q[k] = q_des[k];
+                        for &j in &ld.passive {
+                            q[j] = q_des[j];
                         }
                         let model = &self.scenario.model;
-                        if solve_closure(model, &mut self.data, ld, q, 1e-12, 50).is_ok() {
-                            for (c, &k) in ld.actuated.iter().enumerate() {
-                                qd_a[c] = qd[k];
-                            }
-                            if let Ok((v, _)) = closed_motion(model, &mut self.data, ld, q, qd_a) {
-                                qd.copy_from_slice(v.as_slice());
-                            }
-                        }
+                        // On failure the desired motion is logged as sampled.
+                        let _ = close_state(
+                            model,
+                            &mut self.data,
+                            ld,
+                            q,
+                            qd,
+                            CLOSURE_TOL,
+                            CLOSURE_ITER,
+                        );
                     }
                     q_des.copy_from_slice(q);
                     qd_des.copy_from_slice(qd);
@@ -336,41 +297,35 @@ impl Prepared {
                     (smp.pose, smp.vel.lin)
                 }
             };
-            let (x, v) =
-                tool_motion(&self.scenario.model, &mut self.data, tool, &q, &qd).map_err(err)?;
+            let (x, v) = tool_motion(
+                &self.scenario.model,
+                &mut self.data,
+                tool,
+                &self.q,
+                &self.qd,
+            )
+            .map_err(err)?;
             let e = pose_error(&x, &x_des);
             if k == 0 {
-                self.sim
-                    .hold_command(&self.tau)
-                    .map_err(|e| err(e.to_string()))?;
+                self.plant.hold(&self.tau).map_err(|e| err(e.to_string()))?;
             }
-            let report = self
-                .sim
+            self.plant
                 .step(&self.tau)
-                .map_err(|e| err(format!("simulation failed at t = {t} s: {e}")))?;
-            let mut contact = Vec3::zeros();
-            for c in report.contacts {
-                contact += c.force;
-            }
-            let mut f_ext = Vec3::zeros();
-            for d in self.sim.disturbances() {
-                if d.is_active(t) {
-                    f_ext += d.wrench.lin;
-                }
-            }
-            if self.scenario.force_sensor || !self.scenario.obstacles.is_empty() {
+                .map_err(|e| err(format!("the plant failed at t = {t} s: {e}")))?;
+            let forces = self.plant.forces().unwrap_or_default();
+            if sense {
                 sensor = self
-                    .sim
+                    .plant
                     .sensor_wrench(tool.link, &tool.placement)
-                    .map_err(|e| err(e.to_string()))?;
+                    .unwrap_or_else(Force::zero);
                 if self.scenario.force_sensor {
                     wrench = Some(sensor);
                 }
             }
             self.log.push(crate::log::Row {
                 t,
-                q: &q,
-                qd: &qd,
+                q: &self.q,
+                qd: &self.qd,
                 tau: &self.tau,
                 q_des: &q_des,
                 x_des: x_des.trans,
@@ -378,28 +333,24 @@ impl Prepared {
                 v_des,
                 v,
                 orientation_error: e.fixed_rows::<3>(3).norm(),
-                f_ext,
-                f_contact: contact,
+                f_ext: forces.external,
+                f_contact: forces.contact,
                 sensor: sensor.to_vec6(),
-                f_task: self.controller.task_force(),
+                f_task: self.controller.task_wrench().unwrap_or_else(Vec6::zeros),
                 safe: status.safe.is_some(),
                 saturated: status.saturated,
             });
-            if let Some(b) = &bar {
-                if k % 200 == 0 {
-                    b.set_position(k as u64);
-                }
-            }
-            if opts.realtime {
-                let target = Duration::from_secs_f64((k + 1) as f64 * dt);
-                let now = start.elapsed();
-                if target > now {
-                    std::thread::sleep(target - now);
+            if let Some(b) = bar {
+                if k % 200 == 199 {
+                    b.inc(200);
                 }
             }
         }
         let elapsed = start.elapsed();
         if let Some(b) = bar {
+            b.inc((self.steps % 200) as u64);
+        }
+        if let Some(b) = own_bar {
             b.finish_and_clear();
         }
         let summary = Summary::compute(&self.scenario, &self.log);
@@ -415,7 +366,7 @@ impl Prepared {
 fn tool_motion(
     model: &ambf_model::Model,
     data: &mut Data,
-    tool: ambf_control::ToolFrame,
+    tool: ToolFrame,
     q: &[f64],
     qd: &[f64],
 ) -> Result<(ambf_spatial::Se3, Vec3), String> {
@@ -436,7 +387,13 @@ fn tool_motion(
     Ok((x, v))
 }
 
-/// Loads, builds and runs a scenario.
+/// Builds and runs a scenario in the built-in simulator (paced to wall-clock time with
+/// `opts.realtime`).
 pub fn run_scenario(scenario: Scenario, opts: &RunOptions) -> Result<RunResult, ScenarioError> {
-    Prepared::new(scenario, opts)?.run(opts)
+    let sim = simulated_plant(&scenario)?;
+    if opts.realtime {
+        Prepared::with_plant(scenario, Paced::new(sim), opts)?.run(opts)
+    } else {
+        Prepared::with_plant(scenario, sim, opts)?.run(opts)
+    }
 }

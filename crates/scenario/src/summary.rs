@@ -1,7 +1,8 @@
 //! Numbers that summarise a run: tracking errors, drift, settling, forces, and the steady
 //! displacement under a constant force against F/K.
 use crate::log::Log;
-use crate::spec::{ControllerSpec, Scenario};
+use crate::spec::Scenario;
+use ambf_control::ControllerSpec;
 use std::fmt;
 
 /// Steady displacement along one axis under a constant disturbance force at the tool.

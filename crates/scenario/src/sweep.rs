@@ -1,7 +1,8 @@
-//! Running a scenario into a folder (CSV, summary, plots), and parameter sweeps.
+//! Running a scenario into a folder (CSV, summary, plots), and parameter sweeps (in parallel).
 use crate::error::ScenarioError;
 use crate::runner::{run_scenario, RunOptions, RunResult};
 use crate::spec::Scenario;
+use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
 /// `key=v1,v2,...` of `--sweep`.
@@ -92,8 +93,10 @@ pub fn execute(
     })
 }
 
-/// Runs the scenario once per sweep value into `out/KEY=VALUE/`, then overlays the runs in
-/// `out/sweep_*.png|svg`. Every variant is loaded (checked) before the first one runs.
+/// Runs the scenario once per sweep value into `out/KEY=VALUE/`, on all cores, then overlays
+/// the runs in `out/sweep_*.png|svg`. Every variant is loaded (checked) before the first one
+/// runs; the outcomes come back in the order of the values, with one progress display for all
+/// of them. An error names the value that failed.
 pub fn execute_sweep(
     path: &Path,
     base: &[(String, String)],
@@ -110,23 +113,36 @@ pub fn execute_sweep(
             o
         })
         .collect();
-    for v in &variants {
-        Scenario::load_with(path, v)?;
-    }
-    let mut outcomes = Vec::new();
+    let mut total_steps = 0u64;
     for (v, value) in variants.iter().zip(&sweep.values) {
-        let name: String = format!("{}={value}", sweep.key)
-            .chars()
-            .map(|c| {
-                if c.is_ascii_alphanumeric() || "._=-".contains(c) {
-                    c
-                } else {
-                    '_'
-                }
-            })
-            .collect();
-        let dir = out.join(name);
-        outcomes.push(execute(path, v, &dir, opts)?);
+        let s = Scenario::load_with(path, v).map_err(|e| for_value(e, &sweep.key, value))?;
+        let duration = opts.duration.unwrap_or(s.duration);
+        total_steps += (duration / s.sim.dt).round().max(1.0) as u64;
+    }
+    let mut opts = opts.clone();
+    let bar = (opts.progress && opts.shared_progress.is_none()).then(|| {
+        let b = indicatif::ProgressBar::new(total_steps);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} steps of the sweep ({eta})",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    });
+    if let Some(b) = &bar {
+        opts.shared_progress = Some(b.clone());
+    }
+    let outcomes: Vec<Outcome> = variants
+        .par_iter()
+        .zip(&sweep.values)
+        .map(|(v, value)| {
+            execute(path, v, &out.join(folder_name(&sweep.key, value)), &opts)
+                .map_err(|e| for_value(e, &sweep.key, value))
+        })
+        .collect::<Result<_, _>>()?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
     }
     let runs: Vec<(String, &crate::Log)> = outcomes
         .iter()
@@ -140,4 +156,24 @@ pub fn execute_sweep(
     let files = crate::plot::plot_sweep(&runs, out, &format!("{name} sweep"))
         .map_err(|e| ScenarioError::file(path, e))?;
     Ok((outcomes, files))
+}
+
+/// The folder of one sweep value: `KEY=VALUE` with unsafe characters replaced.
+fn folder_name(key: &str, value: &str) -> String {
+    format!("{key}={value}")
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "._=-".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// An error of one sweep value, saying which.
+fn for_value(mut e: ScenarioError, key: &str, value: &str) -> ScenarioError {
+    e.message = format!("{} (sweep value {key}={value})", e.message);
+    e
 }

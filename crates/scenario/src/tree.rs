@@ -3,15 +3,9 @@
 //! lets command-line overrides (`--sweep controller.stiffness_scale=0.5`) replace values
 //! before the scenario is read.
 use crate::error::ScenarioError;
+pub use crate::origin::Origin;
 use saphyr::{LoadableYamlNode, MarkedYaml, Scalar, YamlData};
 use std::path::Path;
-
-/// Where a node came from: a line/column of the file, or a command-line override.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Origin {
-    File { line: usize, column: usize },
-    Override(String),
-}
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum Value {

@@ -220,8 +220,14 @@ fn invalid_choices() {
         "controller",
         &["'impedance'", "cartesian_impedance", "valid values"],
     );
-    let e = err(&with_line(4, "duration: 0.05\nintegrator: euler"));
-    check(&e, 5, "scenario", &["semi_implicit_euler, rk4"]);
+    // `euler` is the short name of `semi_implicit_euler`, as in Python's `Simulator`.
+    let e = err(&with_line(4, "duration: 0.05\nintegrator: verlet"));
+    check(
+        &e,
+        5,
+        "scenario",
+        &["'verlet'", "semi_implicit_euler, euler, rk4"],
+    );
     let e = err(&with_line(
         15,
         "  type: joint_quintic\n  to: {link1-link2: 0.1}\n  duration: 1",
@@ -313,11 +319,15 @@ controller:
         .err()
         .expect("closure needs a closed plant");
     assert!(e.to_string().contains("needs `loops: closed`"), "{e}");
+    // A model without closures has nothing to close: the closed law is the tree law, said
+    // once (the same answer as `dynamics --closed`, `ik --closed` and Python's loops="closed").
     let kuka = BASE.replace("name: base", "name: base\nloops: closed");
-    let e = Scenario::from_str_with(&kuka, &path(), &[])
-        .err()
-        .expect("no loops to close");
-    assert!(e.to_string().contains("no loop closures"), "{e}");
+    let s = Scenario::from_str_with(&kuka, &path(), &[]).expect("closed on a loop-free model");
+    assert!(
+        s.warnings.iter().any(|w| w.contains("no loop closures")),
+        "{:?}",
+        s.warnings
+    );
 }
 
 /// A Cartesian stiffness too high for the step is reported at load (the MTM's light wrist

@@ -24,6 +24,17 @@ impl Disturbance {
             t_end,
         }
     }
+    /// The time window's check, shared by every interface: neither end NaN, the end after the
+    /// start (a window of zero length would never act).
+    pub fn check_window(t_start: f64, t_end: f64) -> Result<(), String> {
+        if t_start.is_nan() || t_end.is_nan() {
+            return Err("`start` and `end` must not be NaN".to_string());
+        }
+        if t_end <= t_start {
+            return Err(format!("`end` ({t_end}) must be after `start` ({t_start})"));
+        }
+        Ok(())
+    }
     /// Whether the wrench acts at time t.
     pub fn is_active(&self, t: f64) -> bool {
         t >= self.t_start && t < self.t_end

@@ -22,6 +22,21 @@ pub enum SimError {
         what: &'static str,
         why: &'static str,
     },
+    /// A value out of its domain, with the reason (names the value).
+    #[error("{0}")]
+    InvalidValue(String),
+    /// A start outside a joint's limits.
+    #[error("the initial position of joint `{joint}` = {value} is outside its limits [{lower}, {upper}]")]
+    OutsideLimits {
+        /// The joint's name.
+        joint: String,
+        /// Its initial position (rad or m).
+        value: f64,
+        /// Its lower limit.
+        lower: f64,
+        /// Its upper limit.
+        upper: f64,
+    },
     /// The step produced a non-finite state; the simulator kept the last finite one.
     #[error("the state became non-finite at t = {t} s; the last finite state was kept")]
     Diverged { t: f64 },

@@ -36,6 +36,7 @@ mod external;
 mod latency;
 mod limits;
 mod options;
+mod plant;
 mod report;
 mod simulator;
 
@@ -46,8 +47,9 @@ pub use damping::BodyDamping;
 pub use disturbance::Disturbance;
 pub use error::SimError;
 pub use options::{Integrator, LoopMode, SimOptions};
+pub use plant::{Freshness, Measurement, Paced, Plant, PlantError, PlantForces};
 pub use report::StepReport;
-pub use simulator::Simulator;
+pub use simulator::{check_start, Simulator};
 
 pub use ambf_model::Model;
 pub use ambf_spatial::{Force, Se3, Vec3};

@@ -12,6 +12,33 @@ pub enum Integrator {
     Rk4,
 }
 
+impl Integrator {
+    /// Every spelling [`Integrator::from_str`](std::str::FromStr) accepts (`euler` is short for
+    /// `semi_implicit_euler`).
+    pub const NAMES: [&'static str; 3] = ["semi_implicit_euler", "euler", "rk4"];
+
+    /// The keyword (`semi_implicit_euler`, `rk4`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::SemiImplicitEuler => "semi_implicit_euler",
+            Self::Rk4 => "rk4",
+        }
+    }
+}
+
+impl std::str::FromStr for Integrator {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "semi_implicit_euler" | "euler" => Ok(Self::SemiImplicitEuler),
+            "rk4" => Ok(Self::Rk4),
+            _ => Err(format!(
+                "integrator must be 'semi_implicit_euler' (or 'euler') or 'rk4', got {s:?}"
+            )),
+        }
+    }
+}
+
 /// How the loop closures of a model with loops (the MTM, PSM, ECM) are simulated.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub enum LoopMode {
@@ -25,6 +52,44 @@ pub enum LoopMode {
     /// AMBF's soft closure: every tree coordinate is integrated and each step ends with a
     /// Baumgarte/CFM constraint impulse, as Bullet closes AMBF's loop joints.
     Soft(ambf_algorithms::SoftClosure),
+}
+
+impl LoopMode {
+    /// Every spelling [`LoopMode::from_str`](std::str::FromStr) accepts.
+    pub const NAMES: [&'static str; 3] = ["cut", "exact", "soft"];
+
+    /// The keyword (`cut`, `exact`, `soft`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Cut => "cut",
+            Self::Exact => "exact",
+            Self::Soft(_) => "soft",
+        }
+    }
+
+    /// Whether the loops are closed (exactly or softly).
+    pub fn is_closed(self) -> bool {
+        self != Self::Cut
+    }
+}
+
+impl std::fmt::Display for LoopMode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for LoopMode {
+    type Err = String;
+    /// `cut`, `exact` or `soft` (AMBF's closure with its default parameters).
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "cut" => Ok(Self::Cut),
+            "exact" => Ok(Self::Exact),
+            "soft" => Ok(Self::Soft(ambf_algorithms::SoftClosure::default())),
+            _ => Err(format!("loops must be 'cut', 'exact' or 'soft', got {s:?}")),
+        }
+    }
 }
 
 /// Options of a [`crate::Simulator`].

@@ -31,10 +31,14 @@ pub struct Simulator {
     q: Vec<f64>,
     qd: Vec<f64>,
     t: f64,
+    /// The time at which the last step began (its efforts and disturbances acted from there).
+    t_step: f64,
     applied: Vec<f64>,
     limits_hit: Vec<bool>,
     /// The loop closures (exact or soft), when the model has loops and they are not cut.
     closure: Option<Closure>,
+    /// The joints that have motors: every joint, or with the loops closed the actuated ones.
+    actuated: Vec<usize>,
     /// The coordinates the integrators advance: all of them, or the actuated ones of a
     /// rigidly closed mechanism (the passive ones then follow from the closure).
     ind: Vec<usize>,
@@ -76,14 +80,20 @@ impl Simulator {
             Some(c) if c.exact() => c.loops.actuated.clone(),
             _ => (0..n).collect(),
         };
+        let actuated = match &closure {
+            Some(c) => c.loops.actuated.clone(),
+            None => (0..n).collect(),
+        };
         let ni = ind.len();
         let mut s = Self {
+            actuated,
             opts,
             damping,
             queue: CommandQueue::new(opts.latency_steps, n),
             q,
             qd: vec![0.0; n],
             t: 0.0,
+            t_step: 0.0,
             applied: vec![0.0; n],
             limits_hit: vec![false; n],
             closure,
@@ -116,6 +126,11 @@ impl Simulator {
     /// Sets the state, t = 0, and clears pending commands and reports. With exact loops the
     /// passive entries of `q` are the closure's starting guess and the velocities are
     /// projected onto the loops, `q̇ = G q̇_a` (the actuated entries of `qd` are kept).
+    ///
+    /// With joint limits on, a start outside them (by more than 1e-12) is refused: the stops
+    /// would throw the state onto them in the first step. With exact loops only the actuated
+    /// joints are checked here (the passive ones follow from the closure, and are checked after
+    /// it).
     pub fn reset(&mut self, q: &[f64], qd: &[f64]) -> Result<(), SimError> {
         let n = self.dynamics.model.nv;
         check_len("q", q, n)?;
@@ -137,9 +152,14 @@ impl Simulator {
         } else {
             self.qd_new.copy_from_slice(qd);
         }
+        if self.opts.joint_limits {
+            let m = &self.dynamics.model;
+            check_start(m, &self.q_new)?;
+        }
         self.q.copy_from_slice(&self.q_new);
         self.qd.copy_from_slice(&self.qd_new);
         self.t = 0.0;
+        self.t_step = 0.0;
         self.queue.clear();
         self.applied.fill(0.0);
         self.limits_hit.fill(false);
@@ -153,12 +173,7 @@ impl Simulator {
         self.check_link(d.link)?;
         check_finite("disturbance point", d.point.as_slice())?;
         check_finite("disturbance wrench", d.wrench.to_vec6().as_slice())?;
-        if d.t_start.is_nan() || d.t_end.is_nan() {
-            return Err(SimError::Invalid {
-                what: "disturbance window",
-                why: "t_start and t_end must not be NaN",
-            });
-        }
+        Disturbance::check_window(d.t_start, d.t_end).map_err(SimError::InvalidValue)?;
         self.dynamics.disturbances.push(d);
         Ok(())
     }
@@ -340,6 +355,7 @@ impl Simulator {
         }
         std::mem::swap(&mut self.q, &mut self.q_new);
         std::mem::swap(&mut self.qd, &mut self.qd_new);
+        self.t_step = self.t;
         self.t += dt;
         Ok(StepReport {
             t: self.t,
@@ -386,6 +402,13 @@ impl Simulator {
         &self.ind
     }
 
+    /// The joints that have motors (model indices): every joint, or with the loops closed
+    /// (exact or soft) the actuated ones; the passive joints of a real closed arm take no
+    /// effort.
+    pub fn actuated(&self) -> &[usize] {
+        &self.actuated
+    }
+
     /// Largest pivot residual of the loop closures at the current state (m); 0 without
     /// loops or with the loops cut.
     pub fn closure_residual(&mut self) -> f64 {
@@ -404,6 +427,10 @@ impl Simulator {
     /// Simulated time (s), `steps · dt` since the last reset.
     pub fn t(&self) -> f64 {
         self.t
+    }
+    /// The simulated time at which the last step began (0 before the first step).
+    pub fn last_step_start(&self) -> f64 {
+        self.t_step
     }
     pub fn model(&self) -> &Model {
         &self.dynamics.model
@@ -446,5 +473,19 @@ impl Simulator {
         let w = self.dynamics.ext.wrench_world[link];
         let o_s = self.dynamics.ext.placements[link].act_point(&placement.trans);
         Ok(Force::new(w.lin, w.ang - o_s.cross(&w.lin)))
+    }
+}
+
+/// A start the simulator accepts with joint limits on: every joint within its limits (see
+/// [`Model::limit_violation`]). Scenario files and the bindings check starts with it too.
+pub fn check_start(model: &Model, q: &[f64]) -> Result<(), SimError> {
+    match model.limit_violation(q) {
+        None => Ok(()),
+        Some(k) => Err(SimError::OutsideLimits {
+            joint: model.joints[k + 1].name.clone(),
+            value: q[k],
+            lower: model.lower[k],
+            upper: model.upper[k],
+        }),
     }
 }

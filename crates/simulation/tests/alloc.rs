@@ -5,34 +5,10 @@ use ambf_simulation::{
     Disturbance, Integrator, LoopMode, Obstacle, SimOptions, Simulator, SoftClosure,
 };
 use ambf_spatial::{Se3, Vec3};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+use ambf_test_support::alloc::{allocations, Counting};
 
-struct Counting;
-thread_local! {
-    static COUNT: Cell<usize> = const { Cell::new(0) };
-}
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        COUNT.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        COUNT.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(p, l, n) }
-    }
-}
 #[global_allocator]
 static A: Counting = Counting;
-
-fn allocations(f: impl FnOnce()) -> usize {
-    let before = COUNT.with(|c| c.get());
-    f();
-    COUNT.with(|c| c.get()) - before
-}
 
 #[test]
 fn step_does_not_allocate() {

@@ -2,25 +2,13 @@
 //! compensation holds each arm, the loops stay closed, and the undamped mechanism
 //! conserves energy.
 use ambf_control::{ClosedGravityCompensation, Controller, RobotState};
-use ambf_description::LoadOptions;
 use ambf_model::Model;
 use ambf_simulation::{ClosedLoopSimulator, Integrator};
 use ambf_spatial::Vec3;
-use std::path::PathBuf;
 use std::sync::Arc;
 
 fn load(name: &str) -> Model {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../models")
-        .join(format!("blender-{name}.yaml"));
-    Model::from_adf(
-        &p,
-        &LoadOptions {
-            gravity: Some(Vec3::new(0.0, 0.0, -9.81)),
-            ..Default::default()
-        },
-    )
-    .unwrap()
+    ambf_test_support::models::shipped(name)
 }
 
 /// A non-trivial pose: every actuated joint a quarter of the way to its upper limit.

@@ -2,11 +2,13 @@
 //! constant speed, minimum jerk, hold). Sampling allocates nothing.
 mod cartesian;
 mod joint;
+mod reference;
 
 pub use cartesian::{
     CartesianHold, CartesianLine, CartesianSample, CartesianTrajectory, MinimumJerk,
 };
 pub use joint::{JointHold, JointQuintic, JointTrajectory};
+pub use reference::Reference;
 
 /// The rest-to-rest quintic (minimum-jerk) profile s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ on τ ∈ [0, 1],
 /// with its first two derivatives with respect to τ; constant outside.

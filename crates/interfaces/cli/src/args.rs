@@ -1,8 +1,8 @@
 //! Options shared by the subcommands: the model file (ADF or URDF), gravity and inertia source.
 use ambf_description::{InertiaMode, LoadOptions};
-use ambf_model::{Model, UrdfOptions};
+use ambf_model::Model;
 use ambf_spatial::Vec3;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 #[derive(clap::Args, Clone, Debug)]
 pub struct ModelArgs {
@@ -52,28 +52,8 @@ impl ModelArgs {
             gravity: self.gravity,
         }
     }
+    /// The model, by [`Model::from_file`] (the format told by the extension).
     pub fn load(&self) -> Result<Model, String> {
-        if !self.model.exists() {
-            return Err(format!("{}: no such model file", self.model.display()));
-        }
-        if is_urdf(&self.model) {
-            if self.inertia == InertiaArg::Mesh {
-                return Err(format!(
-                    "{}: --inertia mesh applies to ADF files only (URDF links give their <inertial>)",
-                    self.model.display()
-                ));
-            }
-            let opts = UrdfOptions {
-                gravity: self.gravity,
-            };
-            return Model::from_urdf(&self.model, &opts).map_err(|e| e.to_string());
-        }
-        Model::from_adf(&self.model, &self.load_options()).map_err(|e| e.to_string())
+        Model::from_file(&self.model, &self.load_options()).map_err(|e| e.to_string())
     }
-}
-
-/// A URDF file is told by its extension (`.urdf`, any case); anything else is read as ADF.
-pub fn is_urdf(path: &Path) -> bool {
-    path.extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
 }

@@ -83,21 +83,6 @@ fn actuated_indices(model: &Model, actuated: Option<&Bound<'_, PyAny>>) -> PyRes
     Ok(out)
 }
 
-/// Tree coordinates that some loop closure depends on (the closure links and their
-/// ancestors): only those can be solved from the actuated ones.
-fn closure_support(model: &Model) -> Vec<bool> {
-    let mut inside = vec![false; model.nv + 1];
-    for l in &model.loops {
-        for mut j in [l.parent_link, l.child_link] {
-            while j > 0 && !inside[j] {
-                inside[j] = true;
-                j = model.parents[j];
-            }
-        }
-    }
-    inside
-}
-
 /// The closed-loop view of a model: its loop closures as constraints on the tree
 /// coordinates, with the actuated coordinates q_a (default: the ADF's non-passive tree
 /// joints) independent and the passive ones q_p solved from them. Methods take the full tree
@@ -141,20 +126,7 @@ impl PyClosedLoops {
     fn new(model: &Bound<'_, PyModel>, actuated: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         let m = model.borrow().model.clone();
         let idx = actuated_indices(&m, actuated)?;
-        let ld = LoopData::with_actuated(&m, &idx).map_err(loop_err)?;
-        let support = closure_support(&m);
-        if let Some(&k) = ld.passive.iter().find(|&&k| !support[k + 1]) {
-            return Err(PyValueError::new_err(format!(
-                "joint {:?} is passive (not actuated) but no loop closure constrains it{}; \
-                 make it actuated",
-                m.joints[k + 1].name,
-                if m.loops.is_empty() {
-                    " (the model has no loop closures)"
-                } else {
-                    ""
-                }
-            )));
-        }
+        let ld = LoopData::with_constrained_actuation(&m, &idx).map_err(loop_err)?;
         let (n, na) = (m.nv, ld.actuated.len());
         Ok(Self {
             model_obj: model.clone().unbind(),

@@ -11,7 +11,7 @@ use ambf_algorithms::{
 };
 use ambf_description::{InertiaMode, LoadOptions};
 use ambf_model::{ClosureKind, JointKind, Model, UrdfOptions};
-use ambf_spatial::{Se3, Vec3};
+use ambf_spatial::Se3;
 use numpy::PyUntypedArray;
 use pyo3::exceptions::{PyFileNotFoundError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -46,10 +46,7 @@ pub fn resolve_frame(
     let (link, placement) = if let Ok(s) = body.cast::<PyString>() {
         let name = s.to_str()?;
         let squeezed: String = name.chars().filter(|c| *c != ' ').collect();
-        if let Some(b) = model
-            .body_index(name)
-            .or_else(|| model.body_index(&squeezed))
-        {
+        if let Some(b) = model.body_index(name) {
             let b = &model.bodies[b];
             (b.link, b.body_placement)
         } else if let Some(l) = model
@@ -86,24 +83,46 @@ pub fn resolve_frame(
     Ok((link, placement))
 }
 
-pub fn load_model(path: &str, gravity: Option<Vec3>, inertia: &str) -> PyResult<Model> {
-    let inertia = match inertia {
-        "ambf" => InertiaMode::Ambf,
-        "mesh" => InertiaMode::Mesh,
-        _ => {
-            return Err(PyValueError::new_err(format!(
-                "inertia must be 'ambf' or 'mesh', got {inertia:?}"
-            )))
-        }
+/// Which reader a loader call asks for.
+#[derive(Clone, Copy, PartialEq)]
+pub enum Format {
+    /// By the file's extension ([`Model::from_file`]).
+    ByExtension,
+    /// The ADF reader.
+    Adf,
+    /// The URDF reader.
+    Urdf,
+}
+
+/// A model file read by the library's loaders. FileNotFoundError for a missing file,
+/// ValueError naming the file, line and object for a bad one.
+pub fn load_model(
+    path: &Bound<'_, PyAny>,
+    gravity: Option<&Bound<'_, PyAny>>,
+    inertia: &str,
+    format: Format,
+) -> PyResult<Model> {
+    let p: PathBuf = path.extract().map_err(|_| {
+        PyTypeError::new_err("path must be a str or os.PathLike naming a model file")
+    })?;
+    let gravity = match gravity {
+        Some(g) if !g.is_none() => Some(vec3_of(g, "gravity")?),
+        _ => None,
     };
-    let p = PathBuf::from(path);
+    let inertia: InertiaMode = inertia.parse().map_err(PyValueError::new_err)?;
     if !p.exists() {
         return Err(PyFileNotFoundError::new_err(format!(
-            "{path}: no such model file"
+            "{}: no such model file",
+            p.display()
         )));
     }
     let opts = LoadOptions { inertia, gravity };
-    Model::from_adf(&p, &opts).map_err(|e| PyValueError::new_err(e.to_string()))
+    let model = match format {
+        Format::ByExtension => Model::from_file(&p, &opts),
+        Format::Urdf => Model::from_urdf(&p, &UrdfOptions { gravity }),
+        Format::Adf => Model::from_adf(&p, &opts),
+    };
+    model.map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
 /// A rigid-body model of an AMBF robot (spanning tree of 1-DOF joints, loops cut) with its
@@ -159,15 +178,12 @@ impl PyModel {
         gravity: Option<&Bound<'_, PyAny>>,
         inertia: &str,
     ) -> PyResult<Self> {
-        let path: PathBuf = path.extract().map_err(|_| {
-            PyTypeError::new_err("path must be a str or os.PathLike naming an ADF file")
-        })?;
-        let g = match gravity {
-            Some(g) if !g.is_none() => Some(vec3_of(g, "gravity")?),
-            _ => None,
-        };
-        let path = path.to_string_lossy().into_owned();
-        Ok(Self::from_model(load_model(&path, g, inertia)?))
+        Ok(Self::from_model(load_model(
+            path,
+            gravity,
+            inertia,
+            Format::Adf,
+        )?))
     }
 
     /// Loads a URDF file as a fixed-base model (the root link welded to the world):
@@ -179,22 +195,30 @@ impl PyModel {
     #[staticmethod]
     #[pyo3(signature = (path, gravity=None))]
     fn from_urdf(path: &Bound<'_, PyAny>, gravity: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
-        let path: PathBuf = path.extract().map_err(|_| {
-            PyTypeError::new_err("path must be a str or os.PathLike naming a URDF file")
-        })?;
-        let gravity = match gravity {
-            Some(g) if !g.is_none() => Some(vec3_of(g, "gravity")?),
-            _ => None,
-        };
-        if !path.exists() {
-            return Err(PyFileNotFoundError::new_err(format!(
-                "{}: no such model file",
-                path.display()
-            )));
-        }
-        let model = Model::from_urdf(&path, &UrdfOptions { gravity })
-            .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        Ok(Self::from_model(model))
+        Ok(Self::from_model(load_model(
+            path,
+            gravity,
+            "ambf",
+            Format::Urdf,
+        )?))
+    }
+
+    /// Loads a model file of either format, told by its extension (`.urdf`: URDF; anything
+    /// else: ADF), as the CLI and scenario files do. Arguments as `from_adf` (`inertia` applies
+    /// to ADF files; "mesh" on a URDF file is a ValueError).
+    #[staticmethod]
+    #[pyo3(signature = (path, gravity=None, inertia="ambf"))]
+    fn load(
+        path: &Bound<'_, PyAny>,
+        gravity: Option<&Bound<'_, PyAny>>,
+        inertia: &str,
+    ) -> PyResult<Self> {
+        Ok(Self::from_model(load_model(
+            path,
+            gravity,
+            inertia,
+            Format::ByExtension,
+        )?))
     }
 
     /// Number of joint coordinates (= moving links).

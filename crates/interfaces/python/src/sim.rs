@@ -1,9 +1,7 @@
 //! `ambf_force.Simulator`: the built-in fixed-step simulator (AMBF/Bullet stepping semantics).
 use crate::convert::{out_vec, read_vec, vec6_of};
 use crate::model::{resolve_frame, PyModel};
-use ambf_simulation::{
-    Disturbance, Integrator, LoopMode, SimError, SimOptions, Simulator, SoftClosure,
-};
+use ambf_simulation::{Disturbance, Integrator, LoopMode, SimError, SimOptions, Simulator};
 use ambf_spatial::Force;
 use numpy::PyUntypedArray;
 use pyo3::exceptions::{PyArithmeticError, PyValueError};
@@ -59,25 +57,8 @@ impl PySimulator {
                 "dt must be positive and finite, got {dt}"
             )));
         }
-        let integrator = match integrator {
-            "euler" | "semi_implicit_euler" => Integrator::SemiImplicitEuler,
-            "rk4" => Integrator::Rk4,
-            _ => {
-                return Err(PyValueError::new_err(format!(
-                    "integrator must be 'euler' or 'rk4', got {integrator:?}"
-                )))
-            }
-        };
-        let loops = match loops {
-            "cut" => LoopMode::Cut,
-            "exact" => LoopMode::Exact,
-            "soft" => LoopMode::Soft(SoftClosure::default()),
-            _ => {
-                return Err(PyValueError::new_err(format!(
-                    "loops must be 'cut', 'exact' or 'soft', got {loops:?}"
-                )))
-            }
-        };
+        let integrator: Integrator = integrator.parse().map_err(PyValueError::new_err)?;
+        let loops: LoopMode = loops.parse().map_err(PyValueError::new_err)?;
         let opts = if ideal {
             SimOptions {
                 dt,

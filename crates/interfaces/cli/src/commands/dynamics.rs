@@ -113,6 +113,9 @@ fn run_closed(a: &Args) -> Result<(), String> {
         LoopData,
     };
     let model = a.model.load()?;
+    if let Some(note) = ambf_control::Loops::Closed.note(&model) {
+        eprintln!("note: {note}");
+    }
     let mut q = joint_values(&model, a.q.as_deref(), "q")?;
     let qd_all = joint_values(&model, a.qd.as_deref(), "qd")?;
     let qdd_all = joint_values(&model, a.qdd.as_deref(), "qdd")?;

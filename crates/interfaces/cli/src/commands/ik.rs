@@ -105,8 +105,8 @@ pub fn run(a: &Args) -> Result<(), String> {
         ..IkOptions::default()
     };
     let r = if a.closed {
-        if model.loops.is_empty() {
-            return Err("--closed: the model has no loop closures".into());
+        if let Some(note) = ambf_control::Loops::Closed.note(&model) {
+            eprintln!("note: {note}");
         }
         let mut ld = ambf_algorithms::LoopData::new(&model);
         solve_ik_closed(&model, &mut data, &mut ld, tool, &target, mode, &q0, &opts)?

@@ -42,7 +42,7 @@ pub fn run(a: &Args) -> Result<(), String> {
     let opts = RunOptions {
         realtime: a.realtime,
         progress: !a.quiet,
-        duration: None,
+        ..RunOptions::default()
     };
     let stem = a
         .scenario

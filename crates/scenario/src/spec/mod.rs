@@ -1,0 +1,248 @@
+//! Reading a scenario file into a fully resolved [`Scenario`]: the model is loaded, every
+//! body and joint name is looked up, the initial configuration is solved (IK), and every
+//! value is checked, so a scenario that loads can be run. One file per part of the file:
+//! [`model`] (the robot), [`stepping`] (the plant's stepping and loops), [`controller`],
+//! [`initial`], [`trajectory`], [`environment`] (disturbances, obstacles, sensing, plots),
+//! and [`values`] (the readers they share).
+mod controller;
+mod environment;
+mod initial;
+mod model;
+mod stepping;
+mod trajectory;
+mod values;
+
+pub use controller::STIFFNESS_REFERENCE;
+pub use environment::PLOTS;
+
+use crate::error::ScenarioError;
+use crate::tree::{self, Ctx, Node, Origin};
+use ambf_algorithms::{forward_kinematics, Data};
+use ambf_control::trajectory::Reference;
+use ambf_control::{ControllerSpec, Loops, Safety, ToolFrame};
+use ambf_model::Model;
+use ambf_simulation::{Disturbance, Obstacle, SimOptions};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// The top-level keys of a scenario file.
+pub const TOP_KEYS: &[&str] = &[
+    "name",
+    "description",
+    "model",
+    "gravity",
+    "duration",
+    "dt",
+    "integrator",
+    "body_damping",
+    "latency_steps",
+    "joint_limits",
+    "initial",
+    "tool",
+    "controller",
+    "trajectory",
+    "disturbances",
+    "obstacles",
+    "force_sensor",
+    "plots",
+    "effort_limits",
+    "loops",
+    "closure",
+    "controller_model",
+];
+
+/// A fully resolved scenario: an experiment, independent of the plant it runs on.
+#[derive(Clone)]
+pub struct Scenario {
+    /// The scenario file.
+    pub path: PathBuf,
+    /// `name` (default: the file stem).
+    pub name: String,
+    /// `description`.
+    pub description: String,
+    /// The model file.
+    pub model_path: PathBuf,
+    /// The model (gravity override applied).
+    pub model: Arc<Model>,
+    /// Simulated time (s).
+    pub duration: f64,
+    /// The built-in simulator's options (step, integrator, damping, latency, limits, loops).
+    pub sim: SimOptions,
+    /// Initial joint positions and velocities (model order; loops closed when the plant
+    /// closes them).
+    pub q0: Vec<f64>,
+    /// Initial joint velocities.
+    pub qd0: Vec<f64>,
+    /// The tool frame (logs, Cartesian laws, disturbances and probes by default).
+    pub tool: ToolFrame,
+    /// The body the tool is on, and the tool's offset in its frame.
+    pub tool_body: String,
+    /// The control law and its gains.
+    pub controller: ControllerSpec,
+    /// Whether the law is the tree's or the closed mechanism's.
+    pub controller_loops: Loops,
+    /// Where the controller was given (for errors found when it is built).
+    pub controller_origin: Origin,
+    /// The controller's safety layer (`effort_limits`).
+    pub safety: Safety,
+    /// The reference motion.
+    pub reference: Reference,
+    /// External wrenches over time windows.
+    pub disturbances: Vec<Disturbance>,
+    /// Disturbances applied at the tool point (their steady displacement is compared with F/K).
+    pub disturbance_at_tool: Vec<bool>,
+    /// Compliant obstacles.
+    pub obstacles: Vec<Obstacle>,
+    /// Whether the law receives the tool's measured external wrench.
+    pub force_sensor: bool,
+    /// The plots to draw.
+    pub plots: Vec<String>,
+    /// Residual of the IK that placed the tool at `initial.tool_pose` (position m, orientation rad).
+    pub ik_residual: Option<(f64, f64)>,
+    /// What the loader found suspicious but not wrong (printed by `ambf-force run`).
+    pub warnings: Vec<String>,
+}
+
+impl Scenario {
+    /// Reads a scenario file.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        Self::load_with(path, &[])
+    }
+
+    /// Reads a scenario file with overrides `(dotted.key, YAML value)` applied to the file's
+    /// tree first (what `--sweep` and `--duration` do).
+    pub fn load_with(
+        path: &Path,
+        overrides: &[(String, String)],
+    ) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ScenarioError::file(path, format!("cannot read the scenario: {e}")))?;
+        Self::from_str_with(&text, path, overrides)
+    }
+
+    /// Reads a scenario from text; `path` names it and anchors the model path.
+    pub fn from_str_with(
+        text: &str,
+        path: &Path,
+        overrides: &[(String, String)],
+    ) -> Result<Scenario, ScenarioError> {
+        let mut root = tree::parse(text, path)?;
+        for (key, value) in overrides {
+            let origin = format!("{key}={value}");
+            let v = tree::parse_value(value, &origin).map_err(|e| ScenarioError::file(path, e))?;
+            root.set_path(key, v)
+                .map_err(|e| ScenarioError::file(path, format!("{origin}: {e}")))?;
+        }
+        read(&root, path)
+    }
+}
+
+/// The file top-down: the model, how it is stepped, the tool and the controller, the
+/// reference as written, the initial state (which may need the reference's start), the
+/// reference resolved from it, then what the robot meets and what is measured.
+fn read(root: &Node, path: &Path) -> Result<Scenario, ScenarioError> {
+    let top = Ctx {
+        file: path,
+        object: "scenario",
+    };
+    if root.entries().is_none() {
+        return Err(top.err(
+            root,
+            format!("a scenario must be a mapping, got {}", root.describe()),
+        ));
+    }
+    top.map(root, "scenario", TOP_KEYS)?;
+    let name = match root.get("name") {
+        Some(n) => top.str(n, "name")?.to_string(),
+        None => path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+    };
+    let description = match root.get("description") {
+        Some(n) => top.str(n, "description")?.to_string(),
+        None => String::new(),
+    };
+    let (model_path, model) = model::read_model(&top, root, path)?;
+    let duration = top.positive(top.require(root, "duration", "scenario")?, "duration")?;
+    let (sim, controller_loops, mut warnings) =
+        stepping::read_stepping(&top, root, &model, duration)?;
+    let tool = values::read_tool(&model, root.get("tool"), path)?;
+    let (mut controller, controller_origin) =
+        controller::read_controller(&model, root, path, &tool)?;
+    let safety = controller::read_safety(&top, root, &model)?;
+
+    let traj_node = root.get("trajectory");
+    let traj = trajectory::read_trajectory(&model, traj_node, path)?;
+    let mut data = Data::new(&model);
+    let init = initial::read_initial(&top, root, &model, &mut data, &sim, &tool, &traj)?;
+    let q0 = init.q0;
+    if let ControllerSpec::CartesianImpedance { gains, .. } = &mut controller {
+        // The null-space posture, when asked for, is the initial configuration.
+        if gains.posture.is_some() {
+            gains.posture = Some(q0.clone());
+        }
+    }
+    forward_kinematics(&model, &mut data, &q0).map_err(|e| top.err(root, e.to_string()))?;
+    let x0 = data.o_m_i[tool.frame.link] * tool.frame.placement;
+    let center = init.reference_point.unwrap_or_else(|| {
+        let mut c = x0;
+        if let Some(from) = traj.line_from() {
+            c.trans -= from;
+        }
+        c
+    });
+    let reference = trajectory::resolve_trajectory(
+        sim.loops.is_closed(),
+        &model,
+        &mut data,
+        traj,
+        traj_node.unwrap_or(root),
+        path,
+        &controller,
+        tool.frame,
+        &trajectory::Start {
+            q0: &q0,
+            x0,
+            center,
+        },
+    )?;
+
+    let (disturbances, disturbance_at_tool) =
+        environment::read_disturbances(&top, root, &model, &tool)?;
+    let obstacles = environment::read_obstacles(&top, root, &model, &tool)?;
+    let force_sensor = top.bool_or(root, "force_sensor", false)?;
+    let plots = environment::read_plots(&top, root)?;
+    warnings.extend(controller::stiffness_warnings(
+        &model,
+        &mut data,
+        &controller,
+        &q0,
+        sim.dt,
+    ));
+    Ok(Scenario {
+        path: path.to_path_buf(),
+        name,
+        description,
+        model_path,
+        model: Arc::new(model),
+        duration,
+        sim,
+        q0,
+        qd0: init.qd0,
+        tool: tool.frame,
+        tool_body: tool.body,
+        controller,
+        controller_loops,
+        controller_origin,
+        safety,
+        reference,
+        disturbances,
+        disturbance_at_tool,
+        obstacles,
+        force_sensor,
+        plots,
+        ik_residual: init.ik_residual,
+        warnings,
+    })
+}

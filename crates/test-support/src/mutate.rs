@@ -1,0 +1,152 @@
+//! A mutation harness for fuzzing text formats (ADF YAML, URDF XML, scenario files): each
+//! [`Mutation`] edits a valid file the way a user's mistake or a damaged file would — a line
+//! deleted or duplicated, a value replaced by a hostile one, two values swapped, the file cut
+//! short. Where the "values" of a format are is the format's business ([`yaml_values`],
+//! [`xml_values`]).
+use proptest::prelude::*;
+
+/// One edit of a text.
+#[derive(Clone, Debug)]
+pub enum Mutation {
+    /// Delete line i (modulo the number of lines).
+    DeleteLine(usize),
+    /// Duplicate line i.
+    DuplicateLine(usize),
+    /// Replace value i (modulo the number of values) by the text.
+    Value(usize, String),
+    /// Put value j's text in place of value i.
+    SwapValues(usize, usize),
+    /// Cut the text at byte n (modulo its length, on a character boundary).
+    Truncate(usize),
+}
+
+/// Hostile numbers: zero, the extremes of f64, sub-normals, non-finite spellings, huge
+/// integers, signs and junk.
+pub const HOSTILE_NUMBERS: &[&str] = &[
+    "0",
+    "-0",
+    "1e308",
+    "-1e308",
+    "1e-308",
+    "5e-324",
+    ".nan",
+    ".inf",
+    "-.inf",
+    "nan",
+    "inf",
+    "NaN",
+    "1e999",
+    "18446744073709551616",
+    "-1",
+    "1",
+    "abc",
+    "",
+    "1.5.5",
+    "0x10",
+];
+
+/// Any mutation, with replacement values drawn from `vocabulary` (a format's hostile values;
+/// [`HOSTILE_NUMBERS`] is a start).
+pub fn mutation(vocabulary: &'static [&'static str]) -> impl Strategy<Value = Mutation> {
+    let value = prop::sample::select(vocabulary).prop_map(str::to_string);
+    prop_oneof![
+        any::<usize>().prop_map(Mutation::DeleteLine),
+        any::<usize>().prop_map(Mutation::DuplicateLine),
+        (any::<usize>(), value).prop_map(|(i, v)| Mutation::Value(i, v)),
+        (any::<usize>(), any::<usize>()).prop_map(|(i, j)| Mutation::SwapValues(i, j)),
+        any::<usize>().prop_map(Mutation::Truncate),
+    ]
+}
+
+/// The mutations without [`Mutation::SwapValues`] (for formats whose values are all numbers,
+/// where a swap is one more number).
+pub fn line_or_value_mutation(
+    vocabulary: &'static [&'static str],
+) -> impl Strategy<Value = Mutation> {
+    let value = prop::sample::select(vocabulary).prop_map(str::to_string);
+    prop_oneof![
+        any::<usize>().prop_map(Mutation::DeleteLine),
+        any::<usize>().prop_map(Mutation::DuplicateLine),
+        (any::<usize>(), value).prop_map(|(i, v)| Mutation::Value(i, v)),
+        any::<usize>().prop_map(Mutation::Truncate),
+    ]
+}
+
+/// The byte ranges of the numbers of a YAML text that follow `key: `.
+pub fn yaml_values(src: &str) -> Vec<(usize, usize)> {
+    src.match_indices(": ")
+        .map(|(k, _)| k + 2)
+        .filter(|&k| {
+            src[k..]
+                .chars()
+                .next()
+                .is_some_and(|c| c.is_ascii_digit() || c == '-' || c == '.')
+        })
+        .map(|k| {
+            let end = src[k..]
+                .find(|c: char| !(c.is_ascii_digit() || "-.eE+".contains(c)))
+                .map_or(src.len(), |e| k + e);
+            (k, end)
+        })
+        .collect()
+}
+
+/// The byte ranges of an XML text's attribute values (between the quotes after `="`).
+pub fn xml_values(src: &str) -> Vec<(usize, usize)> {
+    src.match_indices("=\"")
+        .filter_map(|(k, _)| {
+            let start = k + 2;
+            src[start..].find('"').map(|e| (start, start + e))
+        })
+        .collect()
+}
+
+/// `src` with `m` applied; `values` are the spans [`Mutation::Value`] and
+/// [`Mutation::SwapValues`] refer to.
+pub fn apply(src: &str, m: &Mutation, values: &[(usize, usize)]) -> String {
+    let lines: Vec<&str> = src.lines().collect();
+    match m {
+        Mutation::DeleteLine(i) if !lines.is_empty() => {
+            let mut l = lines.clone();
+            l.remove(i % lines.len());
+            l.join("\n")
+        }
+        Mutation::DuplicateLine(i) if !lines.is_empty() => {
+            let i = i % lines.len();
+            let mut l = lines.clone();
+            l.insert(i, lines[i]);
+            l.join("\n")
+        }
+        Mutation::Value(i, v) if !values.is_empty() => {
+            let (a, b) = values[i % values.len()];
+            format!("{}{}{}", &src[..a], v, &src[b..])
+        }
+        Mutation::SwapValues(i, j) if !values.is_empty() => {
+            let (a, b) = values[i % values.len()];
+            let (c, d) = values[j % values.len()];
+            format!("{}{}{}", &src[..a], &src[c..d], &src[b..])
+        }
+        Mutation::Truncate(n) => {
+            let mut k = n % (src.len() + 1);
+            while !src.is_char_boundary(k) {
+                k -= 1;
+            }
+            src[..k].to_string()
+        }
+        _ => src.to_string(),
+    }
+}
+
+/// `src` with every mutation of `muts` applied in turn (value spans recomputed each time).
+pub fn apply_all(
+    src: &str,
+    muts: &[Mutation],
+    values: impl Fn(&str) -> Vec<(usize, usize)>,
+) -> String {
+    let mut s = src.to_string();
+    for m in muts {
+        let spans = values(&s);
+        s = apply(&s, m, &spans);
+    }
+    s
+}

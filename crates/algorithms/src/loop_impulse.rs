@@ -8,7 +8,7 @@
 //! effective-mass denominator, `btSequentialImpulseConstraintSolver`) has this as its fixed
 //! point with `C = diag(cfm_i · D_ii)`, `D_ii = (K M⁻¹ Kᵀ)_ii`: a CFM of 0.1 leaves a row
 //! 1/1.1 of its correction. AMBF 2.0 sets ERP 0.1 on hinge and p2p joints and CFM 0.1 on the
-//! p2p rows only (adf_format.md §5.6); sliders keep Bullet's global ERP 0.2.
+//! p2p rows only (docs/loops.md §7, §10); sliders keep Bullet's global ERP 0.2.
 //!
 //! The solve is the minimum-norm least-squares solution in the mass metric — with
 //! `M = L Lᵀ`, `K_w = K L⁻ᵀ`: `z = [K_w  C^½]⁺ b`, `v⁺ = v* + L⁻ᵀ z₁…ₙ` — so redundant rows

@@ -1,5 +1,5 @@
 //! One `BODY` mapping → [`Body`], as `loadRigidBodyAttribs` + `afRigidBody::createFromAttribs`
-//! build it (adf_format.md §3).
+//! build it (docs/adf.md §3).
 use crate::inertia::{
     aabb, ambf_box_inertia, box_inertia, shift_inertia, vertex_mean, volume_properties,
 };

@@ -1,4 +1,4 @@
-//! AMBF's joint-frame math (adf_format.md §4.3): `getRotBetweenVectors` with its literal
+//! AMBF's joint-frame math (docs/adf.md §4.3): `getRotBetweenVectors` with its literal
 //! branches and frames A and B exactly as `afJoint::createFromAttribs` builds them.
 use ambf_spatial::{axis_angle, Mat3, Se3, Vec3};
 

@@ -1,4 +1,4 @@
-//! Inertia from collision meshes: AMBF's AABB-box estimate (adf_format.md §3.4), the vertex-mean
+//! Inertia from collision meshes: AMBF's AABB-box estimate (docs/adf.md §3.5), the vertex-mean
 //! inertial offset, and an exact volume integration for [`crate::InertiaMode::Mesh`].
 use ambf_spatial::{Mat3, Vec3};
 

@@ -1,5 +1,5 @@
 //! One `JOINT` mapping → [`Joint`], as `loadJointAttribs` + `afJoint::createFromAttribs`
-//! build it (adf_format.md §4).
+//! build it (docs/adf.md §4).
 use crate::frames::{joint_frames, to_com_frame, JointGeometry};
 use crate::yaml::{Ctx, Node};
 use crate::{AdfError, Body, Joint, JointType, Pid, Warning};

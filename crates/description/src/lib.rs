@@ -1,5 +1,5 @@
 //! The description layer: an AMBF Description Format (ADF) file read exactly as AMBF 2.0
-//! reads it (see `docs/adf_format.md`), turned into typed bodies and joints whose frames are
+//! reads it (see `docs/adf.md`), turned into typed bodies and joints whose frames are
 //! the ones AMBF hands to Bullet. Nothing here knows about dynamics.
 //!
 //! Entry points: [`load_adf`] and [`load_adf_str`]; URDF files: [`load_urdf`] and

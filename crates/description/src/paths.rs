@@ -1,4 +1,4 @@
-//! Mesh path resolution (adf_format.md §2): `<dir of ADF>/<model low resolution path>/<body low
+//! Mesh path resolution (docs/adf.md §2): `<dir of ADF>/<model low resolution path>/<body low
 //! resolution path (or body high resolution path)>/<collision mesh or mesh>`. Each step applies
 //! only while the path so far is relative, so an absolute path at any level stops the
 //! resolution (that is exactly `Path::join`'s rule). File names may contain spaces.

@@ -22,7 +22,7 @@ impl fmt::Display for SourceLoc {
 /// How the inertia of bodies without an `inertia` key is obtained.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum InertiaMode {
-    /// AMBF's own estimate: a solid box of the collision AABB in the COM frame (adf_format §3.4).
+    /// AMBF's own estimate: a solid box of the collision AABB in the COM frame (docs/adf.md §3.5).
     #[default]
     Ambf,
     /// Volume integration of the closed collision mesh at the given mass (physical, unlike AMBF's).

@@ -1,4 +1,4 @@
-//! Field semantics and defaults from adf_format.md §3–4.
+//! Field semantics and defaults from docs/adf.md §3–4.
 mod common;
 use ambf_description::{load_adf_str, ComSource, InertiaSource, JointType, LoadOptions};
 use ambf_spatial::Vec3;

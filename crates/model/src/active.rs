@@ -1,5 +1,5 @@
 //! AMBF's active-joint order: the joints a root body publishes in its `RigidBodyState` and
-//! accepts in `joint_cmds`, in that order (adf_format §7, §8).
+//! accepts in `joint_cmds`, in that order (docs/adf.md §6, docs/stepping.md §7).
 //!
 //! AMBF 2.0 (`afRigidBody::addChildBodyJointPair` / `updateUpwardHeirarchyForAddition`)
 //! processes the joints in the order of the file's `joints` list. Every body keeps the list of

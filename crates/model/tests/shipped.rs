@@ -37,7 +37,7 @@ fn strip(s: &[&str]) -> Vec<String> {
 
 #[test]
 fn trees_and_loop_closures_are_the_ones_ambf_leaves_out() {
-    // Expected sets from adf_format.md §7 (AMBF's own child bookkeeping).
+    // Expected sets from docs/adf.md §5 (AMBF's own child bookkeeping, but for the ECM's p2p).
     let cases: [(&str, usize, &[&str]); 5] = [
         ("kuka", 7, &[]),
         ("kuka-lbr-med", 7, &[]),
@@ -96,7 +96,7 @@ fn trees_and_loop_closures_are_the_ones_ambf_leaves_out() {
 
 #[test]
 fn ambf_active_joint_order() {
-    // adf_format.md §7: the order the root body publishes and accepts joint commands in.
+    // docs/adf.md §6: the order the root body publishes and accepts joint commands in.
     let cases: [(&str, &[&str]); 5] = [
         (
             "kuka",

@@ -115,7 +115,7 @@ fn main() {
             }
         }),
     ));
-    // D: continuous damping q̈ − c q̇ (the README's simple model), SIE.
+    // D: continuous damping q̈ − c q̇ (the simple continuous model), SIE.
     variants.push((
         "D continuous damping −c q̇, SIE",
         manual(&|d, q, qd| {

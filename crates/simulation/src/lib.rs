@@ -1,5 +1,5 @@
 //! Fixed-step simulation of AMBF robots in reduced coordinates, with AMBF 2.0 / Bullet's
-//! stepping semantics (adf_format.md §5): a 1 ms step, body damping `v ← v·(1 − d)^dt` of each
+//! stepping semantics (docs/stepping.md): a 1 ms step, body damping `v ← v·(1 − d)^dt` of each
 //! body's COM twist before the (projected) velocity update, semi-implicit Euler, one step of
 //! command latency, hinge/slider limits as inelastic stops; plus external wrenches, compliant
 //! obstacles with probe points and simulated force/torque sensors. Loop mechanisms (the

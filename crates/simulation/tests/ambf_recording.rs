@@ -6,7 +6,7 @@ use ambf_simulation::{Integrator, SimOptions, Simulator};
 /// The default simulator (body damping 0.95 on, semi-implicit Euler in Bullet's order:
 /// damping, then q̇ += dt·q̈(q, q̇_d), then q += dt·q̇; 1 ms; zero efforts) against AMBF's q(t).
 /// Measured max |q − q_AMBF| over all joints: 1.50e-4 rad up to 0.1 s, 3.82e-4 up to 0.25 s,
-/// 2.27e-3 up to 0.5 s (the README's continuous-damping reference: ~1e-2). Asserted with
+/// 2.27e-3 up to 0.5 s (other variants: docs/stepping.md §8). Asserted with
 /// margin: 3e-4, 7e-4 and 4e-3 rad. The early error is Bullet's warm-started 10-iteration PGS
 /// solver, which needs ~50 steps to reach the exact joint-space acceleration (see
 /// `examples/ambf_variants.rs`); later the free fall is very sensitive to the damping rate

@@ -5,6 +5,6 @@
 #   python3 -m venv /tmp/oracle-venv && /tmp/oracle-venv/bin/pip install pyyaml numpy
 set -euo pipefail
 cd "$(dirname "$0")/.."
-# The oracle lives in the team's shared folder beside the repository (../shared/tools).
-ORACLE="${ORACLE:-../shared/tools/adf_oracle.py}"
+# The oracle (adf_oracle.py) is not part of this repository: give its path in ORACLE.
+ORACLE="${ORACLE:?set ORACLE to the path of the oracle script, adf_oracle.py}"
 /tmp/oracle-venv/bin/python "$ORACLE" --json models/*.yaml > crates/description/tests/fixtures/oracle.json

@@ -17,8 +17,8 @@ fn load(name: &str) -> Model {
         .unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
-/// The oracle (tools/adf_oracle.py, an independent Python re-implementation of AMBF's frame
-/// math), committed as a fixture of the description crate.
+/// The oracle (an independent Python re-implementation of AMBF's frame math, not shipped; see
+/// crates/description/tests/fixtures/README.md), committed as a fixture of the description crate.
 fn oracle() -> Value {
     let p =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../description/tests/fixtures/oracle.json");

@@ -10,7 +10,7 @@ pub const MODELS: [&str; 5] = [
     "blender-psm.yaml",
 ];
 
-/// The project copy of the models (never /work/shared).
+/// The project's own copy of the models (`models/`).
 pub fn models_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../models")
 }

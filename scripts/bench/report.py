@@ -24,7 +24,7 @@ OPS = [
     ("minverse", "M⁻¹(q)"),
 ]
 
-# anchors.md §2.2: 7-DoF rbd-benchmarks iiwa, best of Pinocchio 4.1 / RBDL 3.3.1 / MuJoCo 4.0.1 /
+# The peers measured earlier: 7-DoF rbd-benchmarks iiwa, best of Pinocchio 4.1 / RBDL 3.3.1 / MuJoCo 4.0.1 /
 # dynibo 0.5.3, µs per call, measured 2026-12-13 on an AMD EPYC "Naples" (Zen 1) KVM guest.
 REFERENCE = {
     "fk": (0.47, "RBDL"),
@@ -38,7 +38,7 @@ TARGET = 0.7
 
 # Issue 4's absolute targets for the loop algorithms of the full MTM (µs per call; no peer runs
 # them: RBDL needs 3.7 µs for constrained inverse dynamics of a bare 3-DOF parallelogram and
-# 2.9 µs for its constrained forward dynamics on the anchors' machine).
+# 2.9 µs for its constrained forward dynamics on the reference machine).
 LOOP_OPS = {
     "closure_warm": ("position closure from a warm start (1 mrad away)", 1.0),
     "actuated_gravity": ("actuated gravity Gᵀ g of the closed mechanism", 1.5),
@@ -310,9 +310,9 @@ def main():
         p("No model was run.")
         p("")
 
-    p("## Reference: published peers on the anchors' machine (not this run)")
+    p("## Reference: the peers measured earlier on the reference machine (not this run)")
     p("")
-    p("From `anchors.md` §2.2: 7-DoF rbd-benchmarks iiwa URDF, best of Pinocchio 4.1 / RBDL 3.3.1 / MuJoCo 4.0.1 / "
+    p("Measured earlier, not in this run: 7-DoF rbd-benchmarks iiwa URDF, best of Pinocchio 4.1 / RBDL 3.3.1 / MuJoCo 4.0.1 / "
       "dynibo 0.5.3, µs per call, measured on an AMD EPYC \"Naples\" (Zen 1) 2-vCPU KVM guest at about 2.0 GHz. "
       f"The project target is ≤ {TARGET}× the best peer.")
     p("")

@@ -17,8 +17,8 @@ fn load(name: &str) -> Model {
         .unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
-/// The oracle (tools/adf_oracle.py, an independent Python re-implementation of AMBF's frame
-/// math), committed as a fixture of the description crate.
+/// The oracle (an independent Python re-implementation of AMBF's frame math, not shipped; see
+/// crates/description/tests/fixtures/README.md), committed as a fixture of the description crate.
 fn oracle() -> Value {
     let p =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../description/tests/fixtures/oracle.json");
@@ -37,7 +37,7 @@ fn strip(s: &[&str]) -> Vec<String> {
 
 #[test]
 fn trees_and_loop_closures_are_the_ones_ambf_leaves_out() {
-    // Expected sets from adf_format.md §7 (AMBF's own child bookkeeping).
+    // Expected sets from docs/adf.md §5 (AMBF's own child bookkeeping, but for the ECM's p2p).
     let cases: [(&str, usize, &[&str]); 5] = [
         ("kuka", 7, &[]),
         ("kuka-lbr-med", 7, &[]),
@@ -96,7 +96,7 @@ fn trees_and_loop_closures_are_the_ones_ambf_leaves_out() {
 
 #[test]
 fn ambf_active_joint_order() {
-    // adf_format.md §7: the order the root body publishes and accepts joint commands in.
+    // docs/adf.md §6: the order the root body publishes and accepts joint commands in.
     let cases: [(&str, &[&str]); 5] = [
         (
             "kuka",

@@ -21,9 +21,9 @@ use crate::controller::{check_io, check_len, ControlError, Controller, RobotStat
 use crate::joint_law::check_gains;
 use crate::pose_error::pose_error;
 use crate::safety::Safety;
-use crate::status::{ControlStatus, SafeReason};
+use crate::status::ControlStatus;
 use crate::trajectory::CartesianTrajectory;
-use crate::view::{guarded, DynamicsView, TreeView};
+use crate::view::{guarded, guarded_accessors, DynamicsView, TreeView};
 use crate::ToolFrame;
 use ambf_algorithms::linalg::{cholesky_solve, damped_inverse};
 use ambf_algorithms::LoopError;
@@ -325,18 +325,7 @@ impl<V: DynamicsView> Controller for CartesianImpedance<V> {
     fn name(&self) -> &str {
         "Cartesian impedance"
     }
-    fn safety(&self) -> &Safety {
-        &self.safety
-    }
-    fn safety_mut(&mut self) -> &mut Safety {
-        &mut self.safety
-    }
-    fn coordinates(&self) -> &[usize] {
-        self.view.coordinates()
-    }
-    fn safe_output(&mut self, q: &[f64], tau: &mut [f64], reason: SafeReason) -> ControlStatus {
-        self.view.safe_output(&self.safety, q, tau, reason)
-    }
+    guarded_accessors!();
     fn task_wrench(&self) -> Option<Vec6> {
         Some(self.last_force)
     }

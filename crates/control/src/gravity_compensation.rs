@@ -6,8 +6,8 @@
 use crate::closed_view::ClosedView;
 use crate::controller::{check_io, check_len, ControlError, Controller, RobotState};
 use crate::safety::Safety;
-use crate::status::{ControlStatus, SafeReason};
-use crate::view::{guarded, DynamicsView, TreeView};
+use crate::status::ControlStatus;
+use crate::view::{guarded, guarded_accessors, DynamicsView, TreeView};
 use ambf_model::Model;
 use std::sync::Arc;
 
@@ -104,16 +104,5 @@ impl<V: DynamicsView> Controller for GravityCompensation<V> {
     fn name(&self) -> &str {
         "gravity compensation"
     }
-    fn safety(&self) -> &Safety {
-        &self.safety
-    }
-    fn safety_mut(&mut self) -> &mut Safety {
-        &mut self.safety
-    }
-    fn coordinates(&self) -> &[usize] {
-        self.view.coordinates()
-    }
-    fn safe_output(&mut self, q: &[f64], tau: &mut [f64], reason: SafeReason) -> ControlStatus {
-        self.view.safe_output(&self.safety, q, tau, reason)
-    }
+    guarded_accessors!();
 }

@@ -16,9 +16,9 @@
 use crate::closed_view::ClosedView;
 use crate::controller::{check_io, check_len, ControlError, Controller, RobotState};
 use crate::safety::Safety;
-use crate::status::{ControlStatus, SafeReason};
+use crate::status::ControlStatus;
 use crate::trajectory::JointTrajectory;
-use crate::view::{guarded, DynamicsView, TreeView};
+use crate::view::{guarded, guarded_accessors, DynamicsView, TreeView};
 use ambf_algorithms::LoopError;
 use ambf_model::Model;
 use std::marker::PhantomData;
@@ -198,18 +198,7 @@ impl<F: JointFeedback, V: DynamicsView + Send> Controller for JointLaw<F, V> {
     fn name(&self) -> &str {
         F::NAME
     }
-    fn safety(&self) -> &Safety {
-        &self.safety
-    }
-    fn safety_mut(&mut self) -> &mut Safety {
-        &mut self.safety
-    }
-    fn coordinates(&self) -> &[usize] {
-        self.view.coordinates()
-    }
-    fn safe_output(&mut self, q: &[f64], tau: &mut [f64], reason: SafeReason) -> ControlStatus {
-        self.view.safe_output(&self.safety, q, tau, reason)
-    }
+    guarded_accessors!();
 }
 
 /// `u = K_p e + K_d ė + g` (see [`JointPd`]).

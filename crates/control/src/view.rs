@@ -104,6 +104,32 @@ pub(crate) fn guarded<V: DynamicsView>(
     }
 }
 
+/// The [`crate::Controller`] methods of a law over a view, for a type with the fields
+/// `view: V` (a [`DynamicsView`]) and `safety: Safety`: its safety layer, its coordinates
+/// (the view's) and its safe output (the view's, behind the safety layer).
+macro_rules! guarded_accessors {
+    () => {
+        fn safety(&self) -> &$crate::Safety {
+            &self.safety
+        }
+        fn safety_mut(&mut self) -> &mut $crate::Safety {
+            &mut self.safety
+        }
+        fn coordinates(&self) -> &[usize] {
+            self.view.coordinates()
+        }
+        fn safe_output(
+            &mut self,
+            q: &[f64],
+            tau: &mut [f64],
+            reason: $crate::SafeReason,
+        ) -> $crate::ControlStatus {
+            self.view.safe_output(&self.safety, q, tau, reason)
+        }
+    };
+}
+pub(crate) use guarded_accessors;
+
 /// The tree view: every joint is a coordinate, the dynamics are the tree's (loops, if the
 /// model has any, are cut).
 pub struct TreeView {

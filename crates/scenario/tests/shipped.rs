@@ -184,3 +184,49 @@ fn a_bad_variant_stops_the_sweep_before_anything_runs() {
         "nothing is written before every variant is checked"
     );
 }
+
+/// A sweep runs its values in parallel and returns them in the order given, each one the run
+/// the value gives alone (the same log to the bit); an error names the value that failed.
+#[test]
+fn a_parallel_sweep_equals_its_runs_one_by_one() {
+    let dir = std::env::temp_dir().join(format!("ambf-scenario-psweep-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let path = scenarios_dir().join("kuka_impedance_line.yaml");
+    let base = vec![("duration".to_string(), "0.3".to_string())];
+    let values = ["0.7", "0.3", "0.5"];
+    let sweep = parse_sweep(&format!("controller.stiffness_scale={}", values.join(","))).unwrap();
+    let (runs, _) = execute_sweep(&path, &base, &sweep, &dir, &RunOptions::default()).unwrap();
+    assert_eq!(runs.len(), values.len());
+    for (run, v) in runs.iter().zip(values) {
+        assert_eq!(
+            run.label,
+            format!("duration=0.3 controller.stiffness_scale={v}")
+        );
+        let mut o = base.clone();
+        o.push(("controller.stiffness_scale".into(), v.into()));
+        let alone = execute(
+            &path,
+            &o,
+            &dir.join(format!("alone-{v}")),
+            &RunOptions::default(),
+        )
+        .unwrap();
+        let (a, b) = (&run.result.log, &alone.result.log);
+        assert_eq!(a.rows(), b.rows());
+        for r in 0..a.rows() {
+            assert_eq!(a.row(r), b.row(r), "value {v}, row {r}");
+        }
+    }
+    // Stiffer is different: the runs are not all the same run.
+    assert_ne!(runs[0].result.log.row(299), runs[1].result.log.row(299));
+    let bad = parse_sweep("controller.stiffness_scale=0.5,-1").unwrap();
+    let e = execute_sweep(&path, &base, &bad, &dir, &RunOptions::default())
+        .err()
+        .expect("a negative stiffness scale");
+    assert!(
+        e.to_string()
+            .contains("sweep value controller.stiffness_scale=-1"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -353,7 +353,8 @@ impl<P: Plant> Prepared<P> {
         if let Some(b) = own_bar {
             b.finish_and_clear();
         }
-        let summary = Summary::compute(&self.scenario, &self.log);
+        let mut summary = Summary::compute(&self.scenario, &self.log);
+        summary.plant = self.plant.describe();
         Ok(RunResult {
             log: self.log,
             summary,

@@ -25,6 +25,8 @@ pub struct SteadyState {
 #[derive(Clone, Debug, Default)]
 pub struct Summary {
     pub name: String,
+    /// The plant the run drove (`built-in simulator`, …).
+    pub plant: String,
     pub controller: String,
     pub steps: usize,
     pub duration: f64,
@@ -180,8 +182,8 @@ impl fmt::Display for Summary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
-            "{}: {} for {:.3} s ({} steps)",
-            self.name, self.controller, self.duration, self.steps
+            "{}: {} for {:.3} s ({} steps) on the {}",
+            self.name, self.controller, self.duration, self.steps, self.plant
         )?;
         if self.hold {
             writeln!(f, "  drift max |q - q0|         {:.3e} rad", self.drift)?;

@@ -60,6 +60,7 @@ pub fn run_scenario<'py>(
     let s = &result.summary;
     let summary = PyDict::new(py);
     summary.set_item("controller", &s.controller)?;
+    summary.set_item("plant", &s.plant)?;
     summary.set_item("steps", s.steps)?;
     summary.set_item("duration", s.duration)?;
     summary.set_item("joint_rms", s.joint_rms)?;

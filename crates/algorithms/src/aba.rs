@@ -1,21 +1,12 @@
 //! Articulated-body algorithm for forward dynamics (Featherstone 2008, §7.3; `spatial_v2`
 //! `FDab.m`).
 use crate::error::{check, DynamicsError};
-use crate::kinematics::{cross_joint_motion, joint_motion, joint_placement_of, joint_sin_cos};
+use crate::kinematics::{joint_placement_of, joint_sin_cos};
 use crate::linalg::inertia_to_parent;
 use crate::Data;
-use ambf_model::{JointKind, Model};
+use ambf_model::Model;
 use ambf_spatial::{Force, Motion, Vec3};
 use nalgebra::DVector;
-
-/// Index of the joint axis in a `[v; ω]` 6-vector.
-#[inline(always)]
-fn axis_index(kind: JointKind) -> usize {
-    match kind {
-        JointKind::Revolute => 5,
-        JointKind::Prismatic => 2,
-    }
-}
 
 /// q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)) into `data.qdd`, in three passes:
 /// velocities and bias forces `p_i = v_i ×* I_i v_i`; articulated inertias
@@ -36,15 +27,15 @@ pub fn aba<'d>(
         let (p, kind) = (model.parents[i], model.kinds[i]);
         let li = joint_placement_of(model, data, i, q);
         data.li_m_i[i] = li;
-        let v = li.inv_act_motion(&data.v[p]) + joint_motion(kind, qd[i - 1]);
-        data.a[i] = cross_joint_motion(kind, &v, qd[i - 1]); // c_i, the velocity-product term
+        let v = kind.plus_joint_motion(li.inv_act_motion(&data.v[p]), qd[i - 1]);
+        data.a[i] = kind.cross_joint_axis(&v) * qd[i - 1]; // c_i, the velocity-product term
         let inertia = &model.inertias[i];
         data.ia[i] = inertia.to_matrix();
         data.pa[i] = v.cross_force(&inertia.mul_motion(&v)).to_vec6();
         data.v[i] = v;
     }
     for i in (1..=model.nv).rev() {
-        let k = axis_index(model.kinds[i]);
+        let k = model.kinds[i].axis_index();
         let u_col = data.ia[i].column(k).into_owned();
         let d_inv = 1.0 / u_col[k];
         let u = tau[i - 1] - data.pa[i][k];
@@ -64,11 +55,10 @@ pub fn aba<'d>(
     }
     data.a[0] = Motion::new(-model.gravity, Vec3::zeros());
     for i in 1..=model.nv {
-        let kind = model.kinds[i];
         let a = data.li_m_i[i].inv_act_motion(&data.a[model.parents[i]]) + data.a[i];
         let qdd = (data.u[i] - data.u_col[i].dot(&a.to_vec6())) * data.d_inv[i];
         data.qdd[i - 1] = qdd;
-        data.a[i] = a + joint_motion(kind, qdd);
+        data.a[i] = model.kinds[i].plus_joint_motion(a, qdd);
     }
     Ok(&data.qdd)
 }
@@ -91,11 +81,7 @@ pub fn aba_world<'d>(
         let li = joint_placement_of(model, data, i, q);
         let o = data.o_m_i[p] * li;
         data.o_m_i[i] = o;
-        let z = o.rot.column(2).into_owned();
-        let s = match kind {
-            JointKind::Revolute => Motion::new(o.trans.cross(&z), z),
-            JointKind::Prismatic => Motion::new(z, Vec3::zeros()),
-        };
+        let s = kind.world_axis(&o);
         let v = data.v[p] + s * qd[i - 1];
         data.a[i] = v.cross(&s) * qd[i - 1]; // c_i
         let inertia = model.inertias[i].transformed(&o);

@@ -8,7 +8,7 @@
 //! (composites) are again an inertia rate `İ^c` and a momentum `h^c`, and no 6×6 matrix is
 //! ever formed.
 use crate::error::{check, DynamicsError};
-use crate::kinematics::{world_axis, world_placements_padded};
+use crate::kinematics::world_placements_padded;
 use crate::Data;
 use ambf_model::Model;
 use ambf_spatial::PaddedMotion;
@@ -34,7 +34,7 @@ pub fn coriolis_matrix<'d>(
     data.ov[0] = PaddedMotion::default();
     for i in 1..=model.nv {
         let o = &data.o_m_i_padded[i];
-        let s = world_axis(model.kinds[i], o);
+        let s = model.kinds[i].world_axis_padded(o);
         let v = s.scale_add(qd[i - 1], &data.ov[model.parents[i]]);
         let y = o.act_inertia(&model.inertias[i]);
         data.o_axis[i] = s;

@@ -1,7 +1,7 @@
 //! Composite-rigid-body algorithm for the joint-space inertia M(q) (Featherstone 2008, §6.2;
 //! `spatial_v2` `HandC.m`), with every quantity in world coordinates.
 use crate::error::{check, DynamicsError};
-use crate::kinematics::{world_axis, world_placements_padded};
+use crate::kinematics::world_placements_padded;
 use crate::Data;
 use ambf_model::Model;
 use nalgebra::DMatrix;
@@ -22,7 +22,7 @@ pub fn crba<'d>(
     for i in 1..=model.nv {
         let o = &data.o_m_i_padded[i];
         data.oycrb[i] = o.act_inertia(&model.inertias[i]);
-        data.o_axis[i] = world_axis(model.kinds[i], o);
+        data.o_axis[i] = model.kinds[i].world_axis_padded(o);
     }
     let n = model.nv;
     let (m, axes, parents) = (data.m.as_mut_slice(), &data.o_axis, &model.parents);

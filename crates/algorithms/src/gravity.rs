@@ -1,7 +1,7 @@
 //! Generalised gravity g(q): RNEA with q̇ = q̈ = 0, in world coordinates, where every link
 //! acceleration is the same `a₀ = (−g, 0)`.
 use crate::error::{check, DynamicsError};
-use crate::kinematics::{world_axis, world_placements_padded};
+use crate::kinematics::world_placements_padded;
 use crate::rnea::{base_acceleration, world_backward_pass};
 use crate::Data;
 use ambf_model::Model;
@@ -21,7 +21,7 @@ pub fn gravity<'d>(
     let a0 = base_acceleration(model).lin;
     for i in 1..=model.nv {
         let o = &data.o_m_i_padded[i];
-        data.o_axis[i] = world_axis(model.kinds[i], o);
+        data.o_axis[i] = model.kinds[i].world_axis_padded(o);
         data.of[i] = o.act_inertia_on_linear(&model.inertias[i], &a0);
     }
     world_backward_pass(model, &data.o_axis, &mut data.of, &mut data.g);

@@ -1,11 +1,9 @@
 //! Frame Jacobians and the Jacobian-derivative bias J̇ q̇ (Pinocchio's `getFrameJacobian` and
 //! `getFrameClassicalAcceleration`).
 use crate::error::{check, DynamicsError};
-use crate::kinematics::{
-    cross_joint_motion, forward_kinematics, joint_motion, joint_placement_of, joint_sin_cos,
-};
+use crate::kinematics::{forward_kinematics, joint_placement_of, joint_sin_cos};
 use crate::Data;
-use ambf_model::{JointKind, Model};
+use ambf_model::Model;
 use ambf_spatial::{Motion, Se3, Vec3};
 use nalgebra::Matrix6xX;
 
@@ -58,12 +56,7 @@ pub fn frame_jacobian_from_kinematics<'d>(
     cols.fill(0.0);
     let mut j = link;
     while j > 0 {
-        let oj = &data.o_m_i[j];
-        let z = Vec3::new(oj.rot[(0, 2)], oj.rot[(1, 2)], oj.rot[(2, 2)]);
-        let (lin, ang) = match model.kinds[j] {
-            JointKind::Revolute => (z.cross(&(point - oj.trans)), z),
-            JointKind::Prismatic => (z, Vec3::zeros()),
-        };
+        let Motion { lin, ang } = model.kinds[j].world_axis_at(&data.o_m_i[j], &point);
         let (lin, ang) = match rf {
             ReferenceFrame::Local => (o_f.rot.tr_mul(&lin), o_f.rot.tr_mul(&ang)),
             _ => (lin, ang),
@@ -101,8 +94,8 @@ pub fn frame_acceleration_bias(
         let li = joint_placement_of(model, data, i, q);
         data.o_m_i[i] = data.o_m_i[p] * li;
         data.li_m_i[i] = li;
-        let v = li.inv_act_motion(&data.v[p]) + joint_motion(kind, qd[i - 1]);
-        data.a[i] = li.inv_act_motion(&data.a[p]) + cross_joint_motion(kind, &v, qd[i - 1]);
+        let v = kind.plus_joint_motion(li.inv_act_motion(&data.v[p]), qd[i - 1]);
+        data.a[i] = li.inv_act_motion(&data.a[p]) + kind.cross_joint_axis(&v) * qd[i - 1];
         data.v[i] = v;
     }
     let v = placement.inv_act_motion(&data.v[link]);

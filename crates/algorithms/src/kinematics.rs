@@ -2,20 +2,8 @@
 use crate::error::{check, DynamicsError};
 use crate::trig::sin_cos_all;
 use crate::Data;
-use ambf_model::{JointKind, Model};
-use ambf_spatial::{Motion, PaddedMotion, PaddedSe3, Se3, Vec3};
-
-/// `X_tree · X_J(q)`: rotation about or translation along the local z axis.
-#[inline(always)]
-pub(crate) fn joint_placement(kind: JointKind, x_tree: &Se3, q: f64) -> Se3 {
-    match kind {
-        JointKind::Revolute => {
-            let (s, c) = q.sin_cos();
-            x_tree.mul_rot_z(s, c)
-        }
-        JointKind::Prismatic => x_tree.mul_trans_z(q),
-    }
-}
+use ambf_model::Model;
+use ambf_spatial::{PaddedSe3, Se3};
 
 /// sin and cos of every joint angle, into `data.sin_q` and `data.cos_q` (one SIMD pass).
 #[inline(always)]
@@ -23,70 +11,24 @@ pub(crate) fn joint_sin_cos(data: &mut Data, q: &[f64]) {
     sin_cos_all(q, &mut data.sin_q, &mut data.cos_q);
 }
 
-/// [`joint_placement`] of joint i after [`joint_sin_cos`].
+/// `X_tree · X_J(q)` of joint i after [`joint_sin_cos`] (`JointKind::joint_placement_sin_cos`).
 #[inline(always)]
 pub(crate) fn joint_placement_of(model: &Model, data: &Data, i: usize, q: &[f64]) -> Se3 {
-    let x_tree = &model.joint_placements[i];
-    match model.kinds[i] {
-        JointKind::Revolute => x_tree.mul_rot_z(data.sin_q[i - 1], data.cos_q[i - 1]),
-        JointKind::Prismatic => x_tree.mul_trans_z(q[i - 1]),
-    }
+    let k = i - 1;
+    model.kinds[i].joint_placement_sin_cos(
+        &model.joint_placements[i],
+        q[k],
+        data.sin_q[k],
+        data.cos_q[k],
+    )
 }
 
 /// [`joint_placement_of`] in the padded layout.
 #[inline(always)]
 pub(crate) fn joint_placement_padded(model: &Model, data: &Data, i: usize, q: &[f64]) -> PaddedSe3 {
+    let k = i - 1;
     let x_tree = PaddedSe3::from(&model.joint_placements[i]);
-    match model.kinds[i] {
-        JointKind::Revolute => x_tree.mul_rot_z(data.sin_q[i - 1], data.cos_q[i - 1]),
-        JointKind::Prismatic => x_tree.mul_trans_z(q[i - 1]),
-    }
-}
-
-/// `m + S q̇` for a z-axis joint (padded).
-#[inline(always)]
-pub(crate) fn plus_joint_motion(kind: JointKind, mut m: PaddedMotion, qd: f64) -> PaddedMotion {
-    match kind {
-        JointKind::Revolute => m.ang[2] += qd,
-        JointKind::Prismatic => m.lin[2] += qd,
-    }
-    m
-}
-
-/// `v × S` for a z-axis joint (padded; times q̇ it is the velocity-product acceleration).
-#[inline(always)]
-pub(crate) fn cross_joint_axis(kind: JointKind, v: &PaddedMotion) -> PaddedMotion {
-    match kind {
-        JointKind::Revolute => v.cross_rot_z(),
-        JointKind::Prismatic => v.cross_trans_z(),
-    }
-}
-
-/// The world-frame axis `oS_i = oX_i S_i` of joint i from its world placement `o` (of link i).
-#[inline(always)]
-pub(crate) fn world_axis(kind: JointKind, o: &PaddedSe3) -> PaddedMotion {
-    match kind {
-        JointKind::Revolute => o.rot_z_axis(),
-        JointKind::Prismatic => o.trans_z_axis(),
-    }
-}
-
-/// The joint motion `S q̇` of a z-axis joint.
-#[inline(always)]
-pub(crate) fn joint_motion(kind: JointKind, qd: f64) -> Motion {
-    match kind {
-        JointKind::Revolute => Motion::new(Vec3::zeros(), Vec3::new(0.0, 0.0, qd)),
-        JointKind::Prismatic => Motion::new(Vec3::new(0.0, 0.0, qd), Vec3::zeros()),
-    }
-}
-
-/// `v × S q̇` for a z-axis joint (the velocity-product acceleration of the joint).
-#[inline(always)]
-pub(crate) fn cross_joint_motion(kind: JointKind, v: &Motion, qd: f64) -> Motion {
-    match kind {
-        JointKind::Revolute => v.cross_rot_z() * qd,
-        JointKind::Prismatic => v.cross_trans_z() * qd,
-    }
+    model.kinds[i].joint_placement_padded(&x_tree, q[k], data.sin_q[k], data.cos_q[k])
 }
 
 /// World placements of all links, `data.o_m_i = oM(λ) · (X_tree · X_J(q))`.
@@ -131,7 +73,7 @@ pub fn forward_kinematics_velocity(
         data.o_m_i[i] = data.o_m_i[p] * li;
         data.li_m_i[i] = li;
         let vp = data.v[p];
-        data.v[i] = li.inv_act_motion(&vp) + joint_motion(model.kinds[i], qd[i - 1]);
+        data.v[i] = model.kinds[i].plus_joint_motion(li.inv_act_motion(&vp), qd[i - 1]);
     }
     Ok(())
 }

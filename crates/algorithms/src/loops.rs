@@ -15,10 +15,10 @@
 //! `G = [1; −K_p⁺ K_a]` (rows in model order), and the actuated gravity torques are
 //! `u_g = Gᵀ g_tree(q)` (virtual work).
 use crate::error::DynamicsError;
-use crate::kinematics::{forward_kinematics, joint_placement};
+use crate::kinematics::forward_kinematics;
 use crate::least_squares::{PivotedQr, PrioritySolver, RANK_TOL};
 use crate::{gravity, Data};
-use ambf_model::{ClosureKind, JointKind, Model};
+use ambf_model::{ClosureKind, Model};
 use ambf_spatial::Vec3;
 use nalgebra::{DMatrix, DVector};
 
@@ -336,7 +336,7 @@ pub(crate) fn loop_residuals(
     // Forward kinematics of the closures' support only (parents precede children).
     for &i in &ld.support {
         let base = data.o_m_i[model.parents[i]] * model.joint_placements[i];
-        data.o_m_i[i] = joint_placement(model.kinds[i], &base, q[i - 1]);
+        data.o_m_i[i] = model.kinds[i].joint_placement(&base, q[i - 1]);
     }
     ld.factored = false;
     ld.g_valid = false;
@@ -394,16 +394,12 @@ fn loop_jacobian(model: &Model, data: &mut Data, ld: &mut LoopData) -> Result<()
         // only when it supports that frame's link.
         for (c, &j) in ld.support.iter().enumerate() {
             let (in_a, in_b) = ld.supports[li][c];
-            let oj = &data.o_m_i[j];
-            let z = Vec3::new(oj.rot[(0, 2)], oj.rot[(1, 2)], oj.rot[(2, 2)]);
-            let (va, vb, w) = match model.kinds[j] {
-                JointKind::Revolute => (
-                    z.cross(&(a.trans - oj.trans)),
-                    z.cross(&(b.trans - oj.trans)),
-                    z,
-                ),
-                JointKind::Prismatic => (z, z, Vec3::zeros()),
-            };
+            let (oj, kind) = (&data.o_m_i[j], model.kinds[j]);
+            let (sa, sb) = (
+                kind.world_axis_at(oj, &a.trans),
+                kind.world_axis_at(oj, &b.trans),
+            );
+            let (va, vb, w) = (sa.lin, sb.lin, sa.ang);
             let pick = |on: bool, v: Vec3| if on { v } else { Vec3::zeros() };
             let (wa, wb) = (pick(in_a, w), pick(in_b, w));
             ld.cols[c] = [pick(in_b, vb) - pick(in_a, va), wa, wb - wa];

@@ -1,10 +1,8 @@
 //! Recursive Newton–Euler inverse dynamics (Featherstone 2008, §5.3; `spatial_v2` `ID.m`).
 use crate::error::{check, DynamicsError};
-use crate::kinematics::{
-    cross_joint_axis, joint_placement_padded, joint_sin_cos, plus_joint_motion,
-};
+use crate::kinematics::{joint_placement_padded, joint_sin_cos};
 use crate::Data;
-use ambf_model::{JointKind, Model};
+use ambf_model::Model;
 use ambf_spatial::{PaddedForce, PaddedInertia, PaddedMotion};
 use nalgebra::DVector;
 
@@ -50,11 +48,12 @@ fn rnea_impl<'d>(
     for i in 1..=model.nv {
         let (p, kind) = (model.parents[i], model.kinds[i]);
         let li = joint_placement_padded(model, data, i, q);
-        let v = plus_joint_motion(kind, li.inv_act_motion(&data.v_padded[p]), qd[i - 1]);
-        let mut a =
-            cross_joint_axis(kind, &v).scale_add(qd[i - 1], &li.inv_act_motion(&data.a_padded[p]));
+        let v = kind.plus_joint_motion_padded(li.inv_act_motion(&data.v_padded[p]), qd[i - 1]);
+        let mut a = kind
+            .cross_joint_axis_padded(&v)
+            .scale_add(qd[i - 1], &li.inv_act_motion(&data.a_padded[p]));
         if let Some(qdd) = qdd {
-            a = plus_joint_motion(kind, a, qdd[i - 1]);
+            a = kind.plus_joint_motion_padded(a, qdd[i - 1]);
         }
         let inertia = PaddedInertia::from(&model.inertias[i]);
         data.f_padded[i] = inertia.mul_motion(&a) + v.cross_force(&inertia.mul_motion(&v));
@@ -62,22 +61,13 @@ fn rnea_impl<'d>(
     }
     for i in (1..=model.nv).rev() {
         let f = data.f_padded[i];
-        data.tau[i - 1] = joint_force(model.kinds[i], &f);
+        data.tau[i - 1] = model.kinds[i].joint_force_padded(&f);
         let p = model.parents[i];
         if p > 0 {
             data.f_padded[p] += data.li_m_i_padded[i].act_force(&f);
         }
     }
     Ok(&data.tau)
-}
-
-/// `Sᵀ f` for a z-axis joint and a force in the joint's link frame.
-#[inline(always)]
-fn joint_force(kind: JointKind, f: &PaddedForce) -> f64 {
-    match kind {
-        JointKind::Revolute => f.ang[2],
-        JointKind::Prismatic => f.lin[2],
-    }
 }
 
 /// The base acceleration `a₀ = (−g, 0)` (gravity as a fictitious acceleration), padded.

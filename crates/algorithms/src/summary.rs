@@ -3,7 +3,7 @@
 //! closure, actuated or passive), the closed mechanism's DOF, AMBF's joint order, warnings.
 use crate::{constraint_rank, solve_closure, Data, LoopData};
 use ambf_description::InertiaSource;
-use ambf_model::{ClosureKind, JointKind, Model};
+use ambf_model::{ClosureKind, Model};
 use ambf_spatial::{Mat3, Se3};
 use std::fmt::Write;
 
@@ -108,10 +108,7 @@ pub fn model_summary(model: &Model) -> String {
     for i in 1..=model.nv {
         let j = &model.joints[i];
         let axis = o[i].rot.column(2).into_owned();
-        let ty = match model.kinds[i] {
-            JointKind::Revolute => "revolute",
-            JointKind::Prismatic => "prismatic",
-        };
+        let ty = model.kinds[i].name();
         let lim = if model.lower[i - 1].is_finite() {
             format!("[{:.4}, {:.4}]", model.lower[i - 1], model.upper[i - 1])
         } else {

@@ -116,19 +116,16 @@ pub fn build_model(adf: &AdfModel, _opts: &BuildOptions) -> Result<Model, ModelE
                 None => continue,
             };
             let axis = motion_axis_frame(j.joint_type);
-            let child_place = match j.joint_type {
-                JointType::Fixed => Placement {
+            // P2p joints never reach here (filtered above); fixed joints merge.
+            let child_place = match JointKind::from_adf(j.joint_type) {
+                None => Placement {
                     link: parent_link,
                     com_in_link: parent_com * j.frame_a * j.frame_b.inverse(),
                 },
-                JointType::Revolute | JointType::Prismatic => {
+                Some(kind) => {
                     let link = parents.len();
                     parents.push(parent_link);
-                    kinds.push(if j.joint_type == JointType::Prismatic {
-                        JointKind::Prismatic
-                    } else {
-                        JointKind::Revolute
-                    });
+                    kinds.push(kind);
                     joint_placements.push(parent_com * j.frame_a * axis);
                     joints.push(JointInfo {
                         name: j.name.clone(),
@@ -151,7 +148,6 @@ pub fn build_model(adf: &AdfModel, _opts: &BuildOptions) -> Result<Model, ModelE
                         com_in_link: (j.frame_b * axis).inverse(),
                     }
                 }
-                JointType::P2p => unreachable!("p2p joints are filtered above"),
             };
             place[j.child] = Some(child_place);
             queue.push_back(j.child);

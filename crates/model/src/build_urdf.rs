@@ -10,7 +10,7 @@
 //! joints in file order (as Pinocchio's URDF parser does).
 use crate::{BodyFrame, JointInfo, JointKind, Model, ModelError, SourceFormat};
 use ambf_description::{
-    load_urdf, load_urdf_str, ComSource, InertiaSource, JointType, UrdfJointType, UrdfRobot,
+    load_urdf, load_urdf_str, ComSource, InertiaSource, UrdfJointType, UrdfRobot,
 };
 use ambf_spatial::{skew, Inertia, Mat3, Se3, Vec3};
 use std::path::Path;
@@ -100,31 +100,22 @@ pub fn build_from_urdf(robot: &UrdfRobot, opts: &UrdfOptions) -> Result<Model, M
         let j = &robot.joints[ji];
         let Some(p) = place[j.parent] else { continue };
         let joint_frame = p.frame_in_link * j.origin.pose();
-        let child = match j.joint_type {
-            UrdfJointType::Fixed => Placement {
+        let child = match JointKind::from_urdf(j.joint_type) {
+            None => Placement {
                 link: p.link,
                 frame_in_link: joint_frame,
             },
-            UrdfJointType::Revolute | UrdfJointType::Continuous | UrdfJointType::Prismatic => {
+            Some(kind) => {
                 let r_a = z_onto(&j.axis);
                 let link = parents.len();
-                let prismatic = j.joint_type == UrdfJointType::Prismatic;
                 parents.push(p.link);
-                kinds.push(if prismatic {
-                    JointKind::Prismatic
-                } else {
-                    JointKind::Revolute
-                });
+                kinds.push(kind);
                 joint_placements.push(joint_frame * Se3::from_rotation(r_a));
                 joints.push(JointInfo {
                     name: j.name.clone(),
                     id: j.name.clone(),
                     adf_index: ji,
-                    adf_type: if prismatic {
-                        JointType::Prismatic
-                    } else {
-                        JointType::Revolute
-                    },
+                    adf_type: kind.adf_type(),
                     parent_body: robot.links[j.parent].name.clone(),
                     child_body: robot.links[j.child].name.clone(),
                     passive: false,

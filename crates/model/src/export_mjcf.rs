@@ -1,6 +1,6 @@
 //! MuJoCo (MJCF) export of the model, for cross-checks with MuJoCo and for simulating the
 //! robots there: the spanning tree as nested bodies, loop closures as equality constraints.
-use crate::{ClosureKind, JointKind, Model};
+use crate::{ClosureKind, Model};
 use ambf_spatial::{Se3, Vec3};
 use nalgebra::DMatrix;
 use std::fmt::Write;
@@ -62,10 +62,7 @@ fn placements(model: &Model, q: &[f64]) -> Vec<Se3> {
     let mut o = vec![Se3::identity(); model.nv + 1];
     for i in 1..=model.nv {
         let x = o[model.parents[i]] * model.joint_placements[i];
-        o[i] = match model.kinds[i] {
-            JointKind::Revolute => x.mul_rot_z(q[i - 1].sin(), q[i - 1].cos()),
-            JointKind::Prismatic => x.mul_trans_z(q[i - 1]),
-        };
+        o[i] = model.kinds[i].joint_placement(&x, q[i - 1]);
     }
     o
 }
@@ -125,11 +122,7 @@ fn point_jacobian(model: &Model, o: &[Se3], link: usize, p: &Vec3) -> DMatrix<f6
     let mut j = DMatrix::zeros(3, model.nv);
     let mut i = link;
     while i != 0 {
-        let z = o[i].rot.column(2).into_owned();
-        let c = match model.kinds[i] {
-            JointKind::Revolute => z.cross(&(p - o[i].trans)),
-            JointKind::Prismatic => z,
-        };
+        let c = model.kinds[i].world_axis_at(&o[i], p).lin;
         j.fixed_view_mut::<3, 1>(0, i - 1).copy_from(&c);
         i = model.parents[i];
     }
@@ -259,10 +252,7 @@ fn write_mjcf(model: &Model, name: &str, closed: Option<(&[f64], &[Se3])>) -> St
             pose_attrs(&model.joint_placements[i])
         );
         let (lo, hi) = (model.lower[i - 1], model.upper[i - 1]);
-        let ty = match model.kinds[i] {
-            JointKind::Revolute => "hinge",
-            JointKind::Prismatic => "slide",
-        };
+        let ty = model.kinds[i].mjcf_type();
         let range = if lo.is_finite() && hi.is_finite() {
             format!(" range=\"{lo} {hi}\"")
         } else {
@@ -371,7 +361,7 @@ fn write_mjcf(model: &Model, name: &str, closed: Option<(&[f64], &[Se3])>) -> St
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::LinkSpec;
+    use crate::{JointKind, LinkSpec};
     use ambf_spatial::{Inertia, Mat3, Vec3};
 
     fn link(name: &str, parent: usize, kind: JointKind, limits: (f64, f64)) -> LinkSpec {

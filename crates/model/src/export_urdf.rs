@@ -1,6 +1,6 @@
 //! URDF export of the spanning tree (loops cut), for cross-checks with other libraries
 //! (Pinocchio, MuJoCo) and for tools that read URDF.
-use crate::{JointKind, Model};
+use crate::Model;
 use ambf_spatial::{matrix_to_rpy, Se3};
 use std::fmt::Write;
 
@@ -44,11 +44,7 @@ pub fn to_urdf(model: &Model, robot_name: &str) -> String {
         );
         let _ = writeln!(s, "  </link>");
         let (lo, hi) = (model.lower[i - 1], model.upper[i - 1]);
-        let kind = match (model.kinds[i], lo.is_finite() && hi.is_finite()) {
-            (JointKind::Prismatic, _) => "prismatic",
-            (JointKind::Revolute, true) => "revolute",
-            (JointKind::Revolute, false) => "continuous",
-        };
+        let kind = model.kinds[i].urdf_type(lo.is_finite() && hi.is_finite());
         let _ = writeln!(
             s,
             "  <joint name=\"{}\" type=\"{}\">",

@@ -6,23 +6,14 @@
 use crate::contact::{ContactReport, Obstacle};
 use crate::disturbance::Disturbance;
 use ambf_algorithms::Data;
-use ambf_model::{JointKind, Model};
+use ambf_model::Model;
 use ambf_spatial::{Force, Se3, Vec3};
-
-/// `Sᵀ f` of a z-axis joint.
-#[inline(always)]
-pub(crate) fn joint_force(kind: JointKind, f: &Force) -> f64 {
-    match kind {
-        JointKind::Revolute => f.ang.z,
-        JointKind::Prismatic => f.lin.z,
-    }
-}
 
 /// `τ_j = S_jᵀ f_j` with `f_λ += λX_j* f_j`, for link-frame forces `f` (consumed) and the
 /// placements in `data.li_m_i`.
 pub(crate) fn backward_pass(model: &Model, data: &Data, f: &mut [Force], tau: &mut [f64]) {
     for i in (1..=model.nv).rev() {
-        tau[i - 1] = joint_force(model.kinds[i], &f[i]);
+        tau[i - 1] = model.kinds[i].joint_force(&f[i]);
         let p = model.parents[i];
         if p > 0 {
             let fp = data.li_m_i[i].act_force(&f[i]);

@@ -10,7 +10,7 @@ use ambf_algorithms::{
     rnea, task_space_inertia, Data, DynamicsError, ReferenceFrame,
 };
 use ambf_description::{InertiaMode, LoadOptions};
-use ambf_model::{ClosureKind, JointKind, Model, UrdfOptions};
+use ambf_model::{ClosureKind, Model, UrdfOptions};
 use ambf_spatial::{Se3, Vec3};
 use numpy::PyUntypedArray;
 use pyo3::exceptions::{PyFileNotFoundError, PyTypeError, PyValueError};
@@ -140,13 +140,6 @@ impl PyModel {
     }
 }
 
-fn kind_name(k: JointKind) -> &'static str {
-    match k {
-        JointKind::Revolute => "revolute",
-        JointKind::Prismatic => "prismatic",
-    }
-}
-
 #[pymethods]
 impl PyModel {
     /// Loads an AMBF ADF (YAML) file. `gravity`: (gx, gy, gz) m/s² overriding the file's
@@ -211,7 +204,7 @@ impl PyModel {
     #[getter]
     fn joint_kinds(&self) -> Vec<&'static str> {
         (1..=self.model.nv)
-            .map(|i| kind_name(self.model.kinds[i]))
+            .map(|i| self.model.kinds[i].name())
             .collect()
     }
     /// Link names (index 0: "world"), one per link; link i is moved by joint i − 1.

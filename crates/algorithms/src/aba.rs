@@ -19,7 +19,7 @@ pub fn aba<'d>(
     qd: &[f64],
     tau: &[f64],
 ) -> Result<&'d DVector<f64>, DynamicsError> {
-    check("q", q, model.nv)?;
+    check("q", q, model.nq)?;
     check("qd", qd, model.nv)?;
     check("tau", tau, model.nv)?;
     joint_sin_cos(data, q);
@@ -27,8 +27,9 @@ pub fn aba<'d>(
         let (p, kind) = (model.parents[i], model.kinds[i]);
         let li = joint_placement_of(model, data, i, q);
         data.li_m_i[i] = li;
-        let v = kind.plus_joint_motion(li.inv_act_motion(&data.v[p]), qd[i - 1]);
-        data.a[i] = kind.cross_joint_axis(&v) * qd[i - 1]; // c_i, the velocity-product term
+        let qd_i = qd[model.idx_v[i]];
+        let v = kind.plus_joint_motion(li.inv_act_motion(&data.v[p]), qd_i);
+        data.a[i] = kind.cross_joint_axis(&v) * qd_i; // c_i, the velocity-product term
         let inertia = &model.inertias[i];
         data.ia[i] = inertia.to_matrix();
         data.pa[i] = v.cross_force(&inertia.mul_motion(&v)).to_vec6();
@@ -38,7 +39,7 @@ pub fn aba<'d>(
         let k = model.kinds[i].axis_index();
         let u_col = data.ia[i].column(k).into_owned();
         let d_inv = 1.0 / u_col[k];
-        let u = tau[i - 1] - data.pa[i][k];
+        let u = tau[model.idx_v[i]] - data.pa[i][k];
         data.u_col[i] = u_col;
         data.d_inv[i] = d_inv;
         data.u[i] = u;
@@ -57,7 +58,7 @@ pub fn aba<'d>(
     for i in 1..=model.nv {
         let a = data.li_m_i[i].inv_act_motion(&data.a[model.parents[i]]) + data.a[i];
         let qdd = (data.u[i] - data.u_col[i].dot(&a.to_vec6())) * data.d_inv[i];
-        data.qdd[i - 1] = qdd;
+        data.qdd[model.idx_v[i]] = qdd;
         data.a[i] = model.kinds[i].plus_joint_motion(a, qdd);
     }
     Ok(&data.qdd)
@@ -72,7 +73,7 @@ pub fn aba_world<'d>(
     qd: &[f64],
     tau: &[f64],
 ) -> Result<&'d DVector<f64>, DynamicsError> {
-    check("q", q, model.nv)?;
+    check("q", q, model.nq)?;
     check("qd", qd, model.nv)?;
     check("tau", tau, model.nv)?;
     joint_sin_cos(data, q);
@@ -82,8 +83,9 @@ pub fn aba_world<'d>(
         let o = data.o_m_i[p] * li;
         data.o_m_i[i] = o;
         let s = kind.world_axis(&o);
-        let v = data.v[p] + s * qd[i - 1];
-        data.a[i] = v.cross(&s) * qd[i - 1]; // c_i
+        let qd_i = qd[model.idx_v[i]];
+        let v = data.v[p] + s * qd_i;
+        data.a[i] = v.cross(&s) * qd_i; // c_i
         let inertia = model.inertias[i].transformed(&o);
         data.ia[i] = inertia.to_matrix();
         data.pa[i] = v.cross_force(&inertia.mul_motion(&v)).to_vec6();
@@ -94,7 +96,7 @@ pub fn aba_world<'d>(
         let s = data.axis[i];
         let u_col = data.ia[i] * s;
         let d_inv = 1.0 / s.dot(&u_col);
-        let u = tau[i - 1] - s.dot(&data.pa[i]);
+        let u = tau[model.idx_v[i]] - s.dot(&data.pa[i]);
         data.u_col[i] = u_col;
         data.d_inv[i] = d_inv;
         data.u[i] = u;
@@ -110,7 +112,7 @@ pub fn aba_world<'d>(
     for i in 1..=model.nv {
         let a = data.a[model.parents[i]] + data.a[i];
         let qdd = (data.u[i] - data.u_col[i].dot(&a.to_vec6())) * data.d_inv[i];
-        data.qdd[i - 1] = qdd;
+        data.qdd[model.idx_v[i]] = qdd;
         data.a[i] = a + Motion::from_vec6(&data.axis[i]) * qdd;
     }
     Ok(&data.qdd)

@@ -28,14 +28,14 @@ pub fn coriolis_matrix<'d>(
     q: &[f64],
     qd: &[f64],
 ) -> Result<&'d DMatrix<f64>, DynamicsError> {
-    check("q", q, model.nv)?;
+    check("q", q, model.nq)?;
     check("qd", qd, model.nv)?;
     world_placements_padded(model, data, q);
     data.ov[0] = PaddedMotion::default();
     for i in 1..=model.nv {
         let o = &data.o_m_i_padded[i];
         let s = model.kinds[i].world_axis_padded(o);
-        let v = s.scale_add(qd[i - 1], &data.ov[model.parents[i]]);
+        let v = s.scale_add(qd[model.idx_v[i]], &data.ov[model.parents[i]]);
         let y = o.act_inertia(&model.inertias[i]);
         data.o_axis[i] = s;
         data.o_axis_dot[i] = v.cross(&s);
@@ -61,11 +61,11 @@ pub fn coriolis_matrix<'d>(
         let row = yc.mul_motion(s);
         let row_b = half_dyc_s - half_s_hc;
         let col = yc.mul_motion(s_dot) + half_dyc_s + half_s_hc;
-        let mut k = i;
+        let (mut k, iv) = (i, model.idx_v[i]);
         while k > 0 {
-            let (sk, sk_dot) = (&data.o_axis[k], &data.o_axis_dot[k]);
-            data.c[(i - 1, k - 1)] = sk_dot.dot(&row) + sk.dot(&row_b);
-            data.c[(k - 1, i - 1)] = sk.dot(&col);
+            let (sk, sk_dot, kv) = (&data.o_axis[k], &data.o_axis_dot[k], model.idx_v[k]);
+            data.c[(iv, kv)] = sk_dot.dot(&row) + sk.dot(&row_b);
+            data.c[(kv, iv)] = sk.dot(&col);
             k = model.parents[k];
         }
     }

@@ -17,7 +17,7 @@ pub fn crba<'d>(
     data: &'d mut Data,
     q: &[f64],
 ) -> Result<&'d DMatrix<f64>, DynamicsError> {
-    check("q", q, model.nv)?;
+    check("q", q, model.nq)?;
     world_placements_padded(model, data, q);
     for i in 1..=model.nv {
         let o = &data.o_m_i_padded[i];
@@ -25,15 +25,20 @@ pub fn crba<'d>(
         data.o_axis[i] = model.kinds[i].world_axis_padded(o);
     }
     let n = model.nv;
-    let (m, axes, parents) = (data.m.as_mut_slice(), &data.o_axis, &model.parents);
+    let (m, axes, parents, idx_v) = (
+        data.m.as_mut_slice(),
+        &data.o_axis,
+        &model.parents,
+        &model.idx_v,
+    );
     for i in (1..=n).rev() {
         let f = data.oycrb[i].mul_motion(&axes[i]);
-        let mut j = i;
+        let (mut j, iv) = (i, idx_v[i]);
         while j > 0 {
             // Column-major n × n: entry (r, c) at r + n c.
-            let mji = axes[j].dot(&f);
-            m[(j - 1) + n * (i - 1)] = mji;
-            m[(i - 1) + n * (j - 1)] = mji;
+            let (mji, jv) = (axes[j].dot(&f), idx_v[j]);
+            m[jv + n * iv] = mji;
+            m[iv + n * jv] = mji;
             j = parents[j];
         }
         let p = model.parents[i];

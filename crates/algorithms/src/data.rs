@@ -34,7 +34,7 @@ pub struct Data {
     /// Cholesky factor L of M (M = L Lᵀ, lower triangle) from the task-space functions.
     pub chol: DMatrix<f64>,
     // --- scratch
-    /// sin q and cos q of the last kinematics pass (index i − 1 for joint i).
+    /// sin q and cos q of the last kinematics pass (per position coordinate, as q).
     pub(crate) sin_q: Vec<f64>,
     pub(crate) cos_q: Vec<f64>,
     /// `o_m_i` in the SIMD layout, the running values of the forward-kinematics chain.
@@ -65,8 +65,8 @@ pub struct Data {
 
 impl Data {
     pub fn new(model: &Model) -> Self {
-        let nl = model.nv + 1;
-        let n = model.nv;
+        let nl = model.parents.len();
+        let (nq, n) = (model.nq, model.nv);
         Self {
             li_m_i: vec![Se3::identity(); nl],
             o_m_i: vec![Se3::identity(); nl],
@@ -81,8 +81,8 @@ impl Data {
             j: Matrix6xX::zeros(n),
             lambda: Matrix6::zeros(),
             lambda_inv: Matrix6::zeros(),
-            sin_q: vec![0.0; crate::trig::padded_len(n)],
-            cos_q: vec![0.0; crate::trig::padded_len(n)],
+            sin_q: vec![0.0; crate::trig::padded_len(nq)],
+            cos_q: vec![0.0; crate::trig::padded_len(nq)],
             o_m_i_padded: vec![PaddedSe3::default(); nl],
             oycrb: vec![PaddedInertia::default(); nl],
             o_axis: vec![PaddedMotion::default(); nl],

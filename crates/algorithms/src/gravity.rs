@@ -16,7 +16,7 @@ pub fn gravity<'d>(
     data: &'d mut Data,
     q: &[f64],
 ) -> Result<&'d DVector<f64>, DynamicsError> {
-    check("q", q, model.nv)?;
+    check("q", q, model.nq)?;
     world_placements_padded(model, data, q);
     let a0 = base_acceleration(model).lin;
     for i in 1..=model.nv {

@@ -61,7 +61,8 @@ pub fn frame_jacobian_from_kinematics<'d>(
             ReferenceFrame::Local => (o_f.rot.tr_mul(&lin), o_f.rot.tr_mul(&ang)),
             _ => (lin, ang),
         };
-        let c = &mut cols[6 * (j - 1)..6 * j];
+        let c0 = 6 * model.idx_v[j];
+        let c = &mut cols[c0..c0 + 6];
         c[..3].copy_from_slice(lin.as_slice());
         c[3..].copy_from_slice(ang.as_slice());
         j = model.parents[j];
@@ -82,7 +83,7 @@ pub fn frame_acceleration_bias(
     placement: &Se3,
     rf: ReferenceFrame,
 ) -> Result<Motion, DynamicsError> {
-    check("q", q, model.nv)?;
+    check("q", q, model.nq)?;
     check("qd", qd, model.nv)?;
     if link > model.nv {
         return Err(DynamicsError::UnknownLink(link));
@@ -94,8 +95,9 @@ pub fn frame_acceleration_bias(
         let li = joint_placement_of(model, data, i, q);
         data.o_m_i[i] = data.o_m_i[p] * li;
         data.li_m_i[i] = li;
-        let v = kind.plus_joint_motion(li.inv_act_motion(&data.v[p]), qd[i - 1]);
-        data.a[i] = li.inv_act_motion(&data.a[p]) + kind.cross_joint_axis(&v) * qd[i - 1];
+        let qd_i = qd[model.idx_v[i]];
+        let v = kind.plus_joint_motion(li.inv_act_motion(&data.v[p]), qd_i);
+        data.a[i] = li.inv_act_motion(&data.a[p]) + kind.cross_joint_axis(&v) * qd_i;
         data.v[i] = v;
     }
     let v = placement.inv_act_motion(&data.v[link]);

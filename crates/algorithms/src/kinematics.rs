@@ -14,7 +14,7 @@ pub(crate) fn joint_sin_cos(data: &mut Data, q: &[f64]) {
 /// `X_tree · X_J(q)` of joint i after [`joint_sin_cos`] (`JointKind::joint_placement_sin_cos`).
 #[inline(always)]
 pub(crate) fn joint_placement_of(model: &Model, data: &Data, i: usize, q: &[f64]) -> Se3 {
-    let k = i - 1;
+    let k = model.idx_q[i];
     model.kinds[i].joint_placement_sin_cos(
         &model.joint_placements[i],
         q[k],
@@ -26,7 +26,7 @@ pub(crate) fn joint_placement_of(model: &Model, data: &Data, i: usize, q: &[f64]
 /// [`joint_placement_of`] in the padded layout.
 #[inline(always)]
 pub(crate) fn joint_placement_padded(model: &Model, data: &Data, i: usize, q: &[f64]) -> PaddedSe3 {
-    let k = i - 1;
+    let k = model.idx_q[i];
     let x_tree = PaddedSe3::from(&model.joint_placements[i]);
     model.kinds[i].joint_placement_padded(&x_tree, q[k], data.sin_q[k], data.cos_q[k])
 }
@@ -34,7 +34,7 @@ pub(crate) fn joint_placement_padded(model: &Model, data: &Data, i: usize, q: &[
 /// World placements of all links, `data.o_m_i = oM(λ) · (X_tree · X_J(q))`.
 /// (`data.li_m_i` is left as it was: the dynamics passes compute what they need.)
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), DynamicsError> {
-    check("q", q, model.nv)?;
+    check("q", q, model.nq)?;
     world_placements_padded(model, data, q);
     for (o, padded) in data.o_m_i.iter_mut().zip(&data.o_m_i_padded).skip(1) {
         *o = Se3::from(padded);
@@ -64,7 +64,7 @@ pub fn forward_kinematics_velocity(
     q: &[f64],
     qd: &[f64],
 ) -> Result<(), DynamicsError> {
-    check("q", q, model.nv)?;
+    check("q", q, model.nq)?;
     check("qd", qd, model.nv)?;
     joint_sin_cos(data, q);
     for i in 1..=model.nv {
@@ -73,7 +73,7 @@ pub fn forward_kinematics_velocity(
         data.o_m_i[i] = data.o_m_i[p] * li;
         data.li_m_i[i] = li;
         let vp = data.v[p];
-        data.v[i] = model.kinds[i].plus_joint_motion(li.inv_act_motion(&vp), qd[i - 1]);
+        data.v[i] = model.kinds[i].plus_joint_motion(li.inv_act_motion(&vp), qd[model.idx_v[i]]);
     }
     Ok(())
 }

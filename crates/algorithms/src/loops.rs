@@ -188,7 +188,7 @@ impl LoopData {
             constraint_forces: DVector::zeros(m1 + m2),
             solver: PrioritySolver::with_capacity(m1, m2, np),
             rank_qr: PivotedQr::with_capacity(n, m1),
-            factored_at: vec![f64::NAN; n],
+            factored_at: vec![f64::NAN; model.nq],
             factored: false,
             g_valid: false,
             rhs1: vec![0.0; m1],
@@ -332,11 +332,11 @@ pub(crate) fn loop_residuals(
     ld: &mut LoopData,
     q: &[f64],
 ) -> Result<(), DynamicsError> {
-    crate::error::check("q", q, model.nv)?;
+    crate::error::check("q", q, model.nq)?;
     // Forward kinematics of the closures' support only (parents precede children).
     for &i in &ld.support {
         let base = data.o_m_i[model.parents[i]] * model.joint_placements[i];
-        data.o_m_i[i] = model.kinds[i].joint_placement(&base, q[i - 1]);
+        data.o_m_i[i] = model.kinds[i].joint_placement(&base, q[model.idx_q[i]]);
     }
     ld.factored = false;
     ld.g_valid = false;
@@ -412,7 +412,7 @@ fn loop_jacobian(model: &Model, data: &mut Data, ld: &mut LoopData) -> Result<()
         let row = |u: Vec3, w: Vec3, s: Vec3, out: &mut DMatrix<f64>, r: usize| {
             for (c, &j) in support.iter().enumerate() {
                 let [dl, wa, dw] = &cols[c];
-                out[(r, j - 1)] = u.dot(dl) + w.dot(wa) + s.dot(dw);
+                out[(r, model.idx_v[j])] = u.dot(dl) + w.dot(wa) + s.dot(dw);
             }
         };
         let zero = Vec3::zeros();
@@ -461,7 +461,7 @@ pub(crate) fn factored(
     ld: &mut LoopData,
     q: &[f64],
 ) -> Result<(), DynamicsError> {
-    crate::error::check("q", q, model.nv)?;
+    crate::error::check("q", q, model.nq)?;
     if !(ld.factored && ld.factored_at.as_slice() == q) {
         loop_constraints(model, data, ld, q)?;
         ld.factor(q);

@@ -40,7 +40,7 @@ fn rnea_impl<'d>(
     qd: &[f64],
     qdd: Option<&[f64]>,
 ) -> Result<&'d DVector<f64>, DynamicsError> {
-    check("q", q, model.nv)?;
+    check("q", q, model.nq)?;
     check("qd", qd, model.nv)?;
     joint_sin_cos(data, q);
     data.v_padded[0] = PaddedMotion::default();
@@ -48,12 +48,13 @@ fn rnea_impl<'d>(
     for i in 1..=model.nv {
         let (p, kind) = (model.parents[i], model.kinds[i]);
         let li = joint_placement_padded(model, data, i, q);
-        let v = kind.plus_joint_motion_padded(li.inv_act_motion(&data.v_padded[p]), qd[i - 1]);
+        let iv = model.idx_v[i];
+        let v = kind.plus_joint_motion_padded(li.inv_act_motion(&data.v_padded[p]), qd[iv]);
         let mut a = kind
             .cross_joint_axis_padded(&v)
-            .scale_add(qd[i - 1], &li.inv_act_motion(&data.a_padded[p]));
+            .scale_add(qd[iv], &li.inv_act_motion(&data.a_padded[p]));
         if let Some(qdd) = qdd {
-            a = kind.plus_joint_motion_padded(a, qdd[i - 1]);
+            a = kind.plus_joint_motion_padded(a, qdd[iv]);
         }
         let inertia = PaddedInertia::from(&model.inertias[i]);
         data.f_padded[i] = inertia.mul_motion(&a) + v.cross_force(&inertia.mul_motion(&v));
@@ -61,7 +62,7 @@ fn rnea_impl<'d>(
     }
     for i in (1..=model.nv).rev() {
         let f = data.f_padded[i];
-        data.tau[i - 1] = model.kinds[i].joint_force_padded(&f);
+        data.tau[model.idx_v[i]] = model.kinds[i].joint_force_padded(&f);
         let p = model.parents[i];
         if p > 0 {
             data.f_padded[p] += data.li_m_i_padded[i].act_force(&f);
@@ -89,7 +90,7 @@ pub(crate) fn world_backward_pass(
     tau: &mut DVector<f64>,
 ) {
     for i in (1..=model.nv).rev() {
-        tau[i - 1] = s[i].dot(&f[i]);
+        tau[model.idx_v[i]] = s[i].dot(&f[i]);
         let (p, fi) = (model.parents[i], f[i]);
         if p > 0 {
             f[p] += fi;

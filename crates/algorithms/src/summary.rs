@@ -109,8 +109,9 @@ pub fn model_summary(model: &Model) -> String {
         let j = &model.joints[i];
         let axis = o[i].rot.column(2).into_owned();
         let ty = model.kinds[i].name();
-        let lim = if model.lower[i - 1].is_finite() {
-            format!("[{:.4}, {:.4}]", model.lower[i - 1], model.upper[i - 1])
+        let k = model.idx_q[i];
+        let lim = if model.lower[k].is_finite() {
+            format!("[{:.4}, {:.4}]", model.lower[k], model.upper[k])
         } else {
             "none".into()
         };

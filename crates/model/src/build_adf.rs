@@ -1,5 +1,6 @@
 //! Building the model from a description: the spanning tree, merged fixed joints, loop
 //! closures, link inertias, and the consistency checks `inspect` reports.
+use crate::model::CoordinateOffsets;
 use crate::{BodyFrame, ClosureKind, JointInfo, JointKind, LoopClosure, Model, ModelError};
 use ambf_description::{AdfModel, JointType, SourceLoc, Warning};
 use ambf_spatial::{Inertia, Mat3, Se3, Vec3};
@@ -258,13 +259,17 @@ pub fn build_model(adf: &AdfModel, _opts: &BuildOptions) -> Result<Model, ModelE
         });
     }
 
+    let offsets = CoordinateOffsets::of(&kinds);
     let mut model = Model {
         source: adf.path.clone(),
         source_format: crate::SourceFormat::Adf,
         namespace: adf.namespace.clone(),
-        nv: nlinks - 1,
+        nq: offsets.nq,
+        nv: offsets.nv,
         parents,
         kinds,
+        idx_q: offsets.idx_q,
+        idx_v: offsets.idx_v,
         joint_placements,
         inertias,
         joints,

@@ -8,6 +8,7 @@
 //! Fixed joints merge the child link into the parent's model link (inertias added). The root
 //! link is welded to the world (link 0). Links are numbered depth first from the root, child
 //! joints in file order (as Pinocchio's URDF parser does).
+use crate::model::CoordinateOffsets;
 use crate::{BodyFrame, JointInfo, JointKind, Model, ModelError, SourceFormat};
 use ambf_description::{
     load_urdf, load_urdf_str, ComSource, InertiaSource, UrdfJointType, UrdfRobot,
@@ -187,15 +188,18 @@ pub fn build_from_urdf(robot: &UrdfRobot, opts: &UrdfOptions) -> Result<Model, M
         });
     }
 
-    let nv = nlinks - 1;
+    let offsets = CoordinateOffsets::of(&kinds);
     let active = joints.iter().skip(1).map(|j| j.name.clone()).collect();
     Ok(Model {
         source: robot.path.clone(),
         source_format: SourceFormat::Urdf,
         namespace: String::new(),
-        nv,
+        nq: offsets.nq,
+        nv: offsets.nv,
         parents,
         kinds,
+        idx_q: offsets.idx_q,
+        idx_v: offsets.idx_v,
         joint_placements,
         inertias,
         joints,

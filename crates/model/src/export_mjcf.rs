@@ -62,7 +62,7 @@ fn placements(model: &Model, q: &[f64]) -> Vec<Se3> {
     let mut o = vec![Se3::identity(); model.nv + 1];
     for i in 1..=model.nv {
         let x = o[model.parents[i]] * model.joint_placements[i];
-        o[i] = model.kinds[i].joint_placement(&x, q[i - 1]);
+        o[i] = model.kinds[i].joint_placement(&x, q[model.idx_q[i]]);
     }
     o
 }
@@ -85,11 +85,11 @@ pub const MJCF_MAX_CLOSURE_GAP: f64 = 1e-2;
 /// [`MJCF_MAX_CLOSURE_GAP`] at `q`.
 pub fn to_mjcf_closed(model: &Model, name: &str, q: &[f64]) -> Result<String, String> {
     let file = model.source.display();
-    if q.len() != model.nv {
+    if q.len() != model.nq {
         return Err(format!(
             "{file}: the closed configuration has {} values, the model has {} joints",
             q.len(),
-            model.nv
+            model.nq
         ));
     }
     if let Some(k) = q.iter().position(|x| !x.is_finite()) {
@@ -123,7 +123,7 @@ fn point_jacobian(model: &Model, o: &[Se3], link: usize, p: &Vec3) -> DMatrix<f6
     let mut i = link;
     while i != 0 {
         let c = model.kinds[i].world_axis_at(&o[i], p).lin;
-        j.fixed_view_mut::<3, 1>(0, i - 1).copy_from(&c);
+        j.fixed_view_mut::<3, 1>(0, model.idx_v[i]).copy_from(&c);
         i = model.parents[i];
     }
     j
@@ -251,7 +251,7 @@ fn write_mjcf(model: &Model, name: &str, closed: Option<(&[f64], &[Se3])>) -> St
             esc(&model.link_names[i]),
             pose_attrs(&model.joint_placements[i])
         );
-        let (lo, hi) = (model.lower[i - 1], model.upper[i - 1]);
+        let (lo, hi) = (model.lower[model.idx_q[i]], model.upper[model.idx_q[i]]);
         let ty = model.kinds[i].mjcf_type();
         let range = if lo.is_finite() && hi.is_finite() {
             format!(" range=\"{lo} {hi}\"")
@@ -295,7 +295,10 @@ fn write_mjcf(model: &Model, name: &str, closed: Option<(&[f64], &[Se3])>) -> St
     }
     let _ = writeln!(s, "  </worldbody>");
     if let Some((q, _)) = closed {
-        let qpos: Vec<String> = order.iter().map(|&i| q[i - 1].to_string()).collect();
+        let qpos: Vec<String> = order
+            .iter()
+            .map(|&i| q[model.idx_q[i]].to_string())
+            .collect();
         let _ = writeln!(
             s,
             "  <keyframe>\n    <key name=\"closed\" qpos=\"{}\"/>\n  </keyframe>",

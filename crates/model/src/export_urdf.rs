@@ -43,7 +43,7 @@ pub fn to_urdf(model: &Model, robot_name: &str) -> String {
             c.x, c.y, c.z, inertia.mass, ic[(0, 0)], ic[(0, 1)], ic[(0, 2)], ic[(1, 1)], ic[(1, 2)], ic[(2, 2)]
         );
         let _ = writeln!(s, "  </link>");
-        let (lo, hi) = (model.lower[i - 1], model.upper[i - 1]);
+        let (lo, hi) = (model.lower[model.idx_q[i]], model.upper[model.idx_q[i]]);
         let kind = model.kinds[i].urdf_type(lo.is_finite() && hi.is_finite());
         let _ = writeln!(
             s,

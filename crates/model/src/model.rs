@@ -27,8 +27,15 @@ impl SourceFormat {
 }
 
 /// A rigid-body tree with loop closures (Pinocchio's `Model`): index 0 is the world; link
-/// `i ≥ 1` hangs from `parents[i] < i` through a 1-DOF joint whose coordinate is `q[i − 1]`.
-/// Arrays indexed by link have length `n + 1` (entry 0 unused for joint data).
+/// `i ≥ 1` hangs from `parents[i] < i` through joint i (`kinds[i]`). Arrays indexed by link
+/// have length `n + 1` (entry 0 unused for joint data).
+///
+/// Coordinates, as Pinocchio's `idx_q`/`idx_v`: joint i's position coordinates are
+/// `q[idx_q[i] .. idx_q[i] + kinds[i].nq()]` and its velocity coordinates (entries of q̇, q̈,
+/// τ, rows and columns of M, columns of a Jacobian) `v[idx_v[i] .. idx_v[i] + kinds[i].nv()]`,
+/// in link order; `q` has `nq = Σ nq_i` entries and `v` has `nv = Σ nv_i`. Algorithms reach a
+/// joint's coordinates only through `idx_q`/`idx_v`. Every joint has one coordinate today, so
+/// `idx_q[i] = idx_v[i] = i − 1` and `nq = nv = n`; loops over links still run `1..=nv`.
 #[derive(Clone, Debug)]
 pub struct Model {
     /// The file the model was built from.
@@ -37,10 +44,15 @@ pub struct Model {
     pub source_format: SourceFormat,
     /// The ADF namespace (e.g. `/ambf/env/mtm/`).
     pub namespace: String,
-    /// Number of joint coordinates (= number of moving links).
+    /// Number of position coordinates (the length of q).
+    pub nq: usize,
+    /// Number of velocity coordinates (the length of q̇, q̈, τ); = number of moving links.
     pub nv: usize,
     pub parents: Vec<usize>,
     pub kinds: Vec<JointKind>,
+    /// Per link, the first index of its joint's coordinates in q and in v (entry 0 unused).
+    pub idx_q: Vec<usize>,
+    pub idx_v: Vec<usize>,
     /// Placement of link i's joint frame (at q = 0) in the parent link frame.
     pub joint_placements: Vec<Se3>,
     /// Spatial inertia of link i in its own frame (all bodies merged onto it).
@@ -49,7 +61,7 @@ pub struct Model {
     pub joints: Vec<JointInfo>,
     /// Link names: the AMBF name of the body the joint moves (entry 0: "world").
     pub link_names: Vec<String>,
-    /// Joint limits (−∞/+∞ when the file gives none), per coordinate.
+    /// Joint limits (−∞/+∞ when the file gives none), per position coordinate (length nq).
     pub lower: Vec<f64>,
     pub upper: Vec<f64>,
     /// Uniform gravity (m/s²) in the world frame.
@@ -110,9 +122,39 @@ impl Model {
     }
     /// The q = 0 configuration clamped into the joint limits.
     pub fn neutral(&self) -> Vec<f64> {
-        (0..self.nv)
+        (0..self.nq)
             .map(|i| 0.0_f64.clamp(self.lower[i], self.upper[i]))
             .collect()
+    }
+}
+
+/// The coordinate offsets of a tree's joints ([`Model::idx_q`], [`Model::idx_v`]) and their
+/// totals.
+pub(crate) struct CoordinateOffsets {
+    pub idx_q: Vec<usize>,
+    pub idx_v: Vec<usize>,
+    pub nq: usize,
+    pub nv: usize,
+}
+
+impl CoordinateOffsets {
+    /// Offsets of the joints `kinds[1..]` in link order (`kinds[0]` is the world's entry):
+    /// `idx_q[i] = Σ_{k<i} nq_k`, `idx_v[i] = Σ_{k<i} nv_k`.
+    pub fn of(kinds: &[JointKind]) -> Self {
+        let (mut idx_q, mut idx_v) = (vec![0], vec![0]);
+        let (mut nq, mut nv) = (0, 0);
+        for kind in kinds.iter().skip(1) {
+            idx_q.push(nq);
+            idx_v.push(nv);
+            nq += kind.nq();
+            nv += kind.nv();
+        }
+        Self {
+            idx_q,
+            idx_v,
+            nq,
+            nv,
+        }
     }
 }
 
@@ -139,9 +181,12 @@ impl Model {
             source: PathBuf::new(),
             source_format: SourceFormat::Links,
             namespace: String::new(),
-            nv: n,
+            nq: 0,
+            nv: 0,
             parents: vec![0],
             kinds: vec![JointKind::Revolute],
+            idx_q: vec![0],
+            idx_v: vec![0],
             joint_placements: vec![Se3::identity()],
             inertias: vec![Inertia::zero()],
             joints: vec![JointInfo::placeholder("universe")],
@@ -191,6 +236,8 @@ impl Model {
                 damping_angular: 0.0,
             });
         }
+        let offsets = CoordinateOffsets::of(&m.kinds);
+        (m.idx_q, m.idx_v, m.nq, m.nv) = (offsets.idx_q, offsets.idx_v, offsets.nq, offsets.nv);
         Ok(m)
     }
 }

@@ -13,7 +13,7 @@ use ambf_spatial::{Force, Se3, Vec3};
 /// placements in `data.li_m_i`.
 pub(crate) fn backward_pass(model: &Model, data: &Data, f: &mut [Force], tau: &mut [f64]) {
     for i in (1..=model.nv).rev() {
-        tau[i - 1] = model.kinds[i].joint_force(&f[i]);
+        tau[model.idx_v[i]] = model.kinds[i].joint_force(&f[i]);
         let p = model.parents[i];
         if p > 0 {
             let fp = data.li_m_i[i].act_force(&f[i]);

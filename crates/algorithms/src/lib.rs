@@ -52,7 +52,7 @@ pub use loops::{
     actuated_gravity, constraint_rank, loop_constraints, solve_closure, velocity_map,
     ClosureReport, LoopData, LoopError,
 };
-pub use rnea::{nonlinear_effects, rnea};
+pub use rnea::{link_wrench_torques, nonlinear_effects, rnea, rnea_with_external_forces};
 pub use summary::model_summary;
 pub use task_space::{
     task_space_inertia, task_space_inverse_inertia, task_space_inverse_inertia_from_kinematics,

@@ -8,12 +8,11 @@
 //! `q̇⁺ = argmin Σ_i ‖J_i q̇' − D_i J_i q̇‖²_{I_i} = M⁻¹ Σ_i J_iᵀ I_i D_i J_i q̇`,
 //!
 //! with `J_i` the COM Jacobian of body i and `I_i = diag(m_i 1₃, I_c,i)` its spatial inertia at
-//! the COM. The right-hand side is a generalised momentum: a forward pass gives the twists, a
-//! backward pass (RNEA's) accumulates the damped momenta `f_i = I_i D_i v_i` into `Sᵀ f`, and
+//! the COM. The right-hand side is a generalised momentum: a forward pass gives the twists,
+//! [`link_wrench_torques`] maps the damped momenta `f_i = I_i D_i v_i` to `Σ_i J_iᵀ f_i`, and
 //! ABA with q̇ = 0 and zero gravity applies M⁻¹ — O(n) in all.
 use crate::error::{check_len, SimError};
-use crate::external::backward_pass;
-use ambf_algorithms::{aba, forward_kinematics_velocity, Data};
+use ambf_algorithms::{aba, forward_kinematics_velocity, link_wrench_torques, Data};
 use ambf_model::Model;
 use ambf_spatial::{Force, Mat3, Se3, Vec3};
 
@@ -158,7 +157,7 @@ impl BodyDamping {
             let h = Force::new(vc.lin * (b.mass * b.s_lin), b.inertia * vc.ang * b.s_ang);
             self.f[b.link] += b.com.act_force(&h);
         }
-        backward_pass(model, data, &mut self.f, out);
+        out.copy_from_slice(link_wrench_torques(model, data, q, &self.f)?.as_slice());
         Ok(())
     }
 

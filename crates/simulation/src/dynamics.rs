@@ -57,7 +57,7 @@ impl Dynamics {
                 reports,
                 ..
             } = self;
-            ext.compute(model, data, t, disturbances, obstacles, reports, record);
+            ext.compute(model, data, q, t, disturbances, obstacles, reports, record)?;
             for ((o, a), b) in self.tau_total.iter_mut().zip(tau).zip(&self.ext.tau) {
                 *o = a + b;
             }

@@ -1,31 +1,19 @@
 //! External generalised forces from point wrenches (disturbances and contacts).
 //!
 //! A wrench `[f; n]` (world axes) at point p of link i is the link-frame spatial force
-//! `(Rᵢᵀ f, p × Rᵢᵀ f + Rᵢᵀ n)`; RNEA's backward pass `τ_j = S_jᵀ f_j`, `f_λ += λX_j* f_j`
-//! then gives `τ_ext = Σ J_pᵀ [f; n]` in O(n).
+//! `(Rᵢᵀ f, p × Rᵢᵀ f + Rᵢᵀ n)`; [`link_wrench_torques`] (RNEA's backward pass) then gives
+//! `τ_ext = Σ J_pᵀ [f; n]` in O(n).
 use crate::contact::{ContactReport, Obstacle};
 use crate::disturbance::Disturbance;
-use ambf_algorithms::Data;
+use crate::error::SimError;
+use ambf_algorithms::{link_wrench_torques, Data};
 use ambf_model::Model;
 use ambf_spatial::{Force, Se3, Vec3};
-
-/// `τ_j = S_jᵀ f_j` with `f_λ += λX_j* f_j`, for link-frame forces `f` (consumed) and the
-/// placements in `data.li_m_i`.
-pub(crate) fn backward_pass(model: &Model, data: &Data, f: &mut [Force], tau: &mut [f64]) {
-    for i in (1..=model.nv).rev() {
-        tau[model.idx_v[i]] = model.kinds[i].joint_force(&f[i]);
-        let p = model.parents[i];
-        if p > 0 {
-            let fp = data.li_m_i[i].act_force(&f[i]);
-            f[p] += fp;
-        }
-    }
-}
 
 /// Buffers of the external forces of one evaluation.
 #[derive(Clone, Debug)]
 pub(crate) struct ExternalForces {
-    /// Per link, the applied wrench in link coordinates (scratch of the backward pass).
+    /// Per link, the applied wrench in link coordinates.
     f_link: Vec<Force>,
     /// Generalised external force τ_ext.
     pub tau: Vec<f64>,
@@ -58,20 +46,21 @@ impl ExternalForces {
         }
     }
 
-    /// τ_ext at the state whose placements and link velocities are in `data` (after
+    /// τ_ext at `q`, whose placements and link velocities are in `data` (after
     /// `forward_kinematics_velocity`). With `record`, also the per-link world wrenches and the
     /// contact reports.
     #[allow(clippy::too_many_arguments)]
     pub fn compute(
         &mut self,
         model: &Model,
-        data: &Data,
+        data: &mut Data,
+        q: &[f64],
         t: f64,
         disturbances: &[Disturbance],
         obstacles: &[Obstacle],
         reports: &mut [ContactReport],
         record: bool,
-    ) {
+    ) -> Result<(), SimError> {
         self.f_link.fill(Force::zero());
         if record {
             self.wrench_world.fill(Force::zero());
@@ -99,6 +88,8 @@ impl ExternalForces {
                 }
             }
         }
-        backward_pass(model, data, &mut self.f_link, &mut self.tau);
+        let tau = link_wrench_torques(model, data, q, &self.f_link)?;
+        self.tau.copy_from_slice(tau.as_slice());
+        Ok(())
     }
 }

@@ -97,3 +97,18 @@ pub fn assert_close(a: f64, b: f64, tol: f64, what: &str) {
         "{what}: {a} vs {b} (tol {tol})"
     );
 }
+
+/// A shipped AMBF robot (`models/blender-<name>.yaml`), with gravity (0, 0, −9.81).
+pub fn shipped_model(name: &str) -> Model {
+    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../models")
+        .join(format!("blender-{name}.yaml"));
+    let opts = ambf_description::LoadOptions {
+        gravity: Some(Vec3::new(0.0, 0.0, -9.81)),
+        ..Default::default()
+    };
+    Model::from_adf(&path, &opts).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+/// The five shipped robots.
+pub const SHIPPED: [&str; 5] = ["kuka", "kuka-lbr-med", "mtm", "psm", "ecm"];

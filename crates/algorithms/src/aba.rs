@@ -5,7 +5,7 @@ use crate::kinematics::{joint_placement_of, joint_sin_cos};
 use crate::linalg::inertia_to_parent;
 use crate::Data;
 use ambf_model::Model;
-use ambf_spatial::{Force, Motion, Vec3};
+use ambf_spatial::{Force, Motion, Vec3, Vec6};
 use nalgebra::DVector;
 
 /// q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)) into `data.qdd`, in three passes:
@@ -76,6 +76,40 @@ pub fn aba_world<'d>(
     check("q", q, model.nq)?;
     check("qd", qd, model.nv)?;
     check("tau", tau, model.nv)?;
+    aba_world_passes(model, data, q, Some(qd), tau, -model.gravity);
+    Ok(&data.qdd)
+}
+
+/// `x = M(q)⁻¹ b` in O(n), into `data.qdd`: ABA (in world coordinates, as [`aba_world`]) at
+/// q̇ = 0 and without gravity, where `q̈ = M⁻¹ (τ − C q̇ − g)` is `M⁻¹ τ`. The articulated
+/// inertias factor M without forming it (Featherstone 2008, §7.3).
+pub fn solve_mass_matrix<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+    b: &[f64],
+) -> Result<&'d DVector<f64>, DynamicsError> {
+    check("q", q, model.nq)?;
+    check("b", b, model.nv)?;
+    aba_world_passes(model, data, q, None, b, Vec3::zeros());
+    Ok(&data.qdd)
+}
+
+/// The three passes of the world-frame ABA into `data.qdd`, for the linear base acceleration
+/// `a0` (world axes; `−g` puts gravity in) and the velocities `qd` (`None`: at rest, no
+/// velocity-product or bias terms): forward `oX_i`, `s_i = oS_i`, `v_i = v_λ + s_i q̇_i`,
+/// `c_i = v_i × s_i q̇_i`, `I_i = oI_i`, `p_i = v_i ×* I_i v_i`; backward `U = I^A s`,
+/// `D = sᵀ U`, `u = τ − sᵀ p^A`, `I^A_λ += I^A − U D⁻¹ Uᵀ`, `p^A_λ += p^A + I^a c + U D⁻¹ u`;
+/// forward `a' = a_λ + c`, `q̈ = D⁻¹ (u − Uᵀ a')`, `a_i = a' + s q̈`.
+#[inline(always)]
+fn aba_world_passes(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qd: Option<&[f64]>,
+    tau: &[f64],
+    a0: Vec3,
+) {
     joint_sin_cos(data, q);
     for i in 1..=model.nv {
         let (p, kind) = (model.parents[i], model.kinds[i]);
@@ -83,14 +117,22 @@ pub fn aba_world<'d>(
         let o = data.o_m_i[p] * li;
         data.o_m_i[i] = o;
         let s = kind.world_axis(&o);
-        let qd_i = qd[model.idx_v[i]];
-        let v = data.v[p] + s * qd_i;
-        data.a[i] = v.cross(&s) * qd_i; // c_i
         let inertia = model.inertias[i].transformed(&o);
         data.ia[i] = inertia.to_matrix();
-        data.pa[i] = v.cross_force(&inertia.mul_motion(&v)).to_vec6();
         data.axis[i] = s.to_vec6();
-        data.v[i] = v;
+        match qd {
+            Some(qd) => {
+                let qd_i = qd[model.idx_v[i]];
+                let v = data.v[p] + s * qd_i;
+                data.a[i] = v.cross(&s) * qd_i; // c_i
+                data.pa[i] = v.cross_force(&inertia.mul_motion(&v)).to_vec6();
+                data.v[i] = v;
+            }
+            None => {
+                data.a[i] = Motion::zero();
+                data.pa[i] = Vec6::zeros();
+            }
+        }
     }
     for i in (1..=model.nv).rev() {
         let s = data.axis[i];
@@ -108,12 +150,11 @@ pub fn aba_world<'d>(
             data.pa[p] += pa;
         }
     }
-    data.a[0] = Motion::new(-model.gravity, Vec3::zeros());
+    data.a[0] = Motion::new(a0, Vec3::zeros());
     for i in 1..=model.nv {
         let a = data.a[model.parents[i]] + data.a[i];
         let qdd = (data.u[i] - data.u_col[i].dot(&a.to_vec6())) * data.d_inv[i];
         data.qdd[model.idx_v[i]] = qdd;
         data.a[i] = a + Motion::from_vec6(&data.axis[i]) * qdd;
     }
-    Ok(&data.qdd)
 }

@@ -33,7 +33,7 @@ mod summary;
 mod task_space;
 mod trig;
 
-pub use aba::{aba, aba_world};
+pub use aba::{aba, aba_world, solve_mass_matrix};
 pub use closed_dynamics::{
     closed_forward_dynamics, closed_inverse_dynamics, closed_mass_matrix, closed_motion, loop_bias,
 };

@@ -10,11 +10,11 @@
 //! with `J_i` the COM Jacobian of body i and `I_i = diag(m_i 1₃, I_c,i)` its spatial inertia at
 //! the COM. The right-hand side is a generalised momentum: a forward pass gives the twists,
 //! [`link_wrench_torques`] maps the damped momenta `f_i = I_i D_i v_i` to `Σ_i J_iᵀ f_i`, and
-//! ABA with q̇ = 0 and zero gravity applies M⁻¹ — O(n) in all.
+//! [`solve_mass_matrix`] applies M⁻¹ — O(n) in all.
 use crate::error::{check_len, SimError};
-use ambf_algorithms::{aba, forward_kinematics_velocity, link_wrench_torques, Data};
+use ambf_algorithms::{forward_kinematics_velocity, link_wrench_torques, solve_mass_matrix, Data};
 use ambf_model::Model;
-use ambf_spatial::{Force, Mat3, Se3, Vec3};
+use ambf_spatial::{Force, Mat3, Se3};
 
 /// One dynamic body (on a moving link) with its per-step damping factors.
 #[derive(Clone, Debug)]
@@ -34,11 +34,8 @@ struct DampedBody {
 pub struct BodyDamping {
     bodies: Vec<DampedBody>,
     uniform: Option<f64>,
-    /// The model with zero gravity, so that ABA at q̇ = 0 is exactly M⁻¹.
-    model_zero_g: Model,
     f: Vec<Force>,
     momentum: Vec<f64>,
-    zeros: Vec<f64>,
 }
 
 /// `(1 − d)^dt` with d clamped to [0, 1] (Bullet's `btClamped`).
@@ -91,16 +88,12 @@ impl BodyDamping {
                     .then_some(s)
             }
         };
-        let mut model_zero_g = model.clone();
-        model_zero_g.gravity = Vec3::zeros();
         let nl = model.nv + 1;
         Self {
             bodies,
             uniform,
-            model_zero_g,
             f: vec![Force::zero(); nl],
             momentum: vec![0.0; model.nv],
-            zeros: vec![0.0; model.nv],
         }
     }
 
@@ -177,8 +170,8 @@ impl BodyDamping {
         let r = self.momentum(model, data, q, qd, &mut momentum);
         self.momentum = momentum;
         r?;
-        let qdd = aba(&self.model_zero_g, data, q, &self.zeros, &self.momentum)?;
-        out.copy_from_slice(qdd.as_slice());
+        let x = solve_mass_matrix(model, data, q, &self.momentum)?;
+        out.copy_from_slice(x.as_slice());
         Ok(())
     }
 }

@@ -12,6 +12,8 @@ use nalgebra::DVector;
 /// velocities and bias forces `p_i = v_i ×* I_i v_i`; articulated inertias
 /// `U = I^A S`, `D = Sᵀ U`, `u = τ − Sᵀ p^A`, `I^A_λ += X*(I^A − U D⁻¹ Uᵀ)X`,
 /// `p^A_λ += X*(p^A + I^a c + U D⁻¹ u)`; accelerations `q̈ = D⁻¹(u − Uᵀ a')`.
+/// Also writes `data.li_m_i`, the link-frame velocities `data.v` and accelerations `data.a`
+/// (with gravity as the base acceleration, `data.a[0] = (−g, 0)`).
 pub fn aba<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -66,6 +68,8 @@ pub fn aba<'d>(
 
 /// ABA with all quantities in world coordinates (as Pinocchio's `aba` with
 /// `Convention::WORLD`): no 6×6 transforms in the backward pass. Same result as [`aba`].
+/// Writes `data.qdd` and the world placements `data.o_m_i` (its world-frame velocities and
+/// accelerations are scratch).
 pub fn aba_world<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -82,7 +86,8 @@ pub fn aba_world<'d>(
 
 /// `x = M(q)⁻¹ b` in O(n), into `data.qdd`: ABA (in world coordinates, as [`aba_world`]) at
 /// q̇ = 0 and without gravity, where `q̈ = M⁻¹ (τ − C q̇ − g)` is `M⁻¹ τ`. The articulated
-/// inertias factor M without forming it (Featherstone 2008, §7.3).
+/// inertias factor M without forming it (Featherstone 2008, §7.3). Writes `data.qdd` and
+/// `data.o_m_i`, as [`aba_world`].
 pub fn solve_mass_matrix<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -123,13 +128,13 @@ fn aba_world_passes(
         match qd {
             Some(qd) => {
                 let qd_i = qd[model.idx_v[i]];
-                let v = data.v[p] + s * qd_i;
-                data.a[i] = v.cross(&s) * qd_i; // c_i
+                let v = data.o_v[p] + s * qd_i;
+                data.o_a[i] = v.cross(&s) * qd_i; // c_i
                 data.pa[i] = v.cross_force(&inertia.mul_motion(&v)).to_vec6();
-                data.v[i] = v;
+                data.o_v[i] = v;
             }
             None => {
-                data.a[i] = Motion::zero();
+                data.o_a[i] = Motion::zero();
                 data.pa[i] = Vec6::zeros();
             }
         }
@@ -145,16 +150,16 @@ fn aba_world_passes(
         let p = model.parents[i];
         if p > 0 {
             let ia = data.ia[i] - u_col * u_col.transpose() * d_inv;
-            let pa = data.pa[i] + ia * data.a[i].to_vec6() + u_col * (u * d_inv);
+            let pa = data.pa[i] + ia * data.o_a[i].to_vec6() + u_col * (u * d_inv);
             data.ia[p] += ia;
             data.pa[p] += pa;
         }
     }
-    data.a[0] = Motion::new(a0, Vec3::zeros());
+    data.o_a[0] = Motion::new(a0, Vec3::zeros());
     for i in 1..=model.nv {
-        let a = data.a[model.parents[i]] + data.a[i];
+        let a = data.o_a[model.parents[i]] + data.o_a[i];
         let qdd = (data.u[i] - data.u_col[i].dot(&a.to_vec6())) * data.d_inv[i];
         data.qdd[model.idx_v[i]] = qdd;
-        data.a[i] = a + Motion::from_vec6(&data.axis[i]) * qdd;
+        data.o_a[i] = a + Motion::from_vec6(&data.axis[i]) * qdd;
     }
 }

@@ -45,7 +45,7 @@ fn frame_motion(data: &Data, link: usize, placement: &Se3) -> FrameMotion {
     }
 }
 
-/// K̇(q, q̇) q̇ of the primary and secondary rows (see [`loop_constraints`] for the rows), the
+/// K̇(q, q̇) q̇ of the primary and secondary rows (see [`crate::loop_constraints`] for the rows), the
 /// second time derivative of each row at q̈ = 0: for a row e·d with e fixed in A,
 /// `ë·d + 2 ė·ḋ + e·d̈` with `ė = ω_A × e`, `ë = α_A × e + ω_A × (ω_A × e)`; for a hinge
 /// axis row e·f (f = z_B) `ë·f + 2 ė·ḟ + e·f̈`; for the rotation rows

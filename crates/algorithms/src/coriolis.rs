@@ -20,8 +20,7 @@ use nalgebra::DMatrix;
 /// `I^c`, `İ^c`, `h^c`. With `B^c = ½ (İ^c + h^c ×̄)`, for k in the support of i (k = i too):
 /// `C_ik = s_iᵀ (I^c_i ṡ_k + B^c_i s_k) = ṡ_k · (I^c_i s_i) + s_k · ½ (İ^c_i s_i − s_i ×* h^c_i)`,
 /// `C_ki = s_kᵀ (I^c_i ṡ_i + B^c_i s_i) = s_k · (I^c_i ṡ_i + ½ (İ^c_i s_i + s_i ×* h^c_i))`,
-/// and zero off the support. (`data.o_m_i`, `data.li_m_i` and the link-frame `data.v` are left
-/// as they were.)
+/// and zero off the support. Of `Data`'s public fields, writes only `data.c`.
 pub fn coriolis_matrix<'d>(
     model: &Model,
     data: &'d mut Data,

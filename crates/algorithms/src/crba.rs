@@ -11,7 +11,7 @@ use nalgebra::DMatrix;
 /// from frame to frame:
 /// `oY_i = oX_i* Y_i oX_i⁻¹`, `oS_i = oX_i S_i`; backward `oYc_λ += oYc_i`,
 /// `F_i = oYc_i oS_i`, `M_ji = M_ij = oS_jᵀ F_i` for j in the support of i (i and its ancestors).
-/// (`data.o_m_i` and `data.li_m_i` are left as they were.)
+/// Of `Data`'s public fields, writes only `data.m`.
 pub fn crba<'d>(
     model: &Model,
     data: &'d mut Data,

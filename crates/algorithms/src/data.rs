@@ -1,37 +1,75 @@
 //! The reusable workspace of the algorithms (Pinocchio's `Data`).
 use ambf_model::Model;
-use ambf_spatial::{
-    Force, Mat6, Motion, PaddedForce, PaddedInertia, PaddedMotion, PaddedSe3, Se3, Vec6,
-};
+use ambf_spatial::{Mat6, Motion, PaddedForce, PaddedInertia, PaddedMotion, PaddedSe3, Se3, Vec6};
 use nalgebra::{DMatrix, DVector, Matrix6, Matrix6xX};
 
 /// Everything the algorithms compute, allocated once per model. Arrays indexed by link have
-/// length n + 1 (entry 0 is the world).
+/// length n + 1 (entry 0 is the world). Each public field says which passes write it (a pass
+/// that calls another also writes what that one writes: see the crate documentation for the
+/// full table) and who reads it; a pass writes no public field it does not list.
 #[derive(Clone, Debug)]
 pub struct Data {
-    /// Placement of link i in its parent link (`liMi`) and in the world (`oMi`).
+    /// Placement of link i in its parent link (`liMi`). Written by
+    /// [`forward_kinematics_velocity`](crate::forward_kinematics_velocity),
+    /// [`aba`](crate::aba) and [`frame_acceleration_bias`](crate::frame_acceleration_bias);
+    /// read by `aba`'s own backward and forward passes.
     pub li_m_i: Vec<Se3>,
+    /// Placement of link i in the world (`oMi`). Written by
+    /// [`forward_kinematics`](crate::forward_kinematics) (and so by the frame Jacobian,
+    /// task-space, potential-energy and loop-constraint functions),
+    /// [`forward_kinematics_velocity`](crate::forward_kinematics_velocity),
+    /// [`frame_acceleration_bias`](crate::frame_acceleration_bias),
+    /// [`aba_world`](crate::aba_world) and [`solve_mass_matrix`](crate::solve_mass_matrix);
+    /// [`solve_closure`](crate::solve_closure) writes only the links its closures depend on.
+    /// Entry 0 is the world frame (identity), the root of every chain. Read by
+    /// [`frame_jacobian_from_kinematics`](crate::frame_jacobian_from_kinematics),
+    /// [`frame_placement`](crate::frame_placement), the loop rows, and callers (control
+    /// laws, IK, the simulator's external forces and sensors, the interfaces).
     pub o_m_i: Vec<Se3>,
-    /// Spatial velocity, acceleration and force of each link, in the link frame.
+    /// Spatial velocity of link i in its own frame. Written by
+    /// [`forward_kinematics_velocity`](crate::forward_kinematics_velocity) (and
+    /// [`kinetic_energy`](crate::kinetic_energy)), [`aba`](crate::aba) and
+    /// [`frame_acceleration_bias`](crate::frame_acceleration_bias); entry 0 (the world) stays
+    /// zero. Read by the loop bias and the simulator's contact forces and body damping.
     pub v: Vec<Motion>,
+    /// Spatial acceleration of link i in its own frame. Written by [`aba`](crate::aba) with
+    /// gravity as the base acceleration `a[0] = (−g, 0)` (so `a[i]` is the acceleration
+    /// relative to free fall), and by
+    /// [`frame_acceleration_bias`](crate::frame_acceleration_bias) at q̈ = 0 without gravity
+    /// (`a[0] = 0`: the bias J̇ q̇ of each link). Read by the loop bias.
     pub a: Vec<Motion>,
-    pub f: Vec<Force>,
-    /// Joint torques of the last RNEA / gravity / nonlinear-effects call.
+    /// Joint torques. Written by [`rnea`](crate::rnea),
+    /// [`rnea_with_external_forces`](crate::rnea_with_external_forces),
+    /// [`nonlinear_effects`](crate::nonlinear_effects) and
+    /// [`link_wrench_torques`](crate::link_wrench_torques) (which return it).
     pub tau: DVector<f64>,
-    /// Generalised gravity g(q).
+    /// Generalised gravity g(q). Written by [`gravity`](crate::gravity) (which returns it).
     pub g: DVector<f64>,
-    /// Joint-space inertia M(q) (full symmetric).
+    /// Joint-space inertia M(q) (full symmetric). Written by [`crba`](crate::crba) (which
+    /// returns it; also called by the task-space, closed-loop and soft-closure functions):
+    /// the entries of joints on one branch; those of joints on different branches are zero
+    /// from [`Data::new`] and never written. Read by
+    /// [`task_space_inverse_inertia_from_kinematics`](crate::task_space_inverse_inertia_from_kinematics).
     pub m: DMatrix<f64>,
-    /// Joint accelerations from ABA.
+    /// Joint accelerations q̈ (or `M⁻¹ b`). Written by [`aba`](crate::aba),
+    /// [`aba_world`](crate::aba_world) and [`solve_mass_matrix`](crate::solve_mass_matrix)
+    /// (which return it).
     pub qdd: DVector<f64>,
-    /// Coriolis matrix C(q, q̇).
+    /// Coriolis matrix C(q, q̇). Written by [`coriolis_matrix`](crate::coriolis_matrix) (which
+    /// returns it).
     pub c: DMatrix<f64>,
-    /// Frame Jacobian (6 × n).
+    /// Frame Jacobian (6 × n). Written by [`frame_jacobian`](crate::frame_jacobian),
+    /// [`frame_jacobian_from_kinematics`](crate::frame_jacobian_from_kinematics) and the
+    /// task-space functions; read by the control laws and IK.
     pub j: Matrix6xX<f64>,
-    /// Task-space inertia Λ at a frame, and its inverse J M⁻¹ Jᵀ.
+    /// Task-space inertia Λ at a frame. Written by
+    /// [`task_space_inertia`](crate::task_space_inertia) (which returns it).
     pub lambda: Matrix6<f64>,
+    /// Its inverse J M⁻¹ Jᵀ. Written by the task-space functions; read by
+    /// `task_space_inertia` and the scenario's stiffness check.
     pub lambda_inv: Matrix6<f64>,
-    /// Cholesky factor L of M (M = L Lᵀ, lower triangle) from the task-space functions.
+    /// Cholesky factor L of M (M = L Lᵀ, lower triangle). Written by the task-space
+    /// functions; read by the Cartesian impedance law (its solves with M).
     pub chol: DMatrix<f64>,
     // --- scratch
     /// sin q and cos q of the last kinematics pass (per position coordinate, as q).
@@ -60,6 +98,10 @@ pub struct Data {
     pub(crate) d_inv: Vec<f64>,
     pub(crate) u: Vec<f64>,
     pub(crate) axis: Vec<Vec6>,
+    /// World-frame velocities and accelerations of the world-frame ABA (`aba_world`,
+    /// `solve_mass_matrix`); entry 0 of the velocities stays zero.
+    pub(crate) o_v: Vec<Motion>,
+    pub(crate) o_a: Vec<Motion>,
     pub(crate) jt: Matrix6xX<f64>,
 }
 
@@ -72,7 +114,6 @@ impl Data {
             o_m_i: vec![Se3::identity(); nl],
             v: vec![Motion::zero(); nl],
             a: vec![Motion::zero(); nl],
-            f: vec![Force::zero(); nl],
             tau: DVector::zeros(n),
             g: DVector::zeros(n),
             m: DMatrix::zeros(n, n),
@@ -100,6 +141,8 @@ impl Data {
             d_inv: vec![0.0; nl],
             u: vec![0.0; nl],
             axis: vec![Vec6::zeros(); nl],
+            o_v: vec![Motion::zero(); nl],
+            o_a: vec![Motion::zero(); nl],
             chol: DMatrix::zeros(n, n),
             jt: Matrix6xX::zeros(n),
         }

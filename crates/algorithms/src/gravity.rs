@@ -10,7 +10,7 @@ use nalgebra::DVector;
 /// g(q) = ∂V/∂q, into `data.g`. With `a_i = a₀` the world-frame link force is
 /// `f_i = oI_i a₀ = (m_i a₀, h_i × a₀)`, `h_i = oR_i h_i + m_i ot_i` the world first moment;
 /// backward `g_i = oS_iᵀ f_i`, `f_λ += f_i`.
-/// (`data.o_m_i`, `data.li_m_i` and the link-frame `data.a`, `data.f` are left as they were.)
+/// Of `Data`'s public fields, writes only `data.g`.
 pub fn gravity<'d>(
     model: &Model,
     data: &'d mut Data,

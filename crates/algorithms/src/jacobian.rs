@@ -20,7 +20,7 @@ pub enum ReferenceFrame {
 }
 
 /// The 6 × n Jacobian of a frame fixed on `link` at `placement` (rows: linear, angular), into
-/// `data.j`; runs forward kinematics first.
+/// `data.j`; runs forward kinematics first (and so writes `data.o_m_i`).
 pub fn frame_jacobian<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -33,7 +33,7 @@ pub fn frame_jacobian<'d>(
     frame_jacobian_from_kinematics(model, data, link, placement, rf)
 }
 
-/// As [`frame_jacobian`], using the placements already in `data.o_m_i`.
+/// As [`frame_jacobian`], using the placements already in `data.o_m_i`; writes only `data.j`.
 /// Column j of a revolute joint in world axes is `(z_j × (p − p_j), z_j)` and of a prismatic
 /// joint `(z_j, 0)`, for the joints supporting `link`; the others are zero.
 pub fn frame_jacobian_from_kinematics<'d>(
@@ -73,7 +73,9 @@ pub fn frame_jacobian_from_kinematics<'d>(
 /// J̇(q, q̇) q̇ of a frame: its acceleration at q̈ = 0 without gravity. `Local` gives the
 /// spatial acceleration in frame axes, `World` the spatial acceleration in world axes, and
 /// `LocalWorldAligned` the classical acceleration of the frame origin (`a + ω × v`) in world
-/// axes — each the time derivative of the matching `J q̇`.
+/// axes — each the time derivative of the matching `J q̇`. Writes the link placements
+/// (`data.li_m_i`, `data.o_m_i`), velocities (`data.v`) and biases J̇ q̇ (`data.a`, with
+/// `data.a[0] = 0`) of every link.
 pub fn frame_acceleration_bias(
     model: &Model,
     data: &mut Data,

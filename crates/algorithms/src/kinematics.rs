@@ -31,8 +31,8 @@ pub(crate) fn joint_placement_padded(model: &Model, data: &Data, i: usize, q: &[
     model.kinds[i].joint_placement_padded(&x_tree, q[k], data.sin_q[k], data.cos_q[k])
 }
 
-/// World placements of all links, `data.o_m_i = oM(λ) · (X_tree · X_J(q))`.
-/// (`data.li_m_i` is left as it was: the dynamics passes compute what they need.)
+/// World placements of all links, `data.o_m_i = oM(λ) · (X_tree · X_J(q))`; of `Data`'s
+/// public fields, writes only `data.o_m_i`.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), DynamicsError> {
     check("q", q, model.nq)?;
     world_placements_padded(model, data, q);
@@ -56,8 +56,8 @@ pub(crate) fn world_placements_padded(model: &Model, data: &mut Data, q: &[f64])
     }
 }
 
-/// Placements (`li_m_i`, `o_m_i`) and spatial velocities `v_i = iX_λ v_λ + S_i q̇_i` (in link
-/// frames).
+/// Placements (`data.li_m_i`, `data.o_m_i`) and spatial velocities `v_i = iX_λ v_λ + S_i q̇_i`
+/// (`data.v`, in link frames).
 pub fn forward_kinematics_velocity(
     model: &Model,
     data: &mut Data,

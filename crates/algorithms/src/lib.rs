@@ -3,13 +3,41 @@
 //! Model/Data split. Nothing here allocates after [`Data::new`].
 //!
 //! Conventions: motion vectors are `[v; ω]`, force vectors `[f; n]` (Pinocchio's order);
-//! Jacobian rows are (linear xyz, angular xyz); joint i moves about / along the z axis of
-//! link i, coordinate `q[i − 1]`. ABA and [`forward_kinematics_velocity`] update the link
-//! placements in their parents (`data.li_m_i`) and the link-frame velocities (`data.v`);
-//! RNEA, nonlinear effects, gravity, CRBA and the Coriolis matrix work on their own scratch
-//! (padded link-frame or world-frame quantities) and leave `data.li_m_i`, `data.o_m_i`,
-//! `data.v`, `data.a` and `data.f` as they were; the kinematics, Jacobian and task-space
-//! functions update the world placements (`data.o_m_i`).
+//! Jacobian rows are (linear xyz, angular xyz); joint i's coordinates are
+//! `q[model.idx_q[i]]` and `v[model.idx_v[i]]` (see [`Model`]), and what a joint type means
+//! (its transform, motion subspace, projections) is `ambf_model::JointKind`'s.
+//!
+//! What each pass leaves in [`Data`] — of its public fields, a pass writes exactly these
+//! (checked by `tests/data_contract.rs`) and leaves the others as they were; every other
+//! quantity it needs lives in private scratch:
+//!
+//! | pass | writes |
+//! |---|---|
+//! | [`forward_kinematics`], [`potential_energy`] | `o_m_i` |
+//! | [`forward_kinematics_velocity`], [`kinetic_energy`] | `li_m_i`, `o_m_i`, `v` |
+//! | [`frame_jacobian`] | `o_m_i`, `j` |
+//! | [`frame_jacobian_from_kinematics`] (reads `o_m_i`) | `j` |
+//! | [`frame_acceleration_bias`] | `li_m_i`, `o_m_i`, `v`, `a` (J̇ q̇ of each link, `a[0] = 0`) |
+//! | [`rnea`], [`rnea_with_external_forces`], [`nonlinear_effects`], [`link_wrench_torques`] | `tau` |
+//! | [`gravity`] | `g` |
+//! | [`crba`] | `m` |
+//! | [`coriolis_matrix`] | `c` |
+//! | [`aba`] | `li_m_i`, `v`, `a` (with `a[0] = (−g, 0)`), `qdd` |
+//! | [`aba_world`], [`solve_mass_matrix`] | `o_m_i`, `qdd` |
+//! | [`task_space_inverse_inertia`] | `o_m_i`, `m`, `j`, `chol`, `lambda_inv` |
+//! | [`task_space_inverse_inertia_from_kinematics`] (reads `o_m_i`, `m`) | `j`, `chol`, `lambda_inv` |
+//! | [`task_space_inertia`] | as `task_space_inverse_inertia`, and `lambda` |
+//! | [`loop_constraints`], [`velocity_map`], [`constraint_rank`] | `o_m_i` |
+//! | [`solve_closure`] | `o_m_i` of the links the closures depend on |
+//! | [`actuated_gravity`] | `o_m_i`, `g` |
+//! | [`closed_mass_matrix`], [`loop_impulse`] | `o_m_i`, `m` |
+//! | [`loop_bias`], [`closed_motion`] | `li_m_i`, `o_m_i`, `v`, `a` |
+//! | [`closed_inverse_dynamics`] | `li_m_i`, `o_m_i`, `v`, `a`, `tau` |
+//! | [`closed_forward_dynamics`] | `li_m_i`, `o_m_i`, `v`, `a`, `tau`, `m` |
+//!
+//! (The loop functions reuse their rows, factorisation and G at an unchanged q; then they
+//! do not run forward kinematics and leave `o_m_i` as it was.) Entry 0 of the per-link
+//! arrays is the world: identity placement and zero velocity, the root of every chain.
 //!
 //! Hot loops use the padded 4-lane types of `ambf_spatial` ([`ambf_spatial::PaddedSe3`] …)
 //! and compute the sines and cosines of all joint angles in one SIMD pass.

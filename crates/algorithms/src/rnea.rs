@@ -9,8 +9,8 @@ use nalgebra::DVector;
 /// τ = M(q) q̈ + C(q, q̇) q̇ + g(q), with gravity as a fictitious base acceleration a₀ = −g:
 /// forward pass `v_i = iX_λ v_λ + S q̇_i`, `a_i = iX_λ a_λ + S q̈_i + v_i × S q̇_i`,
 /// `f_i = I_i a_i + v_i ×* I_i v_i`; backward pass `τ_i = Sᵀ f_i`, `f_λ += λX_i f_i`.
-/// Result in `data.tau`. The passes run on the padded layout (`iX_λ` from the batched sines
-/// and cosines) and write nothing else of `Data`'s public fields.
+/// Result in `data.tau`, the only public field of `Data` it writes: the passes run on padded
+/// scratch (`iX_λ` from the batched sines and cosines).
 pub fn rnea<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -40,7 +40,8 @@ pub fn rnea_with_external_forces<'d>(
     rnea_impl(model, data, q, qd, Some(qdd), Some(fext))
 }
 
-/// Nonlinear effects h(q, q̇) = C(q, q̇) q̇ + g(q) (RNEA with q̈ = 0), into `data.tau`.
+/// Nonlinear effects h(q, q̇) = C(q, q̇) q̇ + g(q) (RNEA with q̈ = 0), into `data.tau` (as
+/// [`rnea`], the only public field it writes).
 pub fn nonlinear_effects<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -93,8 +94,9 @@ fn rnea_impl<'d>(
 
 /// The joint torques of link wrenches, `τ = Σ_i J_i(q)ᵀ f_i`, for the wrench `f[i]` on link
 /// i in link i's frame (one entry per link; entry 0, the world, is not used), into
-/// `data.tau`: RNEA's backward pass on the wrenches alone, O(n). (`J_i` is link i's
-/// Jacobian in its own frame, [`crate::ReferenceFrame::Local`].)
+/// `data.tau` (the only public field it writes): RNEA's backward pass on the wrenches alone,
+/// O(n), at the placements of `q`. (`J_i` is link i's Jacobian in its own frame,
+/// [`crate::ReferenceFrame::Local`].)
 pub fn link_wrench_torques<'d>(
     model: &Model,
     data: &'d mut Data,

@@ -9,8 +9,8 @@ use ambf_model::Model;
 use ambf_spatial::{Mat6, Se3};
 
 /// Λ⁻¹ = J M⁻¹ Jᵀ of a frame into `data.lambda_inv`, as `Yᵀ Y` with `L Y = Jᵀ` (M = L Lᵀ).
-/// Leaves M in `data.m`, its Cholesky factor L in `data.chol`, the placements in
-/// `data.o_m_i` and the Jacobian in `data.j`.
+/// Writes M into `data.m`, its Cholesky factor L into `data.chol`, the placements into
+/// `data.o_m_i` and the Jacobian into `data.j`.
 pub fn task_space_inverse_inertia<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -25,7 +25,8 @@ pub fn task_space_inverse_inertia<'d>(
 }
 
 /// As [`task_space_inverse_inertia`], using the M in `data.m` and the placements in
-/// `data.o_m_i` already computed at the same q (a control step that has them saves a pass).
+/// `data.o_m_i` already computed at the same q (a control step that has them saves a pass);
+/// writes `data.j`, `data.chol` and `data.lambda_inv`.
 pub fn task_space_inverse_inertia_from_kinematics<'d>(
     model: &Model,
     data: &'d mut Data,

@@ -53,6 +53,9 @@ pub fn coriolis_matrix<'d>(
         }
     }
     data.c.fill(0.0);
+    let parents = &model.parents[..];
+    // As long as `parents` (one bounds check covers both in the support walk).
+    let idx_v = &model.idx_v[..parents.len()];
     for i in 1..=model.nv {
         let (s, s_dot) = (&data.o_axis[i], &data.o_axis_dot[i]);
         let (yc, half_dyc_s) = (&data.oycrb[i], data.doycrb[i].mul_motion(s) * 0.5);
@@ -60,12 +63,13 @@ pub fn coriolis_matrix<'d>(
         let row = yc.mul_motion(s);
         let row_b = half_dyc_s - half_s_hc;
         let col = yc.mul_motion(s_dot) + half_dyc_s + half_s_hc;
-        let (mut k, iv) = (i, model.idx_v[i]);
+        let (mut k, iv) = (i, idx_v[i]);
         while k > 0 {
-            let (sk, sk_dot, kv) = (&data.o_axis[k], &data.o_axis_dot[k], model.idx_v[k]);
+            let (next, kv) = (parents[k], idx_v[k]);
+            let (sk, sk_dot) = (&data.o_axis[k], &data.o_axis_dot[k]);
             data.c[(iv, kv)] = sk_dot.dot(&row) + sk.dot(&row_b);
             data.c[(kv, iv)] = sk.dot(&col);
-            k = model.parents[k];
+            k = next;
         }
     }
     Ok(&data.c)

@@ -25,21 +25,19 @@ pub fn crba<'d>(
         data.o_axis[i] = model.kinds[i].world_axis_padded(o);
     }
     let n = model.nv;
-    let (m, axes, parents, idx_v) = (
-        data.m.as_mut_slice(),
-        &data.o_axis,
-        &model.parents,
-        &model.idx_v,
-    );
+    let (m, axes, parents) = (data.m.as_mut_slice(), &data.o_axis, &model.parents[..]);
+    // As long as `parents` (one bounds check covers both in the support walk).
+    let idx_v = &model.idx_v[..parents.len()];
     for i in (1..=n).rev() {
         let f = data.oycrb[i].mul_motion(&axes[i]);
         let (mut j, iv) = (i, idx_v[i]);
         while j > 0 {
+            let (next, jv) = (parents[j], idx_v[j]);
             // Column-major n × n: entry (r, c) at r + n c.
-            let (mji, jv) = (axes[j].dot(&f), idx_v[j]);
+            let mji = axes[j].dot(&f);
             m[jv + n * iv] = mji;
             m[iv + n * jv] = mji;
-            j = parents[j];
+            j = next;
         }
         let p = model.parents[i];
         if p > 0 {

@@ -11,24 +11,20 @@ pub(crate) fn joint_sin_cos(data: &mut Data, q: &[f64]) {
     sin_cos_all(q, &mut data.sin_q, &mut data.cos_q);
 }
 
-/// `X_tree · X_J(q)` of joint i after [`joint_sin_cos`] (`JointKind::joint_placement_sin_cos`).
+/// `X_tree · X_J(q)` of joint i after [`joint_sin_cos`] (`JointKind::joint_placement_at`).
 #[inline(always)]
 pub(crate) fn joint_placement_of(model: &Model, data: &Data, i: usize, q: &[f64]) -> Se3 {
+    let x_tree = &model.joint_placements[i];
     let k = model.idx_q[i];
-    model.kinds[i].joint_placement_sin_cos(
-        &model.joint_placements[i],
-        q[k],
-        data.sin_q[k],
-        data.cos_q[k],
-    )
+    model.kinds[i].joint_placement_at(x_tree, q, &data.sin_q, &data.cos_q, k)
 }
 
 /// [`joint_placement_of`] in the padded layout.
 #[inline(always)]
 pub(crate) fn joint_placement_padded(model: &Model, data: &Data, i: usize, q: &[f64]) -> PaddedSe3 {
-    let k = model.idx_q[i];
     let x_tree = PaddedSe3::from(&model.joint_placements[i]);
-    model.kinds[i].joint_placement_padded(&x_tree, q[k], data.sin_q[k], data.cos_q[k])
+    let k = model.idx_q[i];
+    model.kinds[i].joint_placement_padded_at(&x_tree, q, &data.sin_q, &data.cos_q, k)
 }
 
 /// World placements of all links, `data.o_m_i = oM(λ) · (X_tree · X_J(q))`; of `Data`'s

@@ -68,7 +68,7 @@ impl JointKind {
     }
 
     /// Whether `X_J(q)` needs sin q and cos q (the algorithms compute them for all joints in
-    /// one batch and pass them to [`Self::joint_placement_sin_cos`]).
+    /// one batch and pass them to [`Self::joint_placement_at`]).
     #[inline(always)]
     pub const fn uses_sin_cos(self) -> bool {
         match self {
@@ -89,28 +89,37 @@ impl JointKind {
         }
     }
 
-    /// [`Self::joint_placement`] from q and its precomputed `(sin q, cos q)` (each joint takes
-    /// what it needs, see [`Self::uses_sin_cos`]).
+    /// [`Self::joint_placement`] for the joint whose coordinates start at `q[k]`, given the
+    /// sines and cosines of all of q (`sin_q[k] = sin q[k]`, as the algorithms batch them):
+    /// the joint reads only what it needs (see [`Self::uses_sin_cos`]).
     #[inline(always)]
-    pub fn joint_placement_sin_cos(self, x_tree: &Se3, q: f64, sin_q: f64, cos_q: f64) -> Se3 {
+    pub fn joint_placement_at(
+        self,
+        x_tree: &Se3,
+        q: &[f64],
+        sin_q: &[f64],
+        cos_q: &[f64],
+        k: usize,
+    ) -> Se3 {
         match self {
-            Self::Revolute => x_tree.mul_rot_z(sin_q, cos_q),
-            Self::Prismatic => x_tree.mul_trans_z(q),
+            Self::Revolute => x_tree.mul_rot_z(sin_q[k], cos_q[k]),
+            Self::Prismatic => x_tree.mul_trans_z(q[k]),
         }
     }
 
-    /// [`Self::joint_placement_sin_cos`] in the padded layout.
+    /// [`Self::joint_placement_at`] in the padded layout.
     #[inline(always)]
-    pub fn joint_placement_padded(
+    pub fn joint_placement_padded_at(
         self,
         x_tree: &PaddedSe3,
-        q: f64,
-        sin_q: f64,
-        cos_q: f64,
+        q: &[f64],
+        sin_q: &[f64],
+        cos_q: &[f64],
+        k: usize,
     ) -> PaddedSe3 {
         match self {
-            Self::Revolute => x_tree.mul_rot_z(sin_q, cos_q),
-            Self::Prismatic => x_tree.mul_trans_z(q),
+            Self::Revolute => x_tree.mul_rot_z(sin_q[k], cos_q[k]),
+            Self::Prismatic => x_tree.mul_trans_z(q[k]),
         }
     }
 
@@ -366,15 +375,18 @@ mod tests {
                 let x = samples(8, 20 + k);
                 let (x_tree, q) = (placement(&x), 3.0 * x[7]);
                 let from_q = kind.joint_placement(&x_tree, q);
-                // A joint that does not use sin/cos must not read them.
+                // At offset 1 of a configuration; a joint that does not use sin/cos must not
+                // read them, and none reads the other entries.
                 let (s, c) = if kind.uses_sin_cos() {
                     q.sin_cos()
                 } else {
                     (f64::NAN, f64::NAN)
                 };
-                let from_sc = kind.joint_placement_sin_cos(&x_tree, q, s, c);
-                let padded = kind.joint_placement_padded(&PaddedSe3::from(&x_tree), q, s, c);
-                let padded = Se3::from(&padded);
+                let (qs, ss, cs) = ([f64::NAN, q], [f64::NAN, s], [f64::NAN, c]);
+                let from_sc = kind.joint_placement_at(&x_tree, &qs, &ss, &cs, 1);
+                let x_padded = PaddedSe3::from(&x_tree);
+                let padded =
+                    Se3::from(&kind.joint_placement_padded_at(&x_padded, &qs, &ss, &cs, 1));
                 for other in [from_sc, padded] {
                     assert!((other.rot - from_q.rot).amax() < 1e-15, "{kind:?}");
                     assert!((other.trans - from_q.trans).amax() < 1e-15, "{kind:?}");

@@ -83,7 +83,8 @@ pub struct Data {
     pub(crate) o_axis: Vec<PaddedMotion>,
     pub(crate) o_axis_dot: Vec<PaddedMotion>,
     pub(crate) doycrb: Vec<PaddedInertia>,
-    /// `li_m_i`, `v`, `a` and `f` in the padded layout (RNEA and nonlinear effects).
+    /// Link placements in their parents, velocities, accelerations and forces (link frames,
+    /// padded) of RNEA, nonlinear effects and the link-wrench map.
     pub(crate) li_m_i_padded: Vec<PaddedSe3>,
     pub(crate) v_padded: Vec<PaddedMotion>,
     pub(crate) a_padded: Vec<PaddedMotion>,

@@ -8,7 +8,7 @@
 //! (composites) are again an inertia rate `İ^c` and a momentum `h^c`, and no 6×6 matrix is
 //! ever formed.
 use crate::error::{check, DynamicsError};
-use crate::kinematics::{world_axis, world_placements_padded};
+use crate::kinematics::world_placements_padded;
 use crate::Data;
 use ambf_model::Model;
 use ambf_spatial::PaddedMotion;
@@ -20,22 +20,21 @@ use nalgebra::DMatrix;
 /// `I^c`, `İ^c`, `h^c`. With `B^c = ½ (İ^c + h^c ×̄)`, for k in the support of i (k = i too):
 /// `C_ik = s_iᵀ (I^c_i ṡ_k + B^c_i s_k) = ṡ_k · (I^c_i s_i) + s_k · ½ (İ^c_i s_i − s_i ×* h^c_i)`,
 /// `C_ki = s_kᵀ (I^c_i ṡ_i + B^c_i s_i) = s_k · (I^c_i ṡ_i + ½ (İ^c_i s_i + s_i ×* h^c_i))`,
-/// and zero off the support. (`data.o_m_i`, `data.li_m_i` and the link-frame `data.v` are left
-/// as they were.)
+/// and zero off the support. Of `Data`'s public fields, writes only `data.c`.
 pub fn coriolis_matrix<'d>(
     model: &Model,
     data: &'d mut Data,
     q: &[f64],
     qd: &[f64],
 ) -> Result<&'d DMatrix<f64>, DynamicsError> {
-    check("q", q, model.nv)?;
+    check("q", q, model.nq)?;
     check("qd", qd, model.nv)?;
     world_placements_padded(model, data, q);
     data.ov[0] = PaddedMotion::default();
     for i in 1..=model.nv {
         let o = &data.o_m_i_padded[i];
-        let s = world_axis(model.kinds[i], o);
-        let v = s.scale_add(qd[i - 1], &data.ov[model.parents[i]]);
+        let s = model.kinds[i].world_axis_padded(o);
+        let v = s.scale_add(qd[model.idx_v[i]], &data.ov[model.parents[i]]);
         let y = o.act_inertia(&model.inertias[i]);
         data.o_axis[i] = s;
         data.o_axis_dot[i] = v.cross(&s);
@@ -54,6 +53,9 @@ pub fn coriolis_matrix<'d>(
         }
     }
     data.c.fill(0.0);
+    let parents = &model.parents[..];
+    // As long as `parents` (one bounds check covers both in the support walk).
+    let idx_v = &model.idx_v[..parents.len()];
     for i in 1..=model.nv {
         let (s, s_dot) = (&data.o_axis[i], &data.o_axis_dot[i]);
         let (yc, half_dyc_s) = (&data.oycrb[i], data.doycrb[i].mul_motion(s) * 0.5);
@@ -61,12 +63,13 @@ pub fn coriolis_matrix<'d>(
         let row = yc.mul_motion(s);
         let row_b = half_dyc_s - half_s_hc;
         let col = yc.mul_motion(s_dot) + half_dyc_s + half_s_hc;
-        let mut k = i;
+        let (mut k, iv) = (i, idx_v[i]);
         while k > 0 {
+            let (next, kv) = (parents[k], idx_v[k]);
             let (sk, sk_dot) = (&data.o_axis[k], &data.o_axis_dot[k]);
-            data.c[(i - 1, k - 1)] = sk_dot.dot(&row) + sk.dot(&row_b);
-            data.c[(k - 1, i - 1)] = sk.dot(&col);
-            k = model.parents[k];
+            data.c[(iv, kv)] = sk_dot.dot(&row) + sk.dot(&row_b);
+            data.c[(kv, iv)] = sk.dot(&col);
+            k = next;
         }
     }
     Ok(&data.c)

@@ -1,11 +1,9 @@
 //! Frame Jacobians and the Jacobian-derivative bias J̇ q̇ (Pinocchio's `getFrameJacobian` and
 //! `getFrameClassicalAcceleration`).
 use crate::error::{check, DynamicsError};
-use crate::kinematics::{
-    cross_joint_motion, forward_kinematics, joint_motion, joint_placement_of, joint_sin_cos,
-};
+use crate::kinematics::{forward_kinematics, joint_placement_of, joint_sin_cos};
 use crate::Data;
-use ambf_model::{JointKind, Model};
+use ambf_model::Model;
 use ambf_spatial::{Motion, Se3, Vec3};
 use nalgebra::Matrix6xX;
 
@@ -22,7 +20,7 @@ pub enum ReferenceFrame {
 }
 
 /// The 6 × n Jacobian of a frame fixed on `link` at `placement` (rows: linear, angular), into
-/// `data.j`; runs forward kinematics first.
+/// `data.j`; runs forward kinematics first (and so writes `data.o_m_i`).
 pub fn frame_jacobian<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -35,7 +33,7 @@ pub fn frame_jacobian<'d>(
     frame_jacobian_from_kinematics(model, data, link, placement, rf)
 }
 
-/// As [`frame_jacobian`], using the placements already in `data.o_m_i`.
+/// As [`frame_jacobian`], using the placements already in `data.o_m_i`; writes only `data.j`.
 /// Column j of a revolute joint in world axes is `(z_j × (p − p_j), z_j)` and of a prismatic
 /// joint `(z_j, 0)`, for the joints supporting `link`; the others are zero.
 pub fn frame_jacobian_from_kinematics<'d>(
@@ -58,17 +56,13 @@ pub fn frame_jacobian_from_kinematics<'d>(
     cols.fill(0.0);
     let mut j = link;
     while j > 0 {
-        let oj = &data.o_m_i[j];
-        let z = Vec3::new(oj.rot[(0, 2)], oj.rot[(1, 2)], oj.rot[(2, 2)]);
-        let (lin, ang) = match model.kinds[j] {
-            JointKind::Revolute => (z.cross(&(point - oj.trans)), z),
-            JointKind::Prismatic => (z, Vec3::zeros()),
-        };
+        let Motion { lin, ang } = model.kinds[j].world_axis_at(&data.o_m_i[j], &point);
         let (lin, ang) = match rf {
             ReferenceFrame::Local => (o_f.rot.tr_mul(&lin), o_f.rot.tr_mul(&ang)),
             _ => (lin, ang),
         };
-        let c = &mut cols[6 * (j - 1)..6 * j];
+        let c0 = 6 * model.idx_v[j];
+        let c = &mut cols[c0..c0 + 6];
         c[..3].copy_from_slice(lin.as_slice());
         c[3..].copy_from_slice(ang.as_slice());
         j = model.parents[j];
@@ -79,7 +73,9 @@ pub fn frame_jacobian_from_kinematics<'d>(
 /// J̇(q, q̇) q̇ of a frame: its acceleration at q̈ = 0 without gravity. `Local` gives the
 /// spatial acceleration in frame axes, `World` the spatial acceleration in world axes, and
 /// `LocalWorldAligned` the classical acceleration of the frame origin (`a + ω × v`) in world
-/// axes — each the time derivative of the matching `J q̇`.
+/// axes — each the time derivative of the matching `J q̇`. Writes the link placements
+/// (`data.li_m_i`, `data.o_m_i`), velocities (`data.v`) and biases J̇ q̇ (`data.a`, with
+/// `data.a[0] = 0`) of every link.
 pub fn frame_acceleration_bias(
     model: &Model,
     data: &mut Data,
@@ -89,7 +85,7 @@ pub fn frame_acceleration_bias(
     placement: &Se3,
     rf: ReferenceFrame,
 ) -> Result<Motion, DynamicsError> {
-    check("q", q, model.nv)?;
+    check("q", q, model.nq)?;
     check("qd", qd, model.nv)?;
     if link > model.nv {
         return Err(DynamicsError::UnknownLink(link));
@@ -101,8 +97,9 @@ pub fn frame_acceleration_bias(
         let li = joint_placement_of(model, data, i, q);
         data.o_m_i[i] = data.o_m_i[p] * li;
         data.li_m_i[i] = li;
-        let v = li.inv_act_motion(&data.v[p]) + joint_motion(kind, qd[i - 1]);
-        data.a[i] = li.inv_act_motion(&data.a[p]) + cross_joint_motion(kind, &v, qd[i - 1]);
+        let qd_i = qd[model.idx_v[i]];
+        let v = kind.plus_joint_motion(li.inv_act_motion(&data.v[p]), qd_i);
+        data.a[i] = li.inv_act_motion(&data.a[p]) + kind.cross_joint_axis(&v) * qd_i;
         data.v[i] = v;
     }
     let v = placement.inv_act_motion(&data.v[link]);

@@ -15,10 +15,10 @@
 //! `G = [1; −K_p⁺ K_a]` (rows in model order), and the actuated gravity torques are
 //! `u_g = Gᵀ g_tree(q)` (virtual work).
 use crate::error::DynamicsError;
-use crate::kinematics::{forward_kinematics, joint_placement};
+use crate::kinematics::forward_kinematics;
 use crate::least_squares::{PivotedQr, PrioritySolver, RANK_TOL};
 use crate::{gravity, Data};
-use ambf_model::{ClosureKind, JointKind, Model};
+use ambf_model::{ClosureKind, Model};
 use ambf_spatial::Vec3;
 use nalgebra::{DMatrix, DVector};
 
@@ -213,7 +213,7 @@ impl LoopData {
             constraint_forces: DVector::zeros(m1 + m2),
             solver: PrioritySolver::with_capacity(m1, m2, np),
             rank_qr: PivotedQr::with_capacity(n, m1),
-            factored_at: vec![f64::NAN; n],
+            factored_at: vec![f64::NAN; model.nq],
             factored: false,
             g_valid: false,
             rhs1: vec![0.0; m1],
@@ -357,11 +357,11 @@ pub(crate) fn loop_residuals(
     ld: &mut LoopData,
     q: &[f64],
 ) -> Result<(), DynamicsError> {
-    crate::error::check("q", q, model.nv)?;
+    crate::error::check("q", q, model.nq)?;
     // Forward kinematics of the closures' support only (parents precede children).
     for &i in &ld.support {
         let base = data.o_m_i[model.parents[i]] * model.joint_placements[i];
-        data.o_m_i[i] = joint_placement(model.kinds[i], &base, q[i - 1]);
+        data.o_m_i[i] = model.kinds[i].joint_placement(&base, q[model.idx_q[i]]);
     }
     ld.factored = false;
     ld.g_valid = false;
@@ -419,16 +419,12 @@ fn loop_jacobian(model: &Model, data: &mut Data, ld: &mut LoopData) -> Result<()
         // only when it supports that frame's link.
         for (c, &j) in ld.support.iter().enumerate() {
             let (in_a, in_b) = ld.supports[li][c];
-            let oj = &data.o_m_i[j];
-            let z = Vec3::new(oj.rot[(0, 2)], oj.rot[(1, 2)], oj.rot[(2, 2)]);
-            let (va, vb, w) = match model.kinds[j] {
-                JointKind::Revolute => (
-                    z.cross(&(a.trans - oj.trans)),
-                    z.cross(&(b.trans - oj.trans)),
-                    z,
-                ),
-                JointKind::Prismatic => (z, z, Vec3::zeros()),
-            };
+            let (oj, kind) = (&data.o_m_i[j], model.kinds[j]);
+            let (sa, sb) = (
+                kind.world_axis_at(oj, &a.trans),
+                kind.world_axis_at(oj, &b.trans),
+            );
+            let (va, vb, w) = (sa.lin, sb.lin, sa.ang);
             let pick = |on: bool, v: Vec3| if on { v } else { Vec3::zeros() };
             let (wa, wb) = (pick(in_a, w), pick(in_b, w));
             ld.cols[c] = [pick(in_b, vb) - pick(in_a, va), wa, wb - wa];
@@ -441,7 +437,7 @@ fn loop_jacobian(model: &Model, data: &mut Data, ld: &mut LoopData) -> Result<()
         let row = |u: Vec3, w: Vec3, s: Vec3, out: &mut DMatrix<f64>, r: usize| {
             for (c, &j) in support.iter().enumerate() {
                 let [dl, wa, dw] = &cols[c];
-                out[(r, j - 1)] = u.dot(dl) + w.dot(wa) + s.dot(dw);
+                out[(r, model.idx_v[j])] = u.dot(dl) + w.dot(wa) + s.dot(dw);
             }
         };
         let zero = Vec3::zeros();
@@ -490,7 +486,7 @@ pub(crate) fn factored(
     ld: &mut LoopData,
     q: &[f64],
 ) -> Result<(), DynamicsError> {
-    crate::error::check("q", q, model.nv)?;
+    crate::error::check("q", q, model.nq)?;
     if !(ld.factored && ld.factored_at.as_slice() == q) {
         loop_constraints(model, data, ld, q)?;
         ld.factor(q);

@@ -1,5 +1,6 @@
 //! Building the model from a description: the spanning tree, merged fixed joints, loop
 //! closures, link inertias, and the consistency checks `inspect` reports.
+use crate::model::CoordinateOffsets;
 use crate::{BodyFrame, ClosureKind, JointInfo, JointKind, LoopClosure, Model, ModelError};
 use ambf_description::{AdfModel, JointType, SourceLoc, Warning};
 use ambf_spatial::{Inertia, Mat3, Se3, Vec3};
@@ -116,19 +117,16 @@ pub fn build_model(adf: &AdfModel, _opts: &BuildOptions) -> Result<Model, ModelE
                 None => continue,
             };
             let axis = motion_axis_frame(j.joint_type);
-            let child_place = match j.joint_type {
-                JointType::Fixed => Placement {
+            // P2p joints never reach here (filtered above); fixed joints merge.
+            let child_place = match JointKind::from_adf(j.joint_type) {
+                None => Placement {
                     link: parent_link,
                     com_in_link: parent_com * j.frame_a * j.frame_b.inverse(),
                 },
-                JointType::Revolute | JointType::Prismatic => {
+                Some(kind) => {
                     let link = parents.len();
                     parents.push(parent_link);
-                    kinds.push(if j.joint_type == JointType::Prismatic {
-                        JointKind::Prismatic
-                    } else {
-                        JointKind::Revolute
-                    });
+                    kinds.push(kind);
                     joint_placements.push(parent_com * j.frame_a * axis);
                     joints.push(JointInfo {
                         name: j.name.clone(),
@@ -151,7 +149,6 @@ pub fn build_model(adf: &AdfModel, _opts: &BuildOptions) -> Result<Model, ModelE
                         com_in_link: (j.frame_b * axis).inverse(),
                     }
                 }
-                JointType::P2p => unreachable!("p2p joints are filtered above"),
             };
             place[j.child] = Some(child_place);
             queue.push_back(j.child);
@@ -262,13 +259,17 @@ pub fn build_model(adf: &AdfModel, _opts: &BuildOptions) -> Result<Model, ModelE
         });
     }
 
+    let offsets = CoordinateOffsets::of(&kinds);
     let mut model = Model {
         source: adf.path.clone(),
         source_format: crate::SourceFormat::Adf,
         namespace: adf.namespace.clone(),
-        nv: nlinks - 1,
+        nq: offsets.nq,
+        nv: offsets.nv,
         parents,
         kinds,
+        idx_q: offsets.idx_q,
+        idx_v: offsets.idx_v,
         joint_placements,
         inertias,
         joints,

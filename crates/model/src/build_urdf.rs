@@ -8,9 +8,10 @@
 //! Fixed joints merge the child link into the parent's model link (inertias added). The root
 //! link is welded to the world (link 0). Links are numbered depth first from the root, child
 //! joints in file order (as Pinocchio's URDF parser does).
+use crate::model::CoordinateOffsets;
 use crate::{BodyFrame, JointInfo, JointKind, Model, ModelError, SourceFormat};
 use ambf_description::{
-    load_urdf, load_urdf_str, ComSource, InertiaSource, JointType, UrdfJointType, UrdfRobot,
+    load_urdf, load_urdf_str, ComSource, InertiaSource, UrdfJointType, UrdfRobot,
 };
 use ambf_spatial::{skew, Inertia, Mat3, Se3, Vec3};
 use std::path::Path;
@@ -100,31 +101,22 @@ pub fn build_from_urdf(robot: &UrdfRobot, opts: &UrdfOptions) -> Result<Model, M
         let j = &robot.joints[ji];
         let Some(p) = place[j.parent] else { continue };
         let joint_frame = p.frame_in_link * j.origin.pose();
-        let child = match j.joint_type {
-            UrdfJointType::Fixed => Placement {
+        let child = match JointKind::from_urdf(j.joint_type) {
+            None => Placement {
                 link: p.link,
                 frame_in_link: joint_frame,
             },
-            UrdfJointType::Revolute | UrdfJointType::Continuous | UrdfJointType::Prismatic => {
+            Some(kind) => {
                 let r_a = z_onto(&j.axis);
                 let link = parents.len();
-                let prismatic = j.joint_type == UrdfJointType::Prismatic;
                 parents.push(p.link);
-                kinds.push(if prismatic {
-                    JointKind::Prismatic
-                } else {
-                    JointKind::Revolute
-                });
+                kinds.push(kind);
                 joint_placements.push(joint_frame * Se3::from_rotation(r_a));
                 joints.push(JointInfo {
                     name: j.name.clone(),
                     id: j.name.clone(),
                     adf_index: ji,
-                    adf_type: if prismatic {
-                        JointType::Prismatic
-                    } else {
-                        JointType::Revolute
-                    },
+                    adf_type: kind.adf_type(),
                     parent_body: robot.links[j.parent].name.clone(),
                     child_body: robot.links[j.child].name.clone(),
                     passive: false,
@@ -196,15 +188,18 @@ pub fn build_from_urdf(robot: &UrdfRobot, opts: &UrdfOptions) -> Result<Model, M
         });
     }
 
-    let nv = nlinks - 1;
+    let offsets = CoordinateOffsets::of(&kinds);
     let active = joints.iter().skip(1).map(|j| j.name.clone()).collect();
     Ok(Model {
         source: robot.path.clone(),
         source_format: SourceFormat::Urdf,
         namespace: String::new(),
-        nv,
+        nq: offsets.nq,
+        nv: offsets.nv,
         parents,
         kinds,
+        idx_q: offsets.idx_q,
+        idx_v: offsets.idx_v,
         joint_placements,
         inertias,
         joints,

@@ -315,7 +315,10 @@ pub(crate) fn rows_of(kind: ClosureKind) -> (usize, usize) {
 /// column indices of R_A; p2p rows are world axes, handled apart).
 pub(crate) fn pivot_axes(kind: ClosureKind) -> (&'static [usize], &'static [usize]) {
     match kind {
-        ClosureKind::Revolute | ClosureKind::Prismatic => (&[0, 1], &[2]),
+        // A hinge also holds its pivot along the axis (z_A·d, secondary); a slider leaves
+        // that direction free — it is the one it slides along.
+        ClosureKind::Revolute => (&[0, 1], &[2]),
+        ClosureKind::Prismatic => (&[0, 1], &[]),
         ClosureKind::Fixed => (&[0, 1, 2], &[]),
         ClosureKind::Point => (&[], &[]),
     }

@@ -17,7 +17,8 @@
 //! `h_a = Gᵀ RNEA(q, q̇, c)`, `Λ_a = (J_a M_a⁻¹ J_aᵀ)⁻¹`, and `τ_a = J_aᵀ F + h_a` plus the
 //! posture torque projected by `N_aᵀ = 1 − J_aᵀ Λ_a J_a M_a⁻¹`.
 use crate::closed_view::ClosedView;
-use crate::controller::{check_io, check_len, ControlError, Controller, RobotState};
+use crate::controller::{check_io, Controller, RobotState};
+use crate::error::{check_len, ControlError};
 use crate::joint_law::check_gains;
 use crate::pose_error::pose_error;
 use crate::safety::Safety;

@@ -4,7 +4,8 @@
 //! [`GravityCompensation`] over a [`ClosedView`]; this type keeps the infallible
 //! constructor.
 use crate::closed_view::ClosedView;
-use crate::controller::{ControlError, Controller, RobotState};
+use crate::controller::{Controller, RobotState};
+use crate::error::ControlError;
 use crate::gravity_compensation::GravityCompensation;
 use crate::safety::Safety;
 use crate::status::{ControlStatus, SafeReason};

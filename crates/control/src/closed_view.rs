@@ -14,7 +14,7 @@
 //!
 //! Virtual work makes the actuated efforts τ_a act on the real arm as they are (the
 //! passive joints get none). Nothing allocates after [`ClosedView::new`].
-use crate::controller::ControlError;
+use crate::error::ControlError;
 use crate::safety::Safety;
 use crate::status::{ControlStatus, SafeReason};
 use crate::view::{DynamicsView, TaskTerms};

@@ -1,4 +1,5 @@
 //! The controller interface: state in, joint efforts out.
+use crate::error::{check_len, ControlError};
 use crate::safety::Safety;
 use crate::status::{ControlStatus, SafeReason};
 use ambf_spatial::{Force, Vec6};
@@ -15,36 +16,6 @@ pub struct RobotState<'a> {
     /// The measured external wrench on the tool (world axes, at the tool origin), if a force
     /// sensor is present.
     pub wrench_ext: Option<Force>,
-}
-
-/// Errors a controller returns instead of writing efforts.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ControlError {
-    /// An input or parameter has the wrong length.
-    #[error("{what} has {got} entries, expected {expected}")]
-    Dimension {
-        /// What has the wrong length.
-        what: &'static str,
-        /// The length the model needs.
-        expected: usize,
-        /// The length given.
-        got: usize,
-    },
-    /// A configuration error found when the controller was built (bad gains, frames...).
-    #[error("{0}")]
-    Config(String),
-}
-
-pub(crate) fn check_len(what: &'static str, v: &[f64], n: usize) -> Result<(), ControlError> {
-    if v.len() == n {
-        Ok(())
-    } else {
-        Err(ControlError::Dimension {
-            what,
-            expected: n,
-            got: v.len(),
-        })
-    }
 }
 
 /// The sizes every `update` checks: q, q̇ and the effort buffer all of length n.

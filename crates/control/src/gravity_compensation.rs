@@ -4,7 +4,8 @@
 //! closed configuration — the virtual-work projection that holds every link, the loop links
 //! included, with the actuated joints alone (Featherstone 2008, §8.3).
 use crate::closed_view::ClosedView;
-use crate::controller::{check_io, check_len, ControlError, Controller, RobotState};
+use crate::controller::{check_io, Controller, RobotState};
+use crate::error::{check_len, ControlError};
 use crate::safety::Safety;
 use crate::status::ControlStatus;
 use crate::view::{guarded, guarded_accessors, DynamicsView, TreeView};

@@ -14,7 +14,8 @@
 //! closed-loop law reads the entries of the actuated joints and ignores the passive ones
 //! (their motion follows from the closure).
 use crate::closed_view::ClosedView;
-use crate::controller::{check_io, check_len, ControlError, Controller, RobotState};
+use crate::controller::{check_io, Controller, RobotState};
+use crate::error::{check_len, ControlError};
 use crate::safety::Safety;
 use crate::status::ControlStatus;
 use crate::trajectory::JointTrajectory;

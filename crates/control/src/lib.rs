@@ -25,6 +25,7 @@ mod cartesian_impedance;
 mod closed_gravity;
 mod closed_view;
 mod controller;
+mod error;
 mod gravity_compensation;
 mod ik;
 mod joint_law;
@@ -39,7 +40,8 @@ mod view;
 pub use cartesian_impedance::{CartesianImpedance, CartesianImpedanceGains, TaskMode};
 pub use closed_gravity::ClosedGravityCompensation;
 pub use closed_view::ClosedView;
-pub use controller::{ControlError, Controller, RobotState};
+pub use controller::{Controller, RobotState};
+pub use error::ControlError;
 pub use gravity_compensation::{Friction, GravityCompensation};
 pub use ik::{solve_ik, solve_ik_closed, IkMode, IkOptions, IkResult};
 pub use joint_law::{

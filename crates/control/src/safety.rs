@@ -1,6 +1,6 @@
 //! The safety layer shared by every controller: a safe output when the state is not usable,
 //! and per-joint effort limits.
-use crate::controller::{check_len, ControlError};
+use crate::error::{check_len, ControlError};
 use crate::status::{ControlStatus, SafeReason};
 use ambf_algorithms::{gravity, Data};
 use ambf_model::Model;

@@ -2,7 +2,8 @@
 //! where they were read (a scenario file, the CLI, Python), and the one builder that turns it
 //! into a running [`Controller`] on the tree or on the closed mechanism.
 use crate::cartesian_impedance::{CartesianImpedance, CartesianImpedanceGains, TaskMode};
-use crate::controller::{ControlError, Controller};
+use crate::controller::Controller;
+use crate::error::ControlError;
 use crate::gravity_compensation::{Friction, GravityCompensation};
 use crate::joint_law::{
     ComputedTorque, Impedance, InverseDynamics, JointFeedback, JointImpedance, JointPd, Pd,

@@ -1,0 +1,32 @@
+//! Errors of the control layer: sizes that do not fit the model, and configurations that cannot
+//! be built.
+
+/// Errors a controller returns instead of writing efforts.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ControlError {
+    /// An input or parameter has the wrong length.
+    #[error("{what} has {got} entries, expected {expected}")]
+    Dimension {
+        /// What has the wrong length.
+        what: &'static str,
+        /// The length the model needs.
+        expected: usize,
+        /// The length given.
+        got: usize,
+    },
+    /// A configuration error found when the controller was built (bad gains, frames...).
+    #[error("{0}")]
+    Config(String),
+}
+
+pub(crate) fn check_len(what: &'static str, v: &[f64], n: usize) -> Result<(), ControlError> {
+    if v.len() == n {
+        Ok(())
+    } else {
+        Err(ControlError::Dimension {
+            what,
+            expected: n,
+            got: v.len(),
+        })
+    }
+}

@@ -62,6 +62,179 @@ fn mat_vec(cols: &[Lanes; 3], v: &[f64; 3], w: &Lanes) -> Lanes {
     })
 }
 
+/// Four f64 lanes as one value, for kernels whose lane shuffles the autovectorizer splits
+/// into scalar code: an AVX register where the build has AVX2 and FMA, else an array. Both
+/// do the same IEEE operations in the same order, so they give the same bits.
+#[cfg(all(
+    target_arch = "x86_64",
+    target_feature = "avx2",
+    target_feature = "fma"
+))]
+mod f4 {
+    use super::Lanes;
+    use std::arch::x86_64::*;
+
+    // SAFETY (every `unsafe` below without its own note): the intrinsics need AVX, AVX2 or
+    // FMA, which this module is compiled only with (the `cfg` above): calling them is sound.
+
+    #[derive(Clone, Copy)]
+    pub(super) struct F4(__m256d);
+
+    impl F4 {
+        #[inline(always)]
+        pub(super) fn load(a: &Lanes) -> F4 {
+            // SAFETY: `a` is four initialised f64; the load has no alignment requirement.
+            F4(unsafe { _mm256_loadu_pd(a.as_ptr()) })
+        }
+        #[inline(always)]
+        pub(super) fn get(self) -> Lanes {
+            let mut a = [0.0; 4];
+            // SAFETY: `a` is four f64 that we may write; no alignment requirement.
+            unsafe { _mm256_storeu_pd(a.as_mut_ptr(), self.0) };
+            a
+        }
+        #[inline(always)]
+        pub(super) fn splat(x: f64) -> F4 {
+            F4(unsafe { _mm256_set1_pd(x) })
+        }
+        #[inline(always)]
+        pub(super) fn sub(self, b: F4) -> F4 {
+            F4(unsafe { _mm256_sub_pd(self.0, b.0) })
+        }
+        #[inline(always)]
+        pub(super) fn mul(self, b: F4) -> F4 {
+            F4(unsafe { _mm256_mul_pd(self.0, b.0) })
+        }
+        /// `self · b + c`, one rounding.
+        #[inline(always)]
+        pub(super) fn mul_add(self, b: F4, c: F4) -> F4 {
+            F4(unsafe { _mm256_fmadd_pd(self.0, b.0, c.0) })
+        }
+        /// `self · b − c`, one rounding.
+        #[inline(always)]
+        pub(super) fn mul_sub(self, b: F4, c: F4) -> F4 {
+            F4(unsafe { _mm256_fmsub_pd(self.0, b.0, c.0) })
+        }
+        /// `(y, z, x, w)` from `(x, y, z, w)`.
+        #[inline(always)]
+        pub(super) fn yzx(self) -> F4 {
+            F4(unsafe { _mm256_permute4x64_pd::<0b11_00_10_01>(self.0) })
+        }
+        /// `(z, x, y, w)` from `(x, y, z, w)`.
+        #[inline(always)]
+        pub(super) fn zxy(self) -> F4 {
+            F4(unsafe { _mm256_permute4x64_pd::<0b11_01_00_10>(self.0) })
+        }
+        /// Lane `l` of `self + x`, the other lanes of `self` (l in 0 … 2).
+        #[inline(always)]
+        pub(super) fn add_at(self, l: usize, x: f64) -> F4 {
+            F4(unsafe {
+                let s = _mm256_add_pd(self.0, _mm256_set1_pd(x));
+                match l {
+                    0 => _mm256_blend_pd::<0b0001>(self.0, s),
+                    1 => _mm256_blend_pd::<0b0010>(self.0, s),
+                    _ => _mm256_blend_pd::<0b0100>(self.0, s),
+                }
+            })
+        }
+        /// `(x + y) + (z + w)`.
+        #[inline(always)]
+        pub(super) fn sum(self) -> f64 {
+            unsafe {
+                let (lo, hi) = (
+                    _mm256_castpd256_pd128(self.0),
+                    _mm256_extractf128_pd::<1>(self.0),
+                );
+                let s = _mm_add_pd(_mm_unpacklo_pd(lo, hi), _mm_unpackhi_pd(lo, hi));
+                _mm_cvtsd_f64(_mm_add_sd(s, _mm_unpackhi_pd(s, s)))
+            }
+        }
+    }
+}
+
+#[cfg(not(all(
+    target_arch = "x86_64",
+    target_feature = "avx2",
+    target_feature = "fma"
+)))]
+mod f4 {
+    use super::Lanes;
+
+    #[derive(Clone, Copy)]
+    pub(super) struct F4(Lanes);
+
+    impl F4 {
+        #[inline(always)]
+        pub(super) fn load(a: &Lanes) -> F4 {
+            F4(*a)
+        }
+        #[inline(always)]
+        pub(super) fn get(self) -> Lanes {
+            self.0
+        }
+        #[inline(always)]
+        pub(super) fn splat(x: f64) -> F4 {
+            F4([x; 4])
+        }
+        #[inline(always)]
+        fn map2(self, b: F4, f: impl Fn(f64, f64) -> f64) -> F4 {
+            F4(std::array::from_fn(|l| f(self.0[l], b.0[l])))
+        }
+        #[inline(always)]
+        pub(super) fn sub(self, b: F4) -> F4 {
+            self.map2(b, |x, y| x - y)
+        }
+        #[inline(always)]
+        pub(super) fn mul(self, b: F4) -> F4 {
+            self.map2(b, |x, y| x * y)
+        }
+        #[inline(always)]
+        pub(super) fn mul_add(self, b: F4, c: F4) -> F4 {
+            F4(std::array::from_fn(|l| self.0[l].mul_add(b.0[l], c.0[l])))
+        }
+        #[inline(always)]
+        pub(super) fn mul_sub(self, b: F4, c: F4) -> F4 {
+            F4(std::array::from_fn(|l| self.0[l].mul_add(b.0[l], -c.0[l])))
+        }
+        #[inline(always)]
+        pub(super) fn yzx(self) -> F4 {
+            let a = self.0;
+            F4([a[1], a[2], a[0], a[3]])
+        }
+        #[inline(always)]
+        pub(super) fn zxy(self) -> F4 {
+            let a = self.0;
+            F4([a[2], a[0], a[1], a[3]])
+        }
+        #[inline(always)]
+        pub(super) fn add_at(mut self, l: usize, x: f64) -> F4 {
+            self.0[l] += x;
+            self
+        }
+        #[inline(always)]
+        pub(super) fn sum(self) -> f64 {
+            let a = self.0;
+            (a[0] + a[1]) + (a[2] + a[3])
+        }
+    }
+}
+
+use f4::F4;
+
+/// [`mat_vec`] on [`F4`]: `Σ_k cols[k] · v[k] + w`, the same roundings.
+#[inline(always)]
+fn mat_vec4(cols: &[F4; 3], v: [f64; 3], w: F4) -> F4 {
+    cols[2].mul_add(
+        F4::splat(v[2]),
+        cols[1].mul_add(F4::splat(v[1]), cols[0].mul_add(F4::splat(v[0]), w)),
+    )
+}
+/// [`cross`] on [`F4`]: `a.yzx∘b.zxy − a.zxy∘b.yzx`, the same roundings (lane 3 stays zero).
+#[inline(always)]
+fn cross4(a: F4, b: F4) -> F4 {
+    a.yzx().mul(b.zxy()).sub(a.zxy().mul(b.yzx()))
+}
+
 /// The rigid transform `[R | t]` as four padded columns (`R`'s three, then `t`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(32))]
@@ -168,7 +341,7 @@ impl PaddedSe3 {
     #[inline(always)]
     pub fn rot_z_axis(&self) -> PaddedMotion {
         PaddedMotion {
-            lin: cross(&self.trans, &self.rot[2]),
+            lin: cross4(F4::load(&self.trans), F4::load(&self.rot[2])).get(),
             ang: self.rot[2],
         }
     }
@@ -197,24 +370,26 @@ impl PaddedSe3 {
     /// `I' = R I Rᵀ − t h'ᵀ − h_r tᵀ + (h_r·t + h'·t) 1`.
     #[inline(always)]
     pub fn act_inertia(&self, y: &Inertia) -> PaddedInertia {
-        let (r, t, m) = (&self.rot, &self.trans, y.mass);
-        let hr = mat_vec(r, &y.h.into(), &[0.0; 4]);
-        let h: Lanes = std::array::from_fn(|l| t[l].mul_add(m, hr[l]));
-        let diag = dot(&hr, t) + dot(&h, t);
+        let r = [0, 1, 2].map(|k| F4::load(&self.rot[k]));
+        let t = F4::load(&self.trans);
+        let zero = F4::splat(0.0);
+        let hr = mat_vec4(&r, y.h.into(), zero);
+        let h = t.mul_add(F4::splat(y.mass), hr);
+        let (p, q) = (hr.mul(t).get(), h.mul(t).get());
+        let diag = ((p[0] + p[1]) + p[2]) + ((q[0] + q[1]) + q[2]);
         // R I: columns R · I_k; then (R I) Rᵀ: column k is Σ_j (R I)_j R_kj.
-        let ri_col = |k: usize| mat_vec(r, &y.rot.column(k).into(), &[0.0; 4]);
-        let ri = [ri_col(0), ri_col(1), ri_col(2)];
+        let ri = [0, 1, 2].map(|k| mat_vec4(&r, y.rot.column(k).into(), zero));
+        let hl = h.get();
         let col = |k: usize| {
-            let rirt = mat_vec(&ri, &[r[0][k], r[1][k], r[2][k]], &[0.0; 4]);
-            let mut col: Lanes =
-                std::array::from_fn(|l| rirt[l] - t[l].mul_add(h[k], hr[l] * t[k]));
-            col[k] += diag;
-            col
+            let [r0, r1, r2] = &self.rot;
+            let rirt = mat_vec4(&ri, [r0[k], r1[k], r2[k]], zero);
+            let shift = t.mul_add(F4::splat(hl[k]), hr.mul(F4::splat(self.trans[k])));
+            rirt.sub(shift).add_at(k, diag).get()
         };
         PaddedInertia {
             rot: [col(0), col(1), col(2)],
-            h,
-            mass: m,
+            h: hl,
+            mass: y.mass,
         }
     }
 }
@@ -223,11 +398,13 @@ impl PaddedInertia {
     /// Momentum `I v`: `f = m v − h × ω`, `n = I_o ω + h × v`.
     #[inline(always)]
     pub fn mul_motion(&self, v: &PaddedMotion) -> PaddedForce {
-        let hw = cross(&self.h, &v.ang);
-        let hv = cross(&self.h, &v.lin);
+        let (h, lin) = (F4::load(&self.h), F4::load(&v.lin));
+        let hw = cross4(h, F4::load(&v.ang));
+        let hv = cross4(h, lin);
+        let cols = [0, 1, 2].map(|k| F4::load(&self.rot[k]));
         PaddedForce {
-            lin: std::array::from_fn(|l| v.lin[l].mul_add(self.mass, -hw[l])),
-            ang: mat_vec(&self.rot, &[v.ang[0], v.ang[1], v.ang[2]], &hv),
+            lin: lin.mul_sub(F4::splat(self.mass), hw).get(),
+            ang: mat_vec4(&cols, [v.ang[0], v.ang[1], v.ang[2]], hv).get(),
         }
     }
 }
@@ -267,9 +444,9 @@ impl PaddedMotion {
     /// The scalar pairing ⟨m, f⟩ = v·f + ω·n.
     #[inline(always)]
     pub fn dot(&self, f: &PaddedForce) -> f64 {
-        let p: Lanes =
-            std::array::from_fn(|l| self.lin[l].mul_add(f.lin[l], self.ang[l] * f.ang[l]));
-        (p[0] + p[1]) + (p[2] + p[3])
+        // p_l = v_l f_l + ω_l n_l (one rounding), then (p_0 + p_1) + (p_2 + p_3).
+        let ang = F4::load(&self.ang).mul(F4::load(&f.ang));
+        F4::load(&self.lin).mul_add(F4::load(&f.lin), ang).sum()
     }
     /// `self · s + m`.
     #[inline(always)]

@@ -14,6 +14,11 @@
 #                    peer; the table shows the median over passes of each pass's median-of-3
 #   --n N            calls per timed run, for ours (--calls N) and the peers (default: each
 #                    tool's own: ours 200 000, the peers 1e6 for nv <= 12)
+#   --build B        which build of ours to run: portable (the default build: .cargo/config.toml,
+#                    x86-64-v3 on x86-64; target/release), native (RUSTFLAGS="-C
+#                    target-cpu=native"; target/native/release) or both (default: both)
+#   --cpu-clock      time every engine with its thread's CPU clock instead of the wall clock
+#                    (robust to other processes on a shared machine)
 #   --no-dynibo      skip the dynibo peer even if scripts/bench/dynibo/ exists
 #   --no-native      skip the -march=native header-only Pinocchio build
 #   --no-report      do not (re)write BENCHMARKS.md
@@ -33,9 +38,10 @@
 #      -march=native header-only), cached under target/bench-cpp/ by a hash of the source, the
 #      flags and the Pinocchio version (a fresh compile: ~3.5 min per build on an idle machine,
 #      up to ~12 min when the 2 cores are shared; the two builds run in parallel);
-#   3. builds `cargo build --release -p ambf-force` and, if present, the dynibo peer;
+#   3. builds `cargo build --release -p ambf-force` (portable) and/or the same with
+#      RUSTFLAGS="-C target-cpu=native" into target/native, and, if present, the dynibo peer;
 #   4. for each model: exports a URDF with `ambf-force export-urdf` (spanning tree, loops cut),
-#      runs `ambf-force bench MODEL --json`, runs the Pinocchio harness (and dynibo) on the URDF;
+#      runs `ambf-force bench MODEL --json` (each build), the Pinocchio harness (and dynibo);
 #      raw JSON goes to target/bench-cpp/results/; then cross-checks that both engines see the
 #      same model (`ambf-force dynamics` against Pinocchio's RNEA and g at one random state);
 #   5. writes BENCHMARKS.md.
@@ -57,12 +63,16 @@ WITH_NATIVE=1
 REPORT=1
 BUILD_ONLY=0
 REPORT_ONLY=0
+BUILD=both
+CPU_CLOCK=0
 EXTRA=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --passes) PASSES="$2"; shift 2 ;;
     --n) NCALLS="$2"; shift 2 ;;
     --only) ONLY=1; shift ;;
+    --build) BUILD="$2"; shift 2 ;;
+    --cpu-clock) CPU_CLOCK=1; shift ;;
     --no-dynibo) WITH_DYNIBO=0; shift ;;
     --no-native) WITH_NATIVE=0; shift ;;
     --no-report) REPORT=0; shift ;;
@@ -73,6 +83,8 @@ while [ $# -gt 0 ]; do
     *) EXTRA+=("$1"); shift ;;
   esac
 done
+
+case "$BUILD" in portable|native|both) ;; *) echo "--build: portable, native or both" >&2; exit 2 ;; esac
 
 MODELS=()
 if [ "$ONLY" = 0 ]; then MODELS=(models/blender-kuka.yaml models/blender-mtm.yaml); fi
@@ -159,11 +171,29 @@ native:  $CXX ${NAT_FLAGS[*]} -I\$P/include -I\$P/include/eigen3 -I\$P/include/p
 if [ "$BUILD_ONLY" = 1 ]; then log "build only: done"; exit 0; fi
 
 # ---------------------------------------------------------------- 3. our CLI and the dynibo peer
-log "cargo build --release -p ambf-force"
+# Our builds: "portable" is the default build (.cargo/config.toml: x86-64-v3 on x86-64),
+# "native" the same sources with RUSTFLAGS="-C target-cpu=native" (RUSTFLAGS replaces the
+# config's flags) in its own target directory. The portable CLI also exports the URDFs and
+# runs the cross-check.
+portable_flags() { sed -n 's/^rustflags *= *//p' "$ROOT/.cargo/config.toml" | head -1; }
+OURS_BUILDS=()
+[ "$BUILD" = native ] || OURS_BUILDS+=(portable)
+[ "$BUILD" = portable ] || OURS_BUILDS+=(native)
 CLI="$ROOT/target/release/ambf-force"
+CLI_NATIVE="$ROOT/target/native/release/ambf-force"
+log "cargo build --release -p ambf-force (portable: $(portable_flags))"
 if ! cargo build --release -p ambf-force >&2; then
   log "WARNING: cargo build --release -p ambf-force failed; using the existing binary if there is one"
 fi
+if [ "$BUILD" != portable ]; then
+  log "RUSTFLAGS=\"-C target-cpu=native\" cargo build --release -p ambf-force (target/native)"
+  if ! CARGO_TARGET_DIR="$ROOT/target/native" RUSTFLAGS="-C target-cpu=native" \
+       cargo build --release -p ambf-force >&2; then
+    log "WARNING: the native build failed; using the existing binary if there is one"
+  fi
+fi
+cli_of() { if [ "$1" = native ]; then echo "$CLI_NATIVE"; else echo "$CLI"; fi; }
+engine_of() { if [ "$1" = native ]; then echo ours_native; else echo ours; fi; }
 HAVE_EXPORT=0; HAVE_BENCH=0
 HELP=""
 [ -x "$CLI" ] && HELP="$("$CLI" --help 2>&1 || true)"
@@ -194,10 +224,12 @@ fi
 NARGS=()
 OURS_ARGS=(--gravity 0,0,-9.81 --json --runs 3)
 if [ -n "$NCALLS" ]; then NARGS=("$NCALLS"); OURS_ARGS+=(--calls "$NCALLS"); fi
+if [ "$CPU_CLOCK" = 1 ]; then NARGS+=(--cpu-clock); OURS_ARGS+=(--cpu-clock); fi
 if [ "$REPORT_ONLY" = 0 ]; then
   : > "$RUNLIST"
   RUN_DATE="$(date -u '+%Y-%m-%d %H:%M UTC')"
-  printf 'ORIG_ARGS=%q\nPASSES=%q\nNCALLS=%q\nCOMPILE_NOTE=%q\nRUN_DATE=%q\n' "$ORIG_ARGS" "$PASSES" "$NCALLS" "$COMPILE_NOTE" "$RUN_DATE" > "$RES/run.env"
+  printf 'ORIG_ARGS=%q\nPASSES=%q\nNCALLS=%q\nCOMPILE_NOTE=%q\nRUN_DATE=%q\nCPU_CLOCK=%q\nBUILD=%q\nPORTABLE_FLAGS=%q\n' \
+    "$ORIG_ARGS" "$PASSES" "$NCALLS" "$COMPILE_NOTE" "$RUN_DATE" "$CPU_CLOCK" "$BUILD" "$(portable_flags)" > "$RES/run.env"
 fi
 for MODEL in "${MODELS[@]+"${MODELS[@]}"}"; do
   if [ ! -f "$MODEL" ]; then log "WARNING: $MODEL not found; skipped"; continue; fi
@@ -222,10 +254,13 @@ for MODEL in "${MODELS[@]+"${MODELS[@]}"}"; do
   fi
   for ((pass = 1; pass <= PASSES; pass++)); do
     if [ "$HAVE_BENCH" = 1 ]; then
-      log "$NAME pass $pass/$PASSES: ours"
-      if ! "$CLI" bench "$MODEL" "${OURS_ARGS[@]}" > "$RES/$NAME.ours.$pass.json" 2> "$RES/$NAME.ours.$pass.log"; then
-        log "WARNING: ours failed on $MODEL (see $RES/$NAME.ours.$pass.log)"; rm -f "$RES/$NAME.ours.$pass.json"
-      fi
+      for B in "${OURS_BUILDS[@]}"; do
+        E="$(engine_of "$B")"
+        log "$NAME pass $pass/$PASSES: ours ($B build)"
+        if ! "$(cli_of "$B")" bench "$MODEL" "${OURS_ARGS[@]}" > "$RES/$NAME.$E.$pass.json" 2> "$RES/$NAME.$E.$pass.log"; then
+          log "WARNING: ours ($B) failed on $MODEL (see $RES/$NAME.$E.$pass.log)"; rm -f "$RES/$NAME.$E.$pass.json"
+        fi
+      done
     fi
     if [ -f "$URDF" ]; then
       log "$NAME pass $pass/$PASSES: pinocchio (generic)"
@@ -262,6 +297,7 @@ export BENCH_RES="$RES" BENCH_PASSES="$PASSES" BENCH_PIN_VERSION="$PIN_VERSION" 
   BENCH_COMPILE_NOTE="$COMPILE_NOTE" BENCH_PIN_COMPILE_CMD="$PIN_COMPILE_CMD" \
   BENCH_CXX_VERSION="$("$CXX" --version | head -1)" BENCH_RUSTC_VERSION="$(rustc --version)" \
   BENCH_CMDLINE="scripts/bench_pinocchio.sh${ORIG_ARGS:+ $ORIG_ARGS}" BENCH_HAVE_DYNIBO="${DYNIBO_BIN:+1}" BENCH_HAVE_NATIVE="${NAT_BIN:+1}" \
-  BENCH_NCALLS="$NCALLS" BENCH_RUN_DATE="${RUN_DATE:-}"
+  BENCH_NCALLS="$NCALLS" BENCH_RUN_DATE="${RUN_DATE:-}" BENCH_CPU_CLOCK="${CPU_CLOCK:-0}" \
+  BENCH_BUILD="${BUILD:-portable}" BENCH_PORTABLE_FLAGS="${PORTABLE_FLAGS:-$(portable_flags)}"
 "$PY" "$ROOT/scripts/bench/report.py" > "$ROOT/BENCHMARKS.md"
 log "wrote $ROOT/BENCHMARKS.md"

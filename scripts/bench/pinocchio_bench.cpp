@@ -1,8 +1,12 @@
 // Pinocchio reference benchmark for the ambf-force dynamics library.
 //
-// Usage: pinocchio_bench MODEL.urdf [N_CALLS]          (build with the URDF parser)
-//        pinocchio_bench --dump MODEL.urdf > M.pinmodel (same build: write the parsed model)
-//        pinocchio_bench M.pinmodel [N_CALLS]           (any build, incl. header-only native)
+// Usage: pinocchio_bench MODEL.urdf [N_CALLS] [--cpu-clock]  (build with the URDF parser)
+//        pinocchio_bench --dump MODEL.urdf > M.pinmodel       (same build: write the model)
+//        pinocchio_bench M.pinmodel [N_CALLS] [--cpu-clock]   (any build, incl. native)
+//
+// --cpu-clock times with this thread's CPU clock (CLOCK_THREAD_CPUTIME_ID) instead of the
+// wall clock, like `ambf-force bench --cpu-clock`: robust to other processes competing for
+// the cores (it does not see their cache or frequency effects).
 //
 // Two builds are made by scripts/bench_pinocchio.sh:
 //   * "generic": -O3, no -march, with PINOCCHIO_WITH_URDFDOM, linked against the pin wheel's
@@ -57,6 +61,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -70,6 +75,21 @@
 namespace pin = pinocchio;
 
 static volatile double g_sink = 0.0;
+static bool g_cpu_clock = false;
+
+// Nanoseconds on the clock chosen by --cpu-clock.
+static double now_ns()
+{
+  if (g_cpu_clock)
+  {
+    timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) * 1e9 + double(ts.tv_nsec);
+  }
+  return std::chrono::duration<double, std::nano>(
+           std::chrono::steady_clock::now().time_since_epoch())
+    .count();
+}
 
 struct State
 {
@@ -85,11 +105,10 @@ static double time_op(const char * name, F && f, long n_calls, int pool_size)
   double runs[3];
   for (int r = 0; r < 3; ++r)
   {
-    const auto t0 = std::chrono::steady_clock::now();
+    const double t0 = now_ns();
     for (long i = 0; i < n_calls; ++i)
       f(static_cast<int>(i & mask));
-    const auto t1 = std::chrono::steady_clock::now();
-    runs[r] = std::chrono::duration<double, std::nano>(t1 - t0).count() / double(n_calls);
+    runs[r] = (now_ns() - t0) / double(n_calls);
   }
   std::fprintf(stderr, "  %-16s runs %9.1f %9.1f %9.1f ns\n", name, runs[0], runs[1], runs[2]);
   std::sort(runs, runs + 3);
@@ -232,6 +251,16 @@ static void load_model(const std::string & path, pin::Model & model)
 
 int main(int argc, char ** argv)
 {
+  // --cpu-clock may come anywhere; the other arguments are positional.
+  int kept = 1;
+  for (int i = 1; i < argc; ++i)
+  {
+    if (std::string(argv[i]) == "--cpu-clock")
+      g_cpu_clock = true;
+    else
+      argv[kept++] = argv[i];
+  }
+  argc = kept;
   if (argc >= 3 && std::string(argv[1]) == "--dump")
   {
     pin::Model model;
@@ -241,7 +270,7 @@ int main(int argc, char ** argv)
   }
   if (argc < 2)
   {
-    std::fprintf(stderr, "usage: %s MODEL.urdf|MODEL.pinmodel [N_CALLS] | --dump MODEL.urdf\n", argv[0]);
+    std::fprintf(stderr, "usage: %s MODEL.urdf|MODEL.pinmodel [N_CALLS] [--cpu-clock] | --dump MODEL.urdf\n", argv[0]);
     return 2;
   }
   const std::string path = argv[1];
@@ -385,9 +414,9 @@ int main(int argc, char ** argv)
   const char * build = "generic";
 #endif
   std::printf(
-    "{\"engine\": \"pinocchio %s\", \"build\": \"%s\", \"model\": \"%s\", \"nv\": %d, "
-    "\"ns_per_call\": {",
-    PINOCCHIO_VERSION, build, json_escape(path).c_str(), nv);
+    "{\"engine\": \"pinocchio %s\", \"build\": \"%s\", \"clock\": \"%s\", \"model\": \"%s\", "
+    "\"nv\": %d, \"ns_per_call\": {",
+    PINOCCHIO_VERSION, build, g_cpu_clock ? "thread-cpu" : "wall", json_escape(path).c_str(), nv);
   for (size_t i = 0; i < results.size(); ++i)
     std::printf("%s\"%s\": %.2f", i ? ", " : "", results[i].key, results[i].ns);
   std::printf("}}\n");

@@ -149,6 +149,9 @@ def main():
     mhz = sh("grep -m1 'cpu MHz' /proc/cpuinfo | sed 's/.*: *//'")
     caches = sh("lscpu | grep -E '^L[123][di ]* cache' | sed 's/  */ /g' | paste -sd ';' -")
     kernel = sh("uname -r")
+    flags = set(sh("grep -m1 '^flags' /proc/cpuinfo").split())
+    isa = ", ".join(f for f in ("sse4_2", "avx", "avx2", "fma", "avx512f") if f in flags)
+    avx512 = "avx512f" in flags
     commit = sh("git rev-parse --short HEAD")
     dirty = sh("git status --porcelain --untracked-files=no | head -1")
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
@@ -167,17 +170,34 @@ def main():
       + (f", hypervisor {hyp}" if hyp else "") + (f", cpuinfo {float(mhz):.0f} MHz" if mhz else ""))
     if caches:
         p(f"* Caches: {caches}")
+    p(f"* Instruction sets (cpuinfo): {isa or 'unknown'}; "
+      + ("the machine has AVX-512." if avx512 else "**AVX2-only machine** (AVX2 and FMA, no AVX-512)."))
     p(f"* Kernel {kernel}; {env('BENCH_CXX_VERSION')}; {env('BENCH_RUSTC_VERSION')}")
-    p(f"* Pinocchio {env('BENCH_PIN_VERSION')} from the `pin` wheel (PyPI), C++ harness "
+    p(f"* Pinocchio {env('BENCH_PIN_VERSION')} from the `pin` wheel, C++ harness "
       f"`scripts/bench/pinocchio_bench.cpp` ({env('BENCH_COMPILE_NOTE')})")
     p("* Command: `" + env("BENCH_CMDLINE", "scripts/bench_pinocchio.sh") + "`")
+    pflags = env("BENCH_PORTABLE_FLAGS") or "(none)"
+    builds = env("BENCH_BUILD", "portable")
+    p("* Our builds (same sources, `cargo build --release -p ambf-force`): "
+      + ("*portable* = the default build, rustflags " + f"`{pflags}` from `.cargo/config.toml` (`target/release/ambf-force`)"
+         if builds != "native" else "")
+      + ("; " if builds == "both" else "")
+      + ("*native* = `RUSTFLAGS=\"-C target-cpu=native\"` (`target/native/release/ambf-force`)" if builds != "portable" else "")
+      + ". The main tables use " + ("the portable build." if builds != "native" else "the native build."))
+    clock = "each engine's thread CPU clock (`--cpu-clock`)" if env("BENCH_CPU_CLOCK") == "1" else "the wall clock"
+    p(f"* Clock: {clock}.")
     p("")
     p("Per model the script ran:")
     p("")
     p("```")
     p("target/release/ambf-force export-urdf MODEL --gravity 0,0,-9.81 -o target/bench-cpp/NAME.urdf")
-    p("target/release/ambf-force bench MODEL --gravity 0,0,-9.81 --json --runs 3" + (f" --calls {env('BENCH_NCALLS')}" if env("BENCH_NCALLS") else ""))
-    nc = f" {env('BENCH_NCALLS')}" if env("BENCH_NCALLS") else ""
+    cc = " --cpu-clock" if env("BENCH_CPU_CLOCK") == "1" else ""
+    ours_tail = " bench MODEL --gravity 0,0,-9.81 --json --runs 3" + (f" --calls {env('BENCH_NCALLS')}" if env("BENCH_NCALLS") else "") + cc
+    if env("BENCH_BUILD", "portable") != "native":
+        p("target/release/ambf-force" + ours_tail)
+    if env("BENCH_BUILD", "portable") != "portable":
+        p("target/native/release/ambf-force" + ours_tail)
+    nc = (f" {env('BENCH_NCALLS')}" if env("BENCH_NCALLS") else "") + cc
     p("target/bench-cpp/pinocchio_bench target/bench-cpp/NAME.urdf" + nc)
     if env("BENCH_HAVE_NATIVE") == "1":
         p("target/bench-cpp/pinocchio_bench --dump target/bench-cpp/NAME.urdf > target/bench-cpp/NAME.pinmodel")
@@ -196,13 +216,14 @@ def main():
     p("")
     p("* Both sides: a pool of 1024 random states with a fixed seed (q uniform within the joint limits, "
       "v, a, τ uniform in [−1, 1]), 10 000 warm-up calls, then 3 timed runs of N calls "
-      "(N = 1e6 for nv ≤ 12); a run's time per call is wall time / N; an engine's number is the median of its 3 runs. "
+      "(N = 1e6 for nv ≤ 12); a run's time per call is its elapsed time on the clock named above / N; an engine's number is the median of its 3 runs. "
       "Every result is written to a volatile sink.")
     p(f"* {passes} pass(es) per model, interleaved (ours, then each peer, then the next pass); the tables show "
       "the median over passes (all pass values are listed in the raw table at the end).")
     p("* Fixed base; the models' kinematic loops are cut (spanning tree) by `export-urdf`, so every engine "
       "runs the same open tree. Gravity (0, 0, −9.81).")
-    p("* Our side: `ambf-force bench` (the CLI's own loop; its default calls per run are 200 000).")
+    p("* Our side: `ambf-force bench` (the CLI's own loop; its default calls per run are 200 000); "
+      "in the raw table `ours` is the portable build, `ours_native` the native one.")
     p("* Pinocchio calls: `forwardKinematics(q)`; `computeFrameJacobian(q, f, LOCAL_WORLD_ALIGNED)` for the JOINT "
       "frame of the last joint (this overload does its own forward kinematics over the joint's support); `rnea`; "
       "`computeGeneralizedGravity`; `nonLinearEffects`; `crba` (fills only the upper triangle of M); "
@@ -211,8 +232,8 @@ def main():
       "`libpinocchio_parsers.so`, algorithms header-only in the harness. *native*: `-O3 -march=native`, header-only, "
       "no URDF parser (mixing `-march=native` code with the wheel's generic parser `.so` segfaults: Eigen alignment "
       "differs); it loads a 17-digit text dump of the model parsed by the generic build, and both print the same "
-      "cross-check torques. Our Rust code and dynibo are built with `-C target-cpu=native`.")
-    p("* dynibo 0.5.3 (crates.io, `scripts/bench/dynibo/`, LTO fat, codegen-units 1): `forward_kinematics_all`, "
+      "cross-check torques. Our Rust code: the build(s) named above; dynibo is built with `-C target-cpu=native`.")
+    p("* dynibo 0.5.3 (the published crate, `scripts/bench/dynibo/`, LTO fat, codegen-units 1): `forward_kinematics_all`, "
       "`jacobian` (world-aligned, child link of the last joint), `inverse_dynamics`, `gravity`, "
       "`inverse_dynamics(q, v, 0)` for nle, `mass_matrix` (full), `forward_dynamics` (ABA); it has no Coriolis-matrix "
       "or M⁻¹ call. Its gravity constant is 9.80665.")
@@ -223,11 +244,13 @@ def main():
 
     any_model = False
     for name, model, urdf in runlist:
-        ours = median_ns(load_passes(res, name, "ours"))
+        ours_portable = median_ns(load_passes(res, name, "ours"))
+        ours_native = median_ns(load_passes(res, name, "ours_native"))
+        ours = ours_portable or ours_native
         peers = {eng: median_ns(load_passes(res, name, eng)) for eng, _ in PEERS}
         peers_present = [(e, lbl) for e, lbl in PEERS if peers[e]]
         info = log_info(res, name)
-        ours_raw = load_passes(res, name, "ours")
+        ours_raw = load_passes(res, name, "ours") or load_passes(res, name, "ours_native")
         nv = info.get("nv") or (ours_raw[0].get("nv") if ours_raw else "?")
         any_model = True
         p(f"## {name} (`{model}`), nv = {nv}")
@@ -273,6 +296,23 @@ def main():
                 row.append("**met**" if o <= TARGET * best else "not met")
             p("| " + " | ".join(row) + " |")
         p("")
+        if ours_portable and ours_native:
+            p(f"Our two builds, same run: *portable* (`{env('BENCH_PORTABLE_FLAGS') or 'default'}`) against *native* "
+              "(`-C target-cpu=native`); native / portable below 1 means the native build is faster.")
+            p("")
+            p("| operation | portable (µs) | native (µs) | native / portable | native / best peer |")
+            p("|---|---|---|---|---|")
+            for k in keys:
+                a, b = ours_portable.get(k, (None,))[0], ours_native.get(k, (None,))[0]
+                if a is None and b is None:
+                    continue
+                best = None
+                for e, _ in peers_present:
+                    v = peers[e].get(k, (None,))[0]
+                    if v is not None and (best is None or v < best):
+                        best = v
+                p(f"| `{k}` | {us(a)} | {us(b)} | {ratio(b, a)} | {ratio(b, best)} |")
+            p("")
         try:
             with open(os.path.join(res, f"{name}.crosscheck.json")) as f:
                 xc = json.load(f)
@@ -337,7 +377,7 @@ def main():
     header = False
     for name, model, urdf in runlist:
         rows = []
-        for eng in ["ours"] + [e for e, _ in PEERS]:
+        for eng in ["ours", "ours_native"] + [e for e, _ in PEERS]:
             med = median_ns(load_passes(res, name, eng))
             for k in [k for k, _ in OPS] + sorted(set(med) - {k for k, _ in OPS}):
                 if k in med:

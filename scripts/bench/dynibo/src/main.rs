@@ -1,6 +1,9 @@
 //! dynibo peer benchmark, same protocol as scripts/bench/pinocchio_bench.cpp.
 //!
-//! Usage: dynibo_bench MODEL.urdf [N_CALLS]
+//! Usage: dynibo_bench MODEL.urdf [N_CALLS] [--cpu-clock]
+//!
+//! `--cpu-clock` times with this thread's CPU clock instead of the wall clock (as
+//! `ambf-force bench --cpu-clock`).
 //!
 //! Fixed base. Pool of 1024 random states (fixed seed; q uniform within the joint limits, or
 //! [-pi, pi] where a limit is missing; v, a, tau uniform in [-1, 1]); per operation 10 000
@@ -49,17 +52,43 @@ fn sink(x: f64) {
     unsafe { std::ptr::write_volatile(std::ptr::addr_of_mut!(SINK), x) }
 }
 
-fn time_op(name: &str, n: u64, mut f: impl FnMut(usize)) -> f64 {
+/// Nanoseconds on the wall clock, or on this thread's CPU clock.
+fn now_ns(cpu_clock: bool) -> f64 {
+    if cpu_clock {
+        // POSIX clock_gettime (64-bit Linux layout), without a libc dependency.
+        #[repr(C)]
+        struct Timespec {
+            tv_sec: i64,
+            tv_nsec: i64,
+        }
+        extern "C" {
+            fn clock_gettime(clock: i32, ts: *mut Timespec) -> i32;
+        }
+        const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+        let mut ts = Timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: clock_gettime writes into the timespec we own; the clock id is a constant.
+        unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+        ts.tv_sec as f64 * 1e9 + ts.tv_nsec as f64
+    } else {
+        static START: std::sync::OnceLock<Instant> = std::sync::OnceLock::new();
+        START.get_or_init(Instant::now).elapsed().as_nanos() as f64
+    }
+}
+
+fn time_op(name: &str, n: u64, cpu_clock: bool, mut f: impl FnMut(usize)) -> f64 {
     for i in 0..10_000u64 {
         f(black_box(i as usize & (POOL - 1)));
     }
     let mut runs = [0.0f64; 3];
     for r in &mut runs {
-        let t0 = Instant::now();
+        let t0 = now_ns(cpu_clock);
         for i in 0..n {
             f(black_box(i as usize & (POOL - 1)));
         }
-        *r = t0.elapsed().as_nanos() as f64 / n as f64;
+        *r = (now_ns(cpu_clock) - t0) / n as f64;
     }
     eprintln!("  {name:<16} runs {:9.1} {:9.1} {:9.1} ns", runs[0], runs[1], runs[2]);
     runs.sort_by(|a, b| a.partial_cmp(b).unwrap());
@@ -82,9 +111,11 @@ fn json_escape(s: &str) -> String {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
+    let mut args: Vec<String> = std::env::args().collect();
+    let cpu_clock = args.iter().any(|a| a == "--cpu-clock");
+    args.retain(|a| a != "--cpu-clock");
     if args.len() < 2 {
-        eprintln!("usage: {} MODEL.urdf [N_CALLS]", args[0]);
+        eprintln!("usage: {} MODEL.urdf [N_CALLS] [--cpu-clock]", args[0]);
         std::process::exit(2);
     }
     let path = &args[1];
@@ -170,37 +201,37 @@ fn main() {
 
     let last = nv - 1;
     let mut res: Vec<(&str, f64)> = Vec::new();
-    res.push(("fk", time_op("fk", n, |k| {
+    res.push(("fk", time_op("fk", n, cpu_clock, |k| {
         robot.forward_kinematics_all(&q[s(&q, k)], &mut frames).unwrap();
         sink(frames[frames.len() - 1].translation.vector[0]);
     })));
-    res.push(("jacobian", time_op("jacobian", n, |k| {
+    res.push(("jacobian", time_op("jacobian", n, cpu_clock, |k| {
         robot.jacobian(&q[s(&q, k)], target, &mut jac).unwrap();
         sink(jac[6 * last]);
     })));
-    res.push(("rnea", time_op("rnea", n, |k| {
+    res.push(("rnea", time_op("rnea", n, cpu_clock, |k| {
         let r = s(&q, k);
         robot
             .inverse_dynamics(&q[r.clone()], &v[r.clone()], &a[r], &[], &mut out)
             .unwrap();
         sink(out[last]);
     })));
-    res.push(("gravity", time_op("gravity", n, |k| {
+    res.push(("gravity", time_op("gravity", n, cpu_clock, |k| {
         robot.gravity(&q[s(&q, k)], &[], &mut out).unwrap();
         sink(out[last]);
     })));
-    res.push(("nle", time_op("nle", n, |k| {
+    res.push(("nle", time_op("nle", n, cpu_clock, |k| {
         let r = s(&q, k);
         robot
             .inverse_dynamics(&q[r.clone()], &v[r], &zeros, &[], &mut out)
             .unwrap();
         sink(out[last]);
     })));
-    res.push(("crba", time_op("crba", n, |k| {
+    res.push(("crba", time_op("crba", n, cpu_clock, |k| {
         robot.mass_matrix(&q[s(&q, k)], &mut m).unwrap();
         sink(m[nv * last]);
     })));
-    res.push(("aba", time_op("aba", n, |k| {
+    res.push(("aba", time_op("aba", n, cpu_clock, |k| {
         let r = s(&q, k);
         robot
             .forward_dynamics(&q[r.clone()], &v[r.clone()], &tau[r], &[], &mut out)
@@ -210,7 +241,8 @@ fn main() {
 
     let body: Vec<String> = res.iter().map(|(k, x)| format!("\"{k}\": {x:.2}")).collect();
     println!(
-        "{{\"engine\": \"dynibo 0.5.3\", \"model\": \"{}\", \"nv\": {nv}, \"ns_per_call\": {{{}}}}}",
+        "{{\"engine\": \"dynibo 0.5.3\", \"clock\": \"{}\", \"model\": \"{}\", \"nv\": {nv}, \"ns_per_call\": {{{}}}}}",
+        if cpu_clock { "thread-cpu" } else { "wall" },
         json_escape(path),
         body.join(", ")
     );

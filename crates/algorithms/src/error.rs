@@ -1,57 +1,36 @@
 //! Errors of the algorithms layer: wrong input sizes and unknown frames.
 use ambf_model::Model;
-use std::fmt;
 
-#[derive(Debug, Clone, PartialEq)]
+/// Why an algorithm refused its inputs (it checks sizes before touching the workspace).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DynamicsError {
     /// An input vector has the wrong length.
+    #[error("{what} has {got} entries, the model has {expected} joint coordinates")]
     Dimension {
+        /// The argument's name (`q`, `qd`, `tau`, …).
         what: &'static str,
+        /// The length the model needs (`nq` or `nv`).
         expected: usize,
+        /// The length given.
         got: usize,
     },
     /// A per-link input (one entry per link, the world included) has the wrong length.
+    #[error("{what} has {got} entries, the model has {expected} links (the world included)")]
     LinkCount {
+        /// The argument's name (`fext`, `f`).
         what: &'static str,
+        /// The number of links, the world included (`model.parents.len()`).
         expected: usize,
+        /// The length given.
         got: usize,
     },
     /// A link index outside the model.
+    #[error("link index {0} is not in the model")]
     UnknownLink(usize),
     /// M(q) is not positive definite (a body without inertia about a moving axis).
+    #[error("the joint-space inertia M(q) is not positive definite")]
     NotPositiveDefinite,
 }
-
-impl fmt::Display for DynamicsError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::Dimension {
-                what,
-                expected,
-                got,
-            } => {
-                write!(
-                    f,
-                    "{what} has {got} entries, the model has {expected} joint coordinates"
-                )
-            }
-            Self::LinkCount {
-                what,
-                expected,
-                got,
-            } => write!(
-                f,
-                "{what} has {got} entries, the model has {expected} links (the world included)"
-            ),
-            Self::UnknownLink(i) => write!(f, "link index {i} is not in the model"),
-            Self::NotPositiveDefinite => {
-                write!(f, "the joint-space inertia M(q) is not positive definite")
-            }
-        }
-    }
-}
-
-impl std::error::Error for DynamicsError {}
 
 /// `Ok` when a per-link input has one entry per link, the world included.
 #[inline(always)]

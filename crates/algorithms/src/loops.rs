@@ -96,46 +96,36 @@ pub struct ClosureReport {
     pub secondary_residual: f64,
 }
 
-#[derive(Debug, Clone, PartialEq)]
+/// Why the loop constraints could not be set up or solved.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum LoopError {
-    Dynamics(DynamicsError),
+    /// A dynamics algorithm refused its inputs (wrong sizes); the source is that error.
+    #[error("{0}")]
+    Dynamics(#[from] DynamicsError),
     /// Newton did not close the loops: the start is too far, or the loop cannot close.
+    #[error(
+        "the loops did not close: pivot residual {pivot_residual:.3e} m after {iterations} iterations (start too far from a closed configuration, or the loop cannot close)"
+    )]
     NotClosed {
+        /// Newton iterations run.
         iterations: usize,
+        /// Largest loop residual when Newton stopped: the pivot rows' (m), with the secondary
+        /// rows' (m or rad) included when the iterations ran out.
         pivot_residual: f64,
     },
-    /// A coordinate index in the actuated set is out of range or repeated.
+    /// A coordinate index in the actuated set is out of range or repeated, or a passive
+    /// coordinate is one no loop closure constrains (the message names it).
+    #[error("{0}")]
     BadActuation(String),
     /// The start configuration has a NaN or infinite coordinate.
+    #[error(
+        "the start configuration is not finite (coordinate {index}); the loops cannot be closed from it"
+    )]
     NonFiniteStart {
+        /// The first non-finite position coordinate.
         index: usize,
     },
 }
-
-impl From<DynamicsError> for LoopError {
-    fn from(e: DynamicsError) -> Self {
-        Self::Dynamics(e)
-    }
-}
-
-impl std::fmt::Display for LoopError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::Dynamics(e) => write!(f, "{e}"),
-            Self::NotClosed { iterations, pivot_residual } => write!(
-                f,
-                "the loops did not close: pivot residual {pivot_residual:.3e} m after {iterations} iterations (start too far from a closed configuration, or the loop cannot close)"
-            ),
-            Self::BadActuation(m) => write!(f, "{m}"),
-            Self::NonFiniteStart { index } => write!(
-                f,
-                "the start configuration is not finite (coordinate {index}); the loops cannot be closed from it"
-            ),
-        }
-    }
-}
-
-impl std::error::Error for LoopError {}
 
 impl LoopData {
     /// Workspace with the ADF's non-passive tree joints as the actuated coordinates.

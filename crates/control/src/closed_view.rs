@@ -65,16 +65,15 @@ impl ClosedView {
     /// passive coordinate must be constrained by a loop closure.
     pub fn with_actuated(model: Arc<Model>, actuated: &[usize]) -> Result<Self, ControlError> {
         let loops = LoopData::with_constrained_actuation(&model, actuated)
-            .map_err(|e| ControlError::Config(e.to_string()))?;
+            .map_err(ControlError::Actuation)?;
         Self::build(model, loops)
     }
 
     fn build(model: Arc<Model>, loops: LoopData) -> Result<Self, ControlError> {
         let mut v = Self::workspace(model, loops);
         let (model, data, loops) = (&*v.model, &mut v.data, &mut v.loops);
-        solve_closure(model, data, loops, &mut v.q_tree, CLOSURE_TOL, CLOSURE_ITER).map_err(
-            |e| ControlError::Config(format!("the model's loops do not close at q = 0: {e}")),
-        )?;
+        solve_closure(model, data, loops, &mut v.q_tree, CLOSURE_TOL, CLOSURE_ITER)
+            .map_err(ControlError::NotClosed)?;
         Ok(v)
     }
 

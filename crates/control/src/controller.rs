@@ -1,6 +1,7 @@
 //! The controller interface: state in, joint efforts out.
 use crate::safety::Safety;
 use crate::status::{ControlStatus, SafeReason};
+use ambf_algorithms::LoopError;
 use ambf_spatial::{Force, Vec6};
 
 /// What a controller sees at one control step.
@@ -33,6 +34,14 @@ pub enum ControlError {
     /// A configuration error found when the controller was built (bad gains, frames...).
     #[error("{0}")]
     Config(String),
+    /// The actuated set given for a closed-loop view is out of range, repeated, or leaves a
+    /// passive coordinate unconstrained; the source is the loop error.
+    #[error("{0}")]
+    Actuation(#[source] LoopError),
+    /// A closed-loop view's loops do not close from the neutral configuration; the source is
+    /// the loop error.
+    #[error("the model's loops do not close at q = 0: {0}")]
+    NotClosed(#[source] LoopError),
 }
 
 pub(crate) fn check_len(what: &'static str, v: &[f64], n: usize) -> Result<(), ControlError> {

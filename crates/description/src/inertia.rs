@@ -69,19 +69,16 @@ pub struct VolumeProps {
 }
 
 /// Why the mesh volume cannot be integrated.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum VolumeError {
+    /// No triangles, an edge not matched by an opposite one ([`is_closed`] is false), or a
+    /// triangle indexing a missing vertex.
+    #[error("the mesh is not closed")]
     NotClosed,
+    /// The enclosed volume is not finite or at most 1e-9 of the bounding box's largest side
+    /// cubed (or there are no vertices).
+    #[error("the mesh encloses (almost) no volume")]
     ZeroVolume,
-}
-
-impl std::fmt::Display for VolumeError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            VolumeError::NotClosed => write!(f, "the mesh is not closed"),
-            VolumeError::ZeroVolume => write!(f, "the mesh encloses (almost) no volume"),
-        }
-    }
 }
 
 /// `true` if every edge a→b is matched by as many edges b→a (a closed, consistently oriented

@@ -14,21 +14,17 @@ pub struct Mesh {
 }
 
 /// Why a mesh could not be read.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MeshError {
+    /// The path is not an existing file.
+    #[error("file does not exist")]
     NotFound,
+    /// The file exists but could not be read (the I/O error's message).
+    #[error("cannot read the file: {0}")]
     Unreadable(String),
+    /// The bytes are not a valid STL/OBJ mesh, or it has no triangles or a non-finite vertex.
+    #[error("not a mesh: {0}")]
     NotAMesh(String),
-}
-
-impl std::fmt::Display for MeshError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            MeshError::NotFound => write!(f, "file does not exist"),
-            MeshError::Unreadable(e) => write!(f, "cannot read the file: {e}"),
-            MeshError::NotAMesh(e) => write!(f, "not a mesh: {e}"),
-        }
-    }
 }
 
 /// Reads an STL or OBJ file (chosen by extension, case-insensitive; other extensions are tried

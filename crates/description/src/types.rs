@@ -227,12 +227,15 @@ pub struct AdfModel {
     pub warnings: Vec<Warning>,
 }
 
-/// An error while loading, naming the file, the line and the object.
-#[derive(Debug, Clone, PartialEq)]
+/// An error while loading, naming the file, the line and the object. `Display` is
+/// `file:line:column: object: message` (the object left out when empty).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub struct AdfError {
+    /// Where in the file (line and column 0 for the whole file).
     pub loc: SourceLoc,
     /// The object (`BODY x` / `JOINT y`), or empty.
     pub object: String,
+    /// What is wrong.
     pub message: String,
 }
 
@@ -246,4 +249,3 @@ impl fmt::Display for AdfError {
     }
 }
 
-impl std::error::Error for AdfError {}

@@ -164,3 +164,28 @@ fn fixed_joints_merge_into_the_parent_link() {
             < 1e-12
     );
 }
+
+/// A description error becomes a model error by copying its position, object and message (the
+/// same positioned message, not a wrapper): same fields, same text, no `source()`.
+#[test]
+fn a_description_error_becomes_the_same_model_error() {
+    use std::error::Error;
+    let src = file(
+        &[("BODY a", 0.0), ("BODY b", 1.0)],
+        &[("JOINT j", "BODY a", "BODY b", "revolute")],
+    )
+    .replace("mass: 1\n", "mass: heavy\n");
+    let adf_err = load_adf_str(&src, Path::new("test.yaml"), &LoadOptions::default()).unwrap_err();
+    assert!(
+        adf_err.loc.line > 0 && !adf_err.object.is_empty(),
+        "{adf_err}"
+    );
+    let e = build(&src).unwrap_err();
+    assert_eq!(
+        (&e.loc, &e.object, &e.message),
+        (&adf_err.loc, &adf_err.object, &adf_err.message)
+    );
+    assert_eq!(e.to_string(), adf_err.to_string());
+    assert_eq!(e, ModelError::from(adf_err));
+    assert!(e.source().is_none());
+}

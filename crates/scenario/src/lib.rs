@@ -21,7 +21,7 @@ mod summary;
 mod sweep;
 pub mod tree;
 
-pub use error::ScenarioError;
+pub use error::{LibraryError, ScenarioError};
 pub use log::{Columns, Log};
 pub use runner::{
     build_controller, run_scenario, simulated_plant, Prepared, RunOptions, RunResult,

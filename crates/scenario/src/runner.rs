@@ -4,16 +4,17 @@
 //! preallocated. Nothing here knows which plant it drives: the built-in simulator
 //! ([`simulated_plant`]) is one, a recorded-state replay (the tests) another, a robot over ROS
 //! a third.
-use crate::error::ScenarioError;
+use crate::error::{LibraryError, ScenarioError};
 use crate::log::Log;
 use crate::spec::Scenario;
 use crate::summary::Summary;
 use ambf_algorithms::{
-    close_state, forward_kinematics, frame_jacobian_from_kinematics, Data, LoopData, ReferenceFrame,
+    close_state, forward_kinematics, frame_jacobian_from_kinematics, Data, DynamicsError, LoopData,
+    ReferenceFrame,
 };
 use ambf_control::trajectory::{CartesianTrajectory, JointTrajectory};
 use ambf_control::{pose_error, ControlStatus, Controller, RobotState, SafeReason, ToolFrame};
-use ambf_simulation::{Freshness, Paced, Plant, Simulator, Vec3};
+use ambf_simulation::{Freshness, Paced, Plant, PlantError, Simulator, Vec3};
 use ambf_spatial::{Force, Vec6};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -49,13 +50,17 @@ pub fn build_controller(s: &Scenario) -> Result<Box<dyn Controller>, ScenarioErr
             &s.reference,
             Some(&s.safety),
         )
-        .map_err(|e| ScenarioError::at(&s.path, &s.controller_origin, "controller", e.to_string()))
+        .map_err(|e| {
+            ScenarioError::at(&s.path, &s.controller_origin, "controller", e.to_string())
+                .with_source(e)
+        })
 }
 
 /// The built-in simulator set up as the scenario says: its options, the initial state, the
 /// disturbances and obstacles.
 pub fn simulated_plant(s: &Scenario) -> Result<Simulator, ScenarioError> {
-    let sim_err = |e: ambf_simulation::SimError| ScenarioError::file(&s.path, e.to_string());
+    let sim_err =
+        |e: ambf_simulation::SimError| ScenarioError::file(&s.path, e.to_string()).with_source(e);
     let mut sim = Simulator::new((*s.model).clone(), s.sim);
     sim.reset(&s.q0, &s.qd0).map_err(sim_err)?;
     for d in &s.disturbances {
@@ -182,8 +187,8 @@ impl<P: Plant> Prepared<P> {
     /// Reads the plant's measurement into `self.q`, `self.qd` (unmeasured joints completed
     /// from the loop closure, warm-started at their last values); whether the law may act on
     /// it (fresh enough, and complete).
-    fn measure(&mut self, max_age: f64) -> Result<(f64, bool), String> {
-        let m = self.plant.measure().map_err(|e| e.to_string())?;
+    fn measure(&mut self, max_age: f64) -> Result<(f64, bool), PlantError> {
+        let m = self.plant.measure()?;
         let t = m.t;
         let usable = match m.freshness {
             Freshness::Fresh => true,
@@ -242,11 +247,13 @@ impl<P: Plant> Prepared<P> {
         let sense = self.scenario.force_sensor || !self.scenario.obstacles.is_empty();
         let start = Instant::now();
         let path = self.scenario.path.clone();
-        let err = |e: String| ScenarioError::file(&path, e);
+        let err = |message: String, source: LibraryError| {
+            ScenarioError::file(&path, message).with_source(source)
+        };
         for k in 0..self.steps {
             let (t, usable) = self
                 .measure(max_age)
-                .map_err(|e| err(format!("the plant's measurement failed: {e}")))?;
+                .map_err(|e| err(format!("the plant's measurement failed: {e}"), e.into()))?;
             let status: ControlStatus = if usable {
                 let state = RobotState {
                     t,
@@ -256,7 +263,7 @@ impl<P: Plant> Prepared<P> {
                 };
                 self.controller
                     .update(&state, &mut self.tau)
-                    .map_err(|e| err(format!("controller failed at t = {t} s: {e}")))?
+                    .map_err(|e| err(format!("controller failed at t = {t} s: {e}"), e.into()))?
             } else {
                 self.controller
                     .safe_output(&self.q, &mut self.tau, SafeReason::StaleState)
@@ -290,7 +297,7 @@ impl<P: Plant> Prepared<P> {
                     q_des.copy_from_slice(q);
                     qd_des.copy_from_slice(qd);
                     tool_motion(&self.scenario.model, &mut self.data, tool, &q_des, &qd_des)
-                        .map_err(err)?
+                        .map_err(|e| err(e.to_string(), e.into()))?
                 }
                 Desired::Cartesian(c) => {
                     let smp = c.sample(t);
@@ -304,14 +311,16 @@ impl<P: Plant> Prepared<P> {
                 &self.q,
                 &self.qd,
             )
-            .map_err(err)?;
+            .map_err(|e| err(e.to_string(), e.into()))?;
             let e = pose_error(&x, &x_des);
             if k == 0 {
-                self.plant.hold(&self.tau).map_err(|e| err(e.to_string()))?;
+                self.plant
+                    .hold(&self.tau)
+                    .map_err(|e| err(e.to_string(), e.into()))?;
             }
             self.plant
                 .step(&self.tau)
-                .map_err(|e| err(format!("the plant failed at t = {t} s: {e}")))?;
+                .map_err(|e| err(format!("the plant failed at t = {t} s: {e}"), e.into()))?;
             let forces = self.plant.forces().unwrap_or_default();
             if sense {
                 sensor = self
@@ -370,8 +379,8 @@ fn tool_motion(
     tool: ToolFrame,
     q: &[f64],
     qd: &[f64],
-) -> Result<(ambf_spatial::Se3, Vec3), String> {
-    forward_kinematics(model, data, q).map_err(|e| e.to_string())?;
+) -> Result<(ambf_spatial::Se3, Vec3), DynamicsError> {
+    forward_kinematics(model, data, q)?;
     let x = data.o_m_i[tool.link] * tool.placement;
     let j = frame_jacobian_from_kinematics(
         model,
@@ -379,8 +388,7 @@ fn tool_motion(
         tool.link,
         &tool.placement,
         ReferenceFrame::LocalWorldAligned,
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     let mut v = Vec3::zeros();
     for (k, qdk) in qd.iter().enumerate() {
         v += j.fixed_view::<3, 1>(0, k) * *qdk;

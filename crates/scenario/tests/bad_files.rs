@@ -370,3 +370,47 @@ controller:
         }
     }
 }
+
+/// An error made from a library error keeps it as its `source()`; the positioned message
+/// already holds its text, and an error of the scenario's own has no source.
+#[test]
+fn library_errors_are_the_source() {
+    use ambf_scenario::LibraryError;
+    use ambf_simulation::SimError;
+    use std::error::Error;
+
+    let e = err(&with_line(2, "model: kuka_gravity_hold.yaml"));
+    let source = e.source().expect("a model that cannot load is the source");
+    let Some(LibraryError::Model(model_err)) = e.source.as_deref() else {
+        panic!("expected a model error as the source, got {source:?}");
+    };
+    assert_eq!(
+        source.downcast_ref::<Box<LibraryError>>().map(|b| &**b),
+        e.source.as_deref()
+    );
+    let model_file = path().with_file_name("kuka_gravity_hold.yaml");
+    assert_eq!(model_err.loc.file, model_file);
+    assert_eq!(
+        e.message,
+        format!("cannot load the model: {model_err}"),
+        "{e}"
+    );
+    assert_eq!(source.to_string(), model_err.to_string());
+    assert!(model_err.source().is_none());
+
+    let e = err(&with_line(6, "  q: {link1-link2: 0.5, link3-link4: -2.5}"));
+    match e.source.as_deref() {
+        Some(LibraryError::Simulation(s)) => {
+            assert!(
+                matches!(s, SimError::OutsideLimits { joint, .. } if joint == "link3-link4"),
+                "{s:?}"
+            );
+            assert_eq!(e.message, s.to_string());
+        }
+        other => panic!("expected the simulator's limit error as the source, got {other:?}"),
+    }
+    assert!(e.source().is_some());
+
+    let e = err(&with_line(4, "durration: 0.05"));
+    assert!(e.source().is_none(), "{e}");
+}

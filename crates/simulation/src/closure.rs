@@ -29,10 +29,6 @@ pub(crate) struct Closure {
     momentum: Vec<f64>,
 }
 
-fn err(e: impl std::fmt::Display) -> SimError {
-    SimError::Closure(e.to_string())
-}
-
 impl Closure {
     /// `None` when the loops are cut or the model has none.
     pub fn new(model: &Model, mode: LoopMode) -> Option<Self> {
@@ -66,7 +62,7 @@ impl Closure {
     pub fn close(&mut self, model: &Model, data: &mut Data, q: &mut [f64]) -> Result<(), SimError> {
         solve_closure(model, data, &mut self.loops, q, CLOSURE_TOL, CLOSURE_ITER)
             .map(|_| ())
-            .map_err(err)
+            .map_err(SimError::Closure)
     }
 
     /// Tree velocities `q̇ = G q̇_a` at the closed `q` into `qd`.

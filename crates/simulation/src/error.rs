@@ -1,5 +1,5 @@
 //! Errors of the simulator: bad inputs and a state that stopped being finite.
-use ambf_algorithms::DynamicsError;
+use ambf_algorithms::{DynamicsError, LoopError};
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
@@ -40,11 +40,13 @@ pub enum SimError {
     /// The step produced a non-finite state; the simulator kept the last finite one.
     #[error("the state became non-finite at t = {t} s; the last finite state was kept")]
     Diverged { t: f64 },
-    #[error(transparent)]
+    /// A dynamics algorithm refused its inputs; the source is that error.
+    #[error("{0}")]
     Dynamics(#[from] DynamicsError),
-    /// The loops of a closed-loop mechanism could not be closed.
+    /// The loops of a closed-loop mechanism could not be closed; the source is the
+    /// closure's error.
     #[error("loop closure: {0}")]
-    Closure(String),
+    Closure(#[source] LoopError),
 }
 
 pub(crate) fn check_len(what: &'static str, v: &[f64], n: usize) -> Result<(), SimError> {

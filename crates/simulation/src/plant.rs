@@ -57,8 +57,8 @@ pub struct PlantForces {
 /// Errors of a plant: the simulator's, or a link's (transport, protocol, timeouts).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlantError {
-    /// The built-in simulator refused an input or diverged.
-    #[error(transparent)]
+    /// The built-in simulator refused an input or diverged; the source is its error.
+    #[error("{0}")]
     Simulation(#[from] SimError),
     /// A link to a real plant failed.
     #[error("{0}")]

@@ -87,7 +87,7 @@ pub(crate) fn read_initial(
             let mut target = pose;
             if !has_orientation {
                 forward_kinematics(model, data, &out.q0)
-                    .map_err(|e| ictx.err(tp, e.to_string()))?;
+                    .map_err(|e| ictx.err(tp, e.to_string()).with_source(e))?;
                 target.rot = (data.o_m_i[tool.frame.link] * tool.frame.placement).rot;
             }
             out.reference_point = Some(target);
@@ -127,10 +127,12 @@ pub(crate) fn read_initial(
                 at,
                 format!("the loops do not close at the initial configuration: {e}"),
             )
+            .with_source(e)
         })?;
     }
     if limits {
-        ambf_simulation::check_start(model, &out.q0).map_err(|e| ictx.err(at, e.to_string()))?;
+        ambf_simulation::check_start(model, &out.q0)
+            .map_err(|e| ictx.err(at, e.to_string()).with_source(e))?;
     }
     Ok(out)
 }

@@ -183,7 +183,8 @@ fn read(root: &Node, path: &Path) -> Result<Scenario, ScenarioError> {
             gains.posture = Some(q0.clone());
         }
     }
-    forward_kinematics(&model, &mut data, &q0).map_err(|e| top.err(root, e.to_string()))?;
+    forward_kinematics(&model, &mut data, &q0)
+        .map_err(|e| top.err(root, e.to_string()).with_source(e))?;
     let x0 = data.o_m_i[tool.frame.link] * tool.frame.placement;
     let center = init.reference_point.unwrap_or_else(|| {
         let mut c = x0;

@@ -30,7 +30,9 @@ pub(crate) fn read_model(
         inertia: InertiaMode::Ambf,
         gravity,
     };
-    let model = Model::from_file(&model_path, &opts)
-        .map_err(|e| top.err(model_node, format!("cannot load the model: {e}")))?;
+    let model = Model::from_file(&model_path, &opts).map_err(|e| {
+        top.err(model_node, format!("cannot load the model: {e}"))
+            .with_source(e)
+    })?;
     Ok((model_path, model))
 }

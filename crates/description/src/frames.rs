@@ -35,15 +35,19 @@ pub fn rot_between(v1: &Vec3, v2: &Vec3) -> Mat3 {
 
 /// The inputs of the frame construction, already in the COM frames.
 pub struct JointGeometry {
-    /// Parent pivot and unit axis in the parent COM frame.
+    /// Parent pivot (m) in the parent COM frame.
     pub p_a: Vec3,
+    /// Parent unit axis in the parent COM frame.
     pub a_a: Vec3,
-    /// Child pivot and unit axis in the child COM frame.
+    /// Child pivot (m) in the child COM frame.
     pub p_b: Vec3,
+    /// Child unit axis in the child COM frame.
     pub a_b: Vec3,
     /// The type's default axis: x for prismatic, z otherwise.
     pub default_axis: Vec3,
+    /// `joint offset` (rad): turns frames A and B together about the axis.
     pub joint_offset: f64,
+    /// `offset` / `child offset` (rad): turns frame B alone (docs/adf.md §4.3–4.4).
     pub child_offset: f64,
 }
 

@@ -62,7 +62,9 @@ pub fn vertex_mean(vertices: &[Vec3]) -> Option<Vec3> {
 /// Mass properties of a closed triangle mesh at unit density.
 #[derive(Clone, Debug)]
 pub struct VolumeProps {
+    /// Enclosed volume (m³ for a mesh in metres).
     pub volume: f64,
+    /// The centroid (the COM at uniform density), in the mesh axes.
     pub centroid: Vec3,
     /// The inertia tensor about the centroid (mesh axes) at unit density.
     pub inertia_about_centroid: Mat3,

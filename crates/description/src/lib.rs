@@ -4,6 +4,7 @@
 //!
 //! Entry points: [`load_adf`] and [`load_adf_str`]; URDF files: [`load_urdf`] and
 //! [`load_urdf_str`].
+#![warn(missing_docs)]
 
 mod types;
 pub use types::*;

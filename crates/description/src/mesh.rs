@@ -9,7 +9,9 @@ use std::path::Path;
 /// A triangle mesh with de-duplicated vertices (unscaled, in the mesh file's frame).
 #[derive(Clone, Debug, Default)]
 pub struct Mesh {
+    /// The distinct vertices, in the mesh file's units and frame.
     pub vertices: Vec<Vec3>,
+    /// Triangles as indices into `vertices`, in the file's winding order.
     pub triangles: Vec<[usize; 3]>,
 }
 

@@ -8,8 +8,11 @@ use std::path::PathBuf;
 /// Where something came from: file, 1-based line and column.
 #[derive(Clone, Debug, PartialEq, Eq, Default)]
 pub struct SourceLoc {
+    /// The file as given to the loader.
     pub file: PathBuf,
+    /// 1-based line (0 for the whole file).
     pub line: usize,
+    /// 1-based column (0 for the whole file).
     pub column: usize,
 }
 
@@ -48,6 +51,7 @@ impl std::str::FromStr for InertiaMode {
 /// Options for [`load_adf`].
 #[derive(Clone, Debug, Default)]
 pub struct LoadOptions {
+    /// How bodies without an `inertia` key get one.
     pub inertia: InertiaMode,
     /// User gravity override: replaces the world, model and body gravity of every body.
     pub gravity: Option<Vec3>,
@@ -82,10 +86,14 @@ pub enum ComSource {
 /// `collision mesh type`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum CollisionMeshType {
+    /// `CONCAVE_MESH` / `TRIMESH` (the default): a GImpact triangle mesh.
     #[default]
     ConcaveMesh,
+    /// `CONVEX_HULL`: its AABB carries Bullet's 0.04 m hull margin (docs/adf.md §3.5).
     ConvexHull,
+    /// `CONVEX_MESH`.
     ConvexMesh,
+    /// `POINT_CLOUD`.
     PointCloud,
 }
 
@@ -104,27 +112,35 @@ pub struct Body {
     pub location: Se3,
     /// `T_ib`: the inertial (COM) frame in the body frame (`inertial offset`, or estimated).
     pub inertial_offset: Se3,
+    /// Where `inertial_offset` came from.
     pub com_source: ComSource,
     /// Rotational inertia about the COM, in the inertial (COM) frame axes (kg m²). Diagonal for
     /// given and AMBF-estimated inertias (the file's `ix, iy, iz`); a full tensor for
     /// [`InertiaMode::Mesh`].
     pub inertia: Mat3,
+    /// Where `inertia` came from.
     pub inertia_source: InertiaSource,
+    /// `scale` (default 1): multiplies the collision mesh and the joint pivots, not the
+    /// inertial offset (docs/adf.md §3.6).
     pub scale: f64,
     /// The gravity this body feels (world default −9.81 z, model and body overrides, user override).
     pub gravity: Vec3,
-    /// Bullet linear and angular damping, clamped to [0, 1].
+    /// Bullet's linear damping factor (`damping.linear`, default 0.04), clamped to [0, 1].
     pub damping_linear: f64,
+    /// Bullet's angular damping factor (`damping.angular`, default 0.1), clamped to [0, 1].
     pub damping_angular: f64,
     /// The resolved collision mesh file, if the body has one.
     pub collision_mesh: Option<PathBuf>,
+    /// `collision mesh type`.
     pub collision_mesh_type: CollisionMeshType,
+    /// `collision margin` (m, default 0.001): widens the AABB of AMBF's inertia estimate.
     pub collision_margin: f64,
     /// ADF `passive` (communication only).
     pub passive: bool,
 }
 
 impl Body {
+    /// `true` for a static body (`mass: 0`).
     pub fn is_static(&self) -> bool {
         self.mass == 0.0
     }
@@ -151,8 +167,11 @@ pub enum JointType {
 /// A joint PID block (`controller {P, I, D}`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pid {
+    /// Proportional gain (`P`).
     pub p: f64,
+    /// Integral gain (`I`).
     pub i: f64,
+    /// Derivative gain (`D`).
     pub d: f64,
 }
 
@@ -163,22 +182,31 @@ pub struct Joint {
     pub id: String,
     /// AMBF's name (the `name` with spaces removed).
     pub name: String,
+    /// Where the joint's mapping starts in the file.
     pub loc: SourceLoc,
-    /// Indices into [`AdfModel::bodies`].
+    /// The parent body: an index into [`AdfModel::bodies`].
     pub parent: usize,
+    /// The child body: an index into [`AdfModel::bodies`].
     pub child: usize,
+    /// The joint's type.
     pub joint_type: JointType,
     /// Frame A in the parent's COM frame, exactly as `afJoint::createFromAttribs` builds it.
     pub frame_a: Se3,
     /// Frame B in the child's COM frame.
     pub frame_b: Se3,
-    /// Pivots (scaled) and unit axes, in the parent's and the child's COM frames.
+    /// The parent pivot (m, scaled by the parent's `scale`) in the parent's COM frame
+    /// (docs/adf.md §4.2).
     pub parent_pivot: Vec3,
+    /// The parent axis (unit) in the parent's COM frame.
     pub parent_axis: Vec3,
+    /// The child pivot (m, scaled by the child's `scale`) in the child's COM frame.
     pub child_pivot: Vec3,
+    /// The child axis (unit) in the child's COM frame.
     pub child_axis: Vec3,
-    /// `offset` / `child offset` (rad) and `joint offset` (rad; cancels for these types).
+    /// `offset` / `child offset` (rad): turns the child about the joint axis at q = 0
+    /// (docs/adf.md §4.4).
     pub child_offset: f64,
+    /// `joint offset` (rad): turns frames A and B together, so it cancels for these types.
     pub joint_offset: f64,
     /// `(low, high)`, only when both are given.
     pub limits: Option<(f64, f64)>,
@@ -186,18 +214,26 @@ pub struct Joint {
     pub passive: bool,
     /// `damping` (ignored by AMBF 2.0 for revolute and prismatic joints; kept for display).
     pub damping: f64,
+    /// `max motor impulse` (default 0.1): AMBF's motor bound per 1 ms step; kept, unused
+    /// (joints are driven by effort only).
     pub max_motor_impulse: f64,
+    /// The `controller {P, I, D}` block, if given; kept, unused.
     pub controller: Option<Pid>,
+    /// `joint erp` (default 0.1): the constraint's Baumgarte parameter; read, but the soft
+    /// loop closure uses one set for all closures (docs/adf.md §4.8).
     pub erp: f64,
+    /// `joint cfm` (default 0.1): the constraint's force mixing; read, unused like `erp`.
     pub cfm: f64,
 }
 
 /// A warning about the file (it loads, but something is off).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Warning {
+    /// Where in the file.
     pub loc: SourceLoc,
     /// The object (`BODY x` / `JOINT y`), or empty for the file.
     pub object: String,
+    /// What is off.
     pub message: String,
 }
 
@@ -218,12 +254,15 @@ impl fmt::Display for Warning {
 /// A loaded ADF model file.
 #[derive(Clone, Debug)]
 pub struct AdfModel {
+    /// The file it was loaded from.
     pub path: PathBuf,
+    /// The file's `namespace`, or empty.
     pub namespace: String,
     /// Bodies in the order of the file's `bodies` list.
     pub bodies: Vec<Body>,
     /// Joints in the order of the file's `joints` list.
     pub joints: Vec<Joint>,
+    /// What the loader found off in the file (it loaded anyway).
     pub warnings: Vec<Warning>,
 }
 
@@ -248,4 +287,3 @@ impl fmt::Display for AdfError {
         }
     }
 }
-

@@ -19,6 +19,7 @@ pub type UrdfError = AdfError;
 /// An `<origin xyz rpy>` (metres, radians); absent means identity.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct UrdfOrigin {
+    /// Translation (m) in the parent frame.
     pub xyz: Vec3,
     /// Fixed-axis roll, pitch, yaw: `R = Rz(y) · Ry(p) · Rx(r)`.
     pub rpy: Vec3,
@@ -35,13 +36,21 @@ impl UrdfOrigin {
 /// inertial frame `origin` (given in the link frame).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UrdfInertial {
+    /// The inertial (COM) frame in the link frame.
     pub origin: UrdfOrigin,
+    /// Mass (kg).
     pub mass: f64,
+    /// Moment of inertia about the inertial frame's x axis (kg m²).
     pub ixx: f64,
+    /// Product of inertia xy (kg m²; the tensor's entry, not its negative).
     pub ixy: f64,
+    /// Product of inertia xz (kg m²).
     pub ixz: f64,
+    /// Moment of inertia about y (kg m²).
     pub iyy: f64,
+    /// Product of inertia yz (kg m²).
     pub iyz: f64,
+    /// Moment of inertia about z (kg m²).
     pub izz: f64,
 }
 
@@ -58,7 +67,9 @@ impl UrdfInertial {
 /// A `<link>`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct UrdfLink {
+    /// The `name` attribute.
     pub name: String,
+    /// Where the element starts in the file.
     pub loc: SourceLoc,
     /// `None`: a massless link (a frame).
     pub inertial: Option<UrdfInertial>,
@@ -74,10 +85,12 @@ pub enum UrdfJointType {
     Continuous,
     /// Translation along the axis, within `limit`.
     Prismatic,
+    /// No motion: the child is welded to the parent.
     Fixed,
 }
 
 impl UrdfJointType {
+    /// The URDF `type` attribute's spelling.
     pub fn name(self) -> &'static str {
         match self {
             Self::Revolute => "revolute",
@@ -92,48 +105,65 @@ impl UrdfJointType {
 /// limits default to 0 as the URDF specification says.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UrdfLimit {
+    /// Lower position limit (rad or m; default 0).
     pub lower: f64,
+    /// Upper position limit (rad or m; default 0).
     pub upper: f64,
+    /// Effort bound (N m or N; default 0).
     pub effort: f64,
+    /// Velocity bound (rad/s or m/s; default 0).
     pub velocity: f64,
 }
 
 /// `<dynamics damping friction>` (N m s/rad or N s/m; N m or N).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct UrdfDynamics {
+    /// Viscous damping (N m s/rad or N s/m).
     pub damping: f64,
+    /// Coulomb friction (N m or N).
     pub friction: f64,
 }
 
 /// `<mimic joint multiplier offset>`: `q = multiplier · q_joint + offset` (noted, not enforced).
 #[derive(Clone, Debug, PartialEq)]
 pub struct UrdfMimic {
+    /// The joint mimicked.
     pub joint: String,
+    /// `multiplier` (default 1).
     pub multiplier: f64,
+    /// `offset` (rad or m; default 0).
     pub offset: f64,
 }
 
 /// A `<joint>`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct UrdfJoint {
+    /// The `name` attribute.
     pub name: String,
+    /// Where the element starts in the file.
     pub loc: SourceLoc,
+    /// The `type` attribute.
     pub joint_type: UrdfJointType,
-    /// Indices into [`UrdfRobot::links`].
+    /// The parent link: an index into [`UrdfRobot::links`].
     pub parent: usize,
+    /// The child link: an index into [`UrdfRobot::links`].
     pub child: usize,
     /// The joint frame in the parent link frame (= the child link frame at q = 0).
     pub origin: UrdfOrigin,
     /// Unit axis in the joint frame (default x); meaningless for fixed joints.
     pub axis: Vec3,
+    /// `<limit>`, if given.
     pub limit: Option<UrdfLimit>,
+    /// `<dynamics>`, if given.
     pub dynamics: Option<UrdfDynamics>,
+    /// `<mimic>`, if given.
     pub mimic: Option<UrdfMimic>,
 }
 
 /// A loaded URDF file: one tree of links joined by joints.
 #[derive(Clone, Debug)]
 pub struct UrdfRobot {
+    /// The file it was loaded from.
     pub path: PathBuf,
     /// The `<robot name>`.
     pub name: String,
@@ -143,6 +173,7 @@ pub struct UrdfRobot {
     pub joints: Vec<UrdfJoint>,
     /// Index of the root link (the one link that is no joint's child).
     pub root: usize,
+    /// What the reader found off in the file (it loaded anyway).
     pub warnings: Vec<Warning>,
 }
 

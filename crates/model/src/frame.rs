@@ -13,6 +13,7 @@ pub struct BodyFrame {
     pub name: String,
     /// The YAML identifier.
     pub id: String,
+    /// Index into the description's body list ([`ambf_description::AdfModel::bodies`]).
     pub adf_index: usize,
     /// The link carrying this body (0 = world for static bodies).
     pub link: usize,
@@ -20,12 +21,18 @@ pub struct BodyFrame {
     pub body_placement: Se3,
     /// The COM frame (Bullet's rigid-body frame) in the link frame.
     pub com_placement: Se3,
+    /// Mass (kg; 0 for a static body).
     pub mass: f64,
-    /// Rotational inertia about the COM in COM-frame axes.
+    /// Rotational inertia about the COM in COM-frame axes (kg m²).
     pub inertia: Mat3,
+    /// Where the inertia came from.
     pub inertia_source: InertiaSource,
+    /// Where the COM frame came from.
     pub com_source: ComSource,
-    /// Bullet damping factors (per second, clamped to [0, 1]).
+    /// Bullet's linear damping factor (per second, clamped to [0, 1]): the COM velocity
+    /// becomes `v·(1 − d)^dt` each step (docs/stepping.md §3).
     pub damping_linear: f64,
+    /// Bullet's angular damping factor (per second, clamped to [0, 1]), as `damping_linear`
+    /// for the angular velocity.
     pub damping_angular: f64,
 }

@@ -278,14 +278,19 @@ pub struct JointInfo {
     pub id: String,
     /// Index into the description's joint list.
     pub adf_index: usize,
+    /// The joint's type in the file.
     pub adf_type: JointType,
-    /// AMBF names of the parent and child bodies.
+    /// AMBF name of the parent body.
     pub parent_body: String,
+    /// AMBF name of the child body.
     pub child_body: String,
     /// ADF `passive` (communication only).
     pub passive: bool,
+    /// The file's joint `damping` (not applied by AMBF 2.0; kept for display).
     pub damping: f64,
+    /// The file's `max motor impulse` (kept, unused).
     pub max_motor_impulse: f64,
+    /// The file's `controller {P, I, D}` block (kept, unused).
     pub controller: Option<Pid>,
 }
 

@@ -6,6 +6,7 @@
 //! z axis of the link frame; fixed joints are merged into their parent link; the joints left
 //! out of the tree are loop closures. Joint coordinates follow AMBF's sign and zero.
 //! URDF files build the same kind of model ([`Model::from_urdf`]).
+#![warn(missing_docs)]
 
 mod active;
 mod build_adf;

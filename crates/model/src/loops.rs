@@ -20,10 +20,15 @@ pub enum ClosureKind {
 pub struct LoopClosure {
     /// AMBF's joint name.
     pub name: String,
+    /// The YAML identifier.
     pub id: String,
+    /// Index into the description's joint list.
     pub adf_index: usize,
+    /// What the closure constrains.
     pub kind: ClosureKind,
+    /// The link carrying frame A (the ADF joint's parent body).
     pub parent_link: usize,
+    /// The link carrying frame B (the ADF joint's child body).
     pub child_link: usize,
     /// Frame A in the parent link frame (z = the joint axis; for prismatic z = slide axis).
     pub frame_a: Se3,
@@ -31,5 +36,7 @@ pub struct LoopClosure {
     pub frame_b: Se3,
     /// ADF `passive`.
     pub passive: bool,
+    /// The file's `(low, high)` joint limits (rad or m), when both are given; not enforced on
+    /// a closure.
     pub limits: Option<(f64, f64)>,
 }

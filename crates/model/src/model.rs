@@ -48,10 +48,13 @@ pub struct Model {
     pub nq: usize,
     /// Number of velocity coordinates (the length of q̇, q̈, τ); = number of moving links.
     pub nv: usize,
+    /// Per link, its parent link (`parents[i] < i`; entry 0, the world, is 0).
     pub parents: Vec<usize>,
+    /// Per link, the type of the joint that moves it (entry 0 unused).
     pub kinds: Vec<JointKind>,
-    /// Per link, the first index of its joint's coordinates in q and in v (entry 0 unused).
+    /// Per link, the first index of its joint's coordinates in q (entry 0 unused).
     pub idx_q: Vec<usize>,
+    /// Per link, the first index of its joint's coordinates in v = q̇ (entry 0 unused).
     pub idx_v: Vec<usize>,
     /// Placement of link i's joint frame (at q = 0) in the parent link frame.
     pub joint_placements: Vec<Se3>,
@@ -61,8 +64,10 @@ pub struct Model {
     pub joints: Vec<JointInfo>,
     /// Link names: the AMBF name of the body the joint moves (entry 0: "world").
     pub link_names: Vec<String>,
-    /// Joint limits (−∞/+∞ when the file gives none), per position coordinate (length nq).
+    /// Lower joint limits (rad or m; −∞ when the file gives none), per position coordinate
+    /// (length nq).
     pub lower: Vec<f64>,
+    /// Upper joint limits (rad or m; +∞ when the file gives none), length nq.
     pub upper: Vec<f64>,
     /// Uniform gravity (m/s²) in the world frame.
     pub gravity: Vec3,
@@ -75,6 +80,7 @@ pub struct Model {
     /// AMBF's active-joint order of the root body (what it publishes and accepts commands
     /// for), as AMBF joint names; tree and closure joints alike.
     pub ambf_active_joints: Vec<String>,
+    /// The loader's and the builder's warnings about the file.
     pub warnings: Vec<Warning>,
 }
 
@@ -171,14 +177,17 @@ impl CoordinateOffsets {
 /// A link to add to a programmatically built tree ([`Model::from_links`]).
 #[derive(Clone, Debug)]
 pub struct LinkSpec {
+    /// The link's name; its joint is named `joint_{name}`.
     pub name: String,
     /// Parent link index (0 = world); must be smaller than this link's own index.
     pub parent: usize,
+    /// The type of the joint that moves the link.
     pub kind: JointKind,
     /// The joint frame at q = 0 in the parent link frame.
     pub joint_placement: Se3,
     /// The link's inertia in its own frame.
     pub inertia: Inertia,
+    /// The joint's `(lower, upper)` limits (rad or m).
     pub limits: (f64, f64),
 }
 

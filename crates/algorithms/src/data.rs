@@ -107,6 +107,7 @@ pub struct Data {
 }
 
 impl Data {
+    /// A workspace sized for `model`: every buffer is allocated here, none by the algorithms.
     pub fn new(model: &Model) -> Self {
         let nl = model.parents.len();
         let (nq, n) = (model.nq, model.nv);

@@ -41,6 +41,7 @@
 //!
 //! Hot loops use the padded 4-lane types of `ambf_spatial` ([`ambf_spatial::PaddedSe3`] …)
 //! and compute the sines and cosines of all joint angles in one SIMD pass.
+#![warn(missing_docs)]
 
 mod aba;
 mod closed_dynamics;

@@ -55,6 +55,7 @@ impl Default for SoftClosure {
 /// Workspace of the soft closure for one model.
 #[derive(Clone, Debug)]
 pub struct LoopImpulse {
+    /// The ERP and CFM values the per-row ones were set from.
     pub params: SoftClosure,
     /// Per row (primary rows first, then secondary, as in [`LoopData`]): ERP and CFM.
     erp: Vec<f64>,
@@ -68,6 +69,8 @@ pub struct LoopImpulse {
 }
 
 impl LoopImpulse {
+    /// The workspace for `model`'s closures, each row's ERP and CFM taken from `params` by its
+    /// closure's kind.
     pub fn new(model: &Model, params: SoftClosure) -> Self {
         let n = model.nv;
         let (mut erp1, mut erp2, mut cfm1, mut cfm2) = (vec![], vec![], vec![], vec![]);

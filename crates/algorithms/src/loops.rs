@@ -28,33 +28,40 @@ use nalgebra::{DMatrix, DVector};
 /// [`forward_kinematics`] before reading `data.o_m_i` after them.
 #[derive(Clone, Debug)]
 pub struct LoopData {
-    /// Coordinates held fixed by the closure (actuated) and solved for (passive).
+    /// Coordinates held fixed by the closure (actuated), ascending.
     pub actuated: Vec<usize>,
+    /// Coordinates solved for by the closure (passive), ascending.
     pub passive: Vec<usize>,
-    /// Primary rows: residual and Jacobian (m₁ × n).
+    /// Primary rows' residual φ₁ (m₁; m, docs/loops.md §3).
     pub phi_pos: DVector<f64>,
+    /// Primary rows' Jacobian K₁ = ∂φ₁/∂q (m₁ × n).
     pub k_pos: DMatrix<f64>,
-    /// Secondary rows (m₂ × n).
+    /// Secondary rows' residual φ₂ (m₂; m or rad).
     pub phi_rot: DVector<f64>,
+    /// Secondary rows' Jacobian K₂ = ∂φ₂/∂q (m₂ × n).
     pub k_rot: DMatrix<f64>,
     /// Velocity map G (n × n_a).
     pub g_map: DMatrix<f64>,
     /// Actuated gravity torques `Gᵀ g`.
     pub gravity_actuated: DVector<f64>,
-    /// Tree velocities `G q̇_a` and the acceleration offset c (`q̈ = G q̈_a + c`) of the last
-    /// closed motion.
+    /// Tree velocities `G q̇_a` of the last closed motion.
     pub qd: DVector<f64>,
+    /// The acceleration offset c of the last closed motion: `q̈ = G q̈_a + c`
+    /// (docs/loops.md §5).
     pub c: DVector<f64>,
     /// Tree accelerations `G q̈_a + c` of the last inverse dynamics.
     pub qdd: DVector<f64>,
-    /// `M_a = Gᵀ M G`, the actuated efforts of the last inverse dynamics, the bias
-    /// `h_a = Gᵀ RNEA(q, q̇, c)` and the accelerations of the last forward dynamics.
+    /// The actuated inertia `M_a = Gᵀ M G` (n_a × n_a; docs/loops.md §6).
     pub mass_actuated: DMatrix<f64>,
+    /// The actuated efforts τ_a (N·m or N) of the last inverse dynamics.
     pub tau_actuated: DVector<f64>,
+    /// The actuated bias `h_a = Gᵀ RNEA(q, q̇, c)` (N·m or N).
     pub bias_actuated: DVector<f64>,
+    /// The actuated accelerations q̈_a of the last forward dynamics.
     pub qdd_actuated: DVector<f64>,
-    /// K̇ q̇ of the primary and secondary rows (from [`crate::loop_bias`]).
+    /// K̇ q̇ of the primary rows (from [`crate::loop_bias`]).
     pub bias_pos: DVector<f64>,
+    /// K̇ q̇ of the secondary rows.
     pub bias_rot: DVector<f64>,
     /// The loop constraint forces of the last inverse dynamics, per row (primary rows, then
     /// secondary; N along pivot rows, N·m about rotation rows): the multipliers of the
@@ -88,6 +95,7 @@ pub struct LoopData {
 /// Outcome of the position-level closure.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClosureReport {
+    /// Newton iterations run (0 when the start was already closed).
     pub iterations: usize,
     /// Largest primary residual (m) after solving.
     pub pivot_residual: f64,

@@ -65,6 +65,7 @@ pub struct CartesianImpedanceGains {
     /// D_d (N·s/m, N·m·s/rad). `None`: from `damping_ratio` ζ as D_i = 2ζ√(K_i m_i), with m_i
     /// the desired inertia (or Λ_ii when M_d = Λ) at the current configuration.
     pub damping: Option<Vec6>,
+    /// ζ, the damping ratio `damping: None` uses (1: critical damping).
     pub damping_ratio: f64,
     /// M_d (kg, kg·m²). `None`: M_d = Λ, no force sensor needed.
     pub inertia: Option<Vec6>,
@@ -75,7 +76,9 @@ pub struct CartesianImpedanceGains {
     /// Null-space posture: stiffness and damping (per joint, model order) about `posture`
     /// (on a closed-loop model only the actuated entries are used).
     pub posture: Option<Vec<f64>>,
+    /// Posture stiffness per joint (N·m/rad or N/m), length nv.
     pub posture_stiffness: Vec<f64>,
+    /// Posture damping per joint (N·m·s/rad or N·s/m), length nv.
     pub posture_damping: Vec<f64>,
 }
 
@@ -103,14 +106,18 @@ pub struct CartesianImpedance<V: DynamicsView = TreeView> {
     tool: ToolFrame,
     mode: TaskMode,
     traj: Box<dyn CartesianTrajectory>,
+    /// The gains (read at every update).
     pub gains: CartesianImpedanceGains,
+    /// The safety layer every output goes through.
     pub safety: Safety,
     // buffers (one entry per coordinate of the view)
     u: Vec<f64>,
     tmp: DVector<f64>,
     tau0: DVector<f64>,
-    /// The last commanded task wrench F and pose error e (for logs).
+    /// The last commanded task wrench F (`[f; n]`, N and N·m, world axes; for logs).
     pub last_force: Vec6,
+    /// The last pose error e = `[p − p_d; log(R R_dᵀ)]` (m and rad, world axes), zero in the
+    /// uncontrolled directions (for logs).
     pub last_error: Vec6,
 }
 
@@ -153,6 +160,9 @@ impl CartesianImpedance<ClosedView> {
 }
 
 impl<V: DynamicsView> CartesianImpedance<V> {
+    /// Over any dynamics view; arguments as [`CartesianImpedance::new`]. Fails on a tool
+    /// that is not on a moving link, negative or non-finite gains, a zero desired inertia,
+    /// or gains of the wrong length.
     pub fn with_view(
         view: V,
         tool: ToolFrame,
@@ -205,9 +215,11 @@ impl<V: DynamicsView> CartesianImpedance<V> {
         })
     }
 
+    /// The controlled tool frame.
     pub fn tool(&self) -> ToolFrame {
         self.tool
     }
+    /// The dynamics view the law runs on.
     pub fn view(&self) -> &V {
         &self.view
     }

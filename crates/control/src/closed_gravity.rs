@@ -13,6 +13,8 @@ use ambf_model::Model;
 use std::ops::{Deref, DerefMut};
 use std::sync::Arc;
 
+/// Gravity compensation `u = Gᵀ g_tree(q)` on the actuated joints of a closed-loop model; it
+/// dereferences to the [`GravityCompensation`] over a [`ClosedView`] it wraps.
 pub struct ClosedGravityCompensation(Box<GravityCompensation<ClosedView>>);
 
 impl ClosedGravityCompensation {

@@ -34,6 +34,8 @@ use std::sync::Arc;
 const CLOSURE_TOL: f64 = 1e-12;
 const CLOSURE_ITER: usize = 50;
 
+/// The dynamics of a closed-loop model in its actuated coordinates (see the module docs): the
+/// [`DynamicsView`] the control laws use on the full MTM, PSM and ECM.
 pub struct ClosedView {
     model: Arc<Model>,
     data: Data,

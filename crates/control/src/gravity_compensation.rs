@@ -14,7 +14,9 @@ use std::sync::Arc;
 /// Friction feed-forward `τ_f = b q̇ + f_c tanh(q̇ / ε)` per joint (viscous and smoothed Coulomb).
 #[derive(Clone, Debug)]
 pub struct Friction {
+    /// b per joint in model order (N·m·s/rad or N·s/m), length nv.
     pub viscous: Vec<f64>,
+    /// f_c per joint in model order (N·m or N), length nv.
     pub coulomb: Vec<f64>,
     /// Velocity (rad/s or m/s) over which the Coulomb term ramps up.
     pub epsilon: f64,
@@ -37,6 +39,7 @@ pub struct GravityCompensation<V: DynamicsView = TreeView> {
     /// Friction per joint in model order (on a closed-loop model only the actuated entries
     /// are used).
     pub friction: Option<Friction>,
+    /// The safety layer every output goes through.
     pub safety: Safety,
 }
 
@@ -65,6 +68,8 @@ impl<V: DynamicsView> GravityCompensation<V> {
             view,
         }
     }
+    /// The law with the friction feed-forward added; fails on friction vectors that are not
+    /// of length nv or a non-positive ε.
     pub fn with_friction(mut self, friction: Friction) -> Result<Self, ControlError> {
         let n = self.view.model().nv;
         check_len("friction.viscous", &friction.viscous, n)?;
@@ -77,6 +82,7 @@ impl<V: DynamicsView> GravityCompensation<V> {
         self.friction = Some(friction);
         Ok(self)
     }
+    /// The dynamics view the law runs on.
     pub fn view(&self) -> &V {
         &self.view
     }

@@ -31,8 +31,10 @@ impl std::str::FromStr for IkMode {
     }
 }
 
+/// Settings of the damped-least-squares IK ([`solve_ik`], [`solve_ik_closed`]).
 #[derive(Clone, Debug)]
 pub struct IkOptions {
+    /// Iteration limit (an iteration makes one trial step).
     pub max_iterations: usize,
     /// Convergence: position error (m) and orientation error (rad) below this.
     pub tolerance: f64,
@@ -41,8 +43,9 @@ pub struct IkOptions {
     pub damping: f64,
     /// Largest joint step per iteration (rad or m).
     pub max_step: f64,
-    /// Null-space posture to stay near (redundant arms), with its gain per iteration.
+    /// Null-space posture to stay near (redundant arms; per joint, model order, length nv).
     pub posture: Option<Vec<f64>>,
+    /// k of the posture step `(1 − J⁺J) k (q_p − q)` per iteration (dimensionless).
     pub posture_gain: f64,
 }
 
@@ -59,12 +62,18 @@ impl Default for IkOptions {
     }
 }
 
+/// What the IK reached.
 #[derive(Clone, Debug)]
 pub struct IkResult {
+    /// The final configuration (model order, within the limits; closed on a loop model).
     pub q: Vec<f64>,
+    /// Both errors below [`IkOptions::tolerance`].
     pub converged: bool,
+    /// Iterations run.
     pub iterations: usize,
+    /// Distance (m) of the frame's origin from the target's.
     pub position_error: f64,
+    /// Rotation angle (rad) between the frame and the target (0 in [`IkMode::Position`]).
     pub orientation_error: f64,
 }
 

@@ -17,7 +17,7 @@
 //! A [`ControllerSpec`] is a law as a value (what a scenario file or a binding reads); its
 //! [`ControllerSpec::build`] is the one place a law is chosen and constructed, with
 //! [`Loops`] selecting the tree or the closed mechanism.
-
+#![warn(missing_docs)]
 // Control laws index several per-joint arrays by the same joint index k.
 #![allow(clippy::needless_range_loop)]
 

@@ -35,10 +35,11 @@ pub struct TaskTerms<'a> {
     pub chol: &'a DMatrix<f64>,
     /// The joint-space bias h = C q̇ + g (or g alone when Coriolis terms are not compensated).
     pub h: &'a DVector<f64>,
-    /// The model indices of the coordinates, and the coordinates and velocities at which
-    /// everything was evaluated.
+    /// The model indices of the coordinates (length m).
     pub coordinates: &'a [usize],
+    /// The coordinates at which everything was evaluated (rad or m, length m).
     pub q: &'a [f64],
+    /// The coordinate velocities at which everything was evaluated (length m).
     pub qd: &'a [f64],
 }
 
@@ -47,6 +48,7 @@ pub struct TaskTerms<'a> {
 /// then refer to that state. Errors (a loop that does not close, a singular inertia) make
 /// the controller use its safe output.
 pub trait DynamicsView: Send {
+    /// The model the view evaluates.
     fn model(&self) -> &Model;
     /// The model indices of the coordinates, in order (length m).
     fn coordinates(&self) -> &[usize];
@@ -54,8 +56,9 @@ pub trait DynamicsView: Send {
     fn check_state(&self, safety: &Safety, q: &[f64], qd: &[f64]) -> Option<SafeReason>;
     /// Evaluates the view at the measured tree state.
     fn set_state(&mut self, q: &[f64], qd: &[f64]) -> Result<(), LoopError>;
-    /// The coordinates and velocities of the last `set_state` (length m).
+    /// The coordinates of the last `set_state` (length m).
     fn q(&self) -> &[f64];
+    /// The coordinate velocities of the last `set_state` (length m).
     fn qd(&self) -> &[f64];
     /// Generalised gravity (length m).
     fn gravity(&mut self) -> Result<&DVector<f64>, LoopError>;
@@ -142,6 +145,7 @@ pub struct TreeView {
 }
 
 impl TreeView {
+    /// The view of `model`'s tree (all nv joints).
     pub fn new(model: Arc<Model>) -> Self {
         let n = model.nv;
         Self {

@@ -8,19 +8,26 @@ use ambf_spatial::{axis_angle, Motion, Se3, Vec3};
 /// local-world-aligned convention); `acc` their time derivatives.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CartesianSample {
+    /// The desired pose of the tool frame in the world frame.
     pub pose: Se3,
+    /// The desired twist `[v; ω]` (m/s, rad/s; world axes, at the frame origin).
     pub vel: Motion,
+    /// The desired acceleration `[v̇; ω̇]` (m/s², rad/s²; world axes).
     pub acc: Motion,
 }
 
+/// A desired tool motion over time.
 pub trait CartesianTrajectory: Send {
+    /// The desired motion at time `t` (s).
     fn sample(&self, t: f64) -> CartesianSample;
+    /// The time (s) after which the motion stays at rest.
     fn end_time(&self) -> f64;
 }
 
 /// Hold a pose.
 #[derive(Clone, Copy, Debug)]
 pub struct CartesianHold {
+    /// The pose held (world frame).
     pub pose: Se3,
 }
 
@@ -41,9 +48,13 @@ impl CartesianTrajectory for CartesianHold {
 /// held), starting at `t0` — the poster's experiment (X from −0.4 m to +0.35 m at 0.5 m/s).
 #[derive(Clone, Copy, Debug)]
 pub struct CartesianLine {
+    /// The start pose (world frame); its orientation is held throughout.
     pub start: Se3,
+    /// The end position of the frame origin (m, world frame).
     pub end: Vec3,
+    /// The speed along the line (m/s; 0: no motion).
     pub speed: f64,
+    /// The start time (s).
     pub t0: f64,
 }
 
@@ -87,9 +98,13 @@ impl CartesianTrajectory for CartesianLine {
 /// orientation about the fixed axis of `R₀ᵀR₁`, both with the quintic profile s(τ).
 #[derive(Clone, Copy, Debug)]
 pub struct MinimumJerk {
+    /// The pose at `t0` (world frame).
     pub start: Se3,
+    /// The pose at `t0 + duration` (world frame).
     pub end: Se3,
+    /// The start time (s).
     pub t0: f64,
+    /// The motion's duration (s).
     pub duration: f64,
 }
 

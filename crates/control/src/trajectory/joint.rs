@@ -3,15 +3,19 @@ use super::min_jerk_profile;
 
 /// A desired joint motion: position, velocity and acceleration at time t.
 pub trait JointTrajectory: Send {
+    /// Writes the desired q (rad or m), q̇ and q̈ at time `t` (s); each slice has
+    /// [`dim`](JointTrajectory::dim) entries.
     fn sample(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]);
-    /// Time after which the trajectory holds still.
+    /// Time (s) after which the trajectory holds still.
     fn end_time(&self) -> f64;
+    /// The number of joints it drives.
     fn dim(&self) -> usize;
 }
 
 /// Hold a posture.
 #[derive(Clone, Debug)]
 pub struct JointHold {
+    /// The posture held (rad or m, model order).
     pub q: Vec<f64>,
 }
 
@@ -33,9 +37,13 @@ impl JointTrajectory for JointHold {
 /// acceleration at both ends; holds `q0` before and `q1` after.
 #[derive(Clone, Debug)]
 pub struct JointQuintic {
+    /// The start posture (rad or m, model order).
     pub q0: Vec<f64>,
+    /// The end posture, as long as `q0`.
     pub q1: Vec<f64>,
+    /// The start time (s).
     pub t0: f64,
+    /// The motion's duration (s).
     pub duration: f64,
 }
 

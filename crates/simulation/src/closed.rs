@@ -8,6 +8,8 @@ use crate::options::{Integrator, LoopMode, SimOptions};
 use crate::simulator::Simulator;
 use ambf_model::Model;
 
+/// A loop mechanism simulated with its loops rigidly closed, in actuated coordinates (see the
+/// module docs).
 pub struct ClosedLoopSimulator {
     sim: Simulator,
     qd_a: Vec<f64>,
@@ -89,18 +91,23 @@ impl ClosedLoopSimulator {
     pub fn q(&self) -> &[f64] {
         self.sim.q()
     }
+    /// Tree velocities `G q̇_a` (rad/s or m/s, model order).
     pub fn qd(&self) -> &[f64] {
         self.sim.qd()
     }
+    /// The actuated velocities q̇_a (in the order of [`ClosedLoopSimulator::actuated`]).
     pub fn qd_actuated(&self) -> &[f64] {
         &self.qd_a
     }
+    /// The actuated coordinates (model indices): the ADF's non-passive tree joints.
     pub fn actuated(&self) -> &[usize] {
         self.sim.independent()
     }
+    /// Simulated time (s).
     pub fn t(&self) -> f64 {
         self.sim.t()
     }
+    /// The simulated model.
     pub fn model(&self) -> &Model {
         self.sim.model()
     }

@@ -8,6 +8,7 @@ use ambf_spatial::{Se3, Vec3};
 /// A point fixed on a link that can touch an obstacle.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Probe {
+    /// The link carrying the point (1..=nv).
     pub link: usize,
     /// In link-frame coordinates.
     pub point: Vec3,
@@ -18,7 +19,9 @@ pub struct Probe {
 pub enum Obstacle {
     /// The half-space behind the plane through `point` with outward `normal` (world).
     Plane {
+        /// A point of the plane (m, world frame).
         point: Vec3,
+        /// The outward normal (world axes; normalised when used).
         normal: Vec3,
         /// N/m.
         stiffness: f64,
@@ -26,15 +29,22 @@ pub enum Obstacle {
         damping: f64,
         /// Viscous tangential friction, N·s/m (0: frictionless).
         friction: f64,
+        /// The probe points that can touch it.
         probes: Vec<Probe>,
     },
     /// A solid box: `pose` maps box coordinates to world, half sizes along its axes.
     Box {
+        /// The box frame (centre and axes) in the world frame.
         pose: Se3,
+        /// Half sizes along the box axes (m).
         half_extents: Vec3,
+        /// N/m.
         stiffness: f64,
+        /// N·s/m.
         damping: f64,
+        /// Viscous tangential friction, N·s/m (0: frictionless).
         friction: f64,
+        /// The probe points that can touch it.
         probes: Vec<Probe>,
     },
 }
@@ -85,6 +95,7 @@ impl Obstacle {
         }
         self
     }
+    /// The probe points that can touch the obstacle.
     pub fn probes(&self) -> &[Probe] {
         match self {
             Obstacle::Plane { probes, .. } | Obstacle::Box { probes, .. } => probes,

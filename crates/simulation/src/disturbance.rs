@@ -6,10 +6,15 @@ use ambf_spatial::{Force, Vec3};
 /// the local-world-aligned Jacobian of the point.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Disturbance {
+    /// The link it acts on (1..=nv).
     pub link: usize,
+    /// The point of application (m, link-frame coordinates).
     pub point: Vec3,
+    /// The wrench `[f; n]` (N, N·m; world axes) at the point.
     pub wrench: Force,
+    /// Start of the window (s, inclusive).
     pub t_start: f64,
+    /// End of the window (s, exclusive).
     pub t_end: f64,
 }
 

@@ -1,25 +1,36 @@
 //! Errors of the simulator: bad inputs and a state that stopped being finite.
 use ambf_algorithms::{DynamicsError, LoopError};
 
+/// Why the simulator refused an input or an option, or stopped.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
     /// An input vector has the wrong length.
     #[error("{what} has {got} entries, the model has {expected} joint coordinates")]
     Dimension {
+        /// The argument's name (`q`, `qd`, `tau`, …).
         what: &'static str,
+        /// The length the model needs.
         expected: usize,
+        /// The length given.
         got: usize,
     },
     /// An input contains NaN or ±∞.
     #[error("{what} is not finite (entry {index})")]
-    NotFinite { what: &'static str, index: usize },
+    NotFinite {
+        /// The argument's name.
+        what: &'static str,
+        /// The first non-finite entry.
+        index: usize,
+    },
     /// A link index outside the moving links `1..=nv`.
     #[error("link index {0} is not a moving link of the model")]
     UnknownLink(usize),
     /// An option or parameter out of its domain.
     #[error("invalid {what}: {why}")]
     Invalid {
+        /// The option or parameter.
         what: &'static str,
+        /// The domain it must be in.
         why: &'static str,
     },
     /// A value out of its domain, with the reason (names the value).
@@ -39,7 +50,10 @@ pub enum SimError {
     },
     /// The step produced a non-finite state; the simulator kept the last finite one.
     #[error("the state became non-finite at t = {t} s; the last finite state was kept")]
-    Diverged { t: f64 },
+    Diverged {
+        /// The time (s) at the start of the step that diverged (that of the kept state).
+        t: f64,
+    },
     /// A dynamics algorithm refused its inputs; the source is that error.
     #[error("{0}")]
     Dynamics(#[from] DynamicsError),

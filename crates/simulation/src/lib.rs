@@ -24,6 +24,7 @@
 //! println!("q(1 s) = {:?}, E = {e}", sim.q());
 //! # Ok(()) }
 //! ```
+#![warn(missing_docs)]
 
 mod closed;
 mod closure;

@@ -97,6 +97,7 @@ impl std::str::FromStr for LoopMode {
 pub struct SimOptions {
     /// Fixed step in seconds (AMBF: 1 ms).
     pub dt: f64,
+    /// The integration scheme.
     pub integrator: Integrator,
     /// AMBF/Bullet body damping `v ← v·(1 − d)^dt` of every body's COM twist.
     pub body_damping: bool,

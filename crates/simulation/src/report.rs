@@ -22,6 +22,7 @@ impl StepReport<'_> {
             .enumerate()
             .filter_map(|(j, h)| h.then_some(j))
     }
+    /// `true` if any joint was stopped at a limit this step.
     pub fn any_limit(&self) -> bool {
         self.limits_hit.iter().any(|h| *h)
     }

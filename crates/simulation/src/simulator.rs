@@ -13,8 +13,6 @@ use ambf_algorithms::{kinetic_energy, potential_energy};
 use ambf_model::Model;
 use ambf_spatial::{Force, Se3};
 
-/// A reduced-coordinate simulation of one model with AMBF's stepping semantics. Owns the
-/// model, the algorithms' workspace and every buffer, so [`Simulator::step`] allocates nothing.
 /// Which stage state an acceleration is evaluated at.
 #[derive(Clone, Copy)]
 enum Stage {
@@ -22,6 +20,8 @@ enum Stage {
     Inner,
 }
 
+/// A reduced-coordinate simulation of one model with AMBF's stepping semantics. Owns the
+/// model, the algorithms' workspace and every buffer, so [`Simulator::step`] allocates nothing.
 #[derive(Clone, Debug)]
 pub struct Simulator {
     dynamics: Dynamics,
@@ -418,9 +418,11 @@ impl Simulator {
         }
     }
 
+    /// Joint positions (rad or m, model order).
     pub fn q(&self) -> &[f64] {
         &self.q
     }
+    /// Joint velocities (rad/s or m/s, model order).
     pub fn qd(&self) -> &[f64] {
         &self.qd
     }
@@ -432,9 +434,11 @@ impl Simulator {
     pub fn last_step_start(&self) -> f64 {
         self.t_step
     }
+    /// The simulated model.
     pub fn model(&self) -> &Model {
         &self.dynamics.model
     }
+    /// The options it was built with.
     pub fn options(&self) -> &SimOptions {
         &self.opts
     }
@@ -450,9 +454,11 @@ impl Simulator {
     pub fn contact_reports(&self) -> &[ContactReport] {
         &self.dynamics.reports
     }
+    /// The disturbances added, in order.
     pub fn disturbances(&self) -> &[Disturbance] {
         &self.dynamics.disturbances
     }
+    /// The obstacles added, in order.
     pub fn obstacles(&self) -> &[Obstacle] {
         &self.dynamics.obstacles
     }

@@ -8,6 +8,7 @@
 //! loop into a preallocated [`Log`] and summarises it ([`Summary`]); [`plot`] draws PNG and
 //! SVG figures; [`execute`] does all of it into a folder, and [`execute_sweep`] runs the
 //! values of a parameter sweep in parallel and overlays them.
+#![warn(missing_docs)]
 // Per-joint arrays are indexed by the same joint index k.
 #![allow(clippy::needless_range_loop)]
 

@@ -6,15 +6,23 @@ use std::path::Path;
 
 /// One step's values.
 pub struct Row<'a> {
+    /// Time of the measurement (s).
     pub t: f64,
+    /// Measured joint positions (rad or m, model order).
     pub q: &'a [f64],
+    /// Measured joint velocities (rad/s or m/s).
     pub qd: &'a [f64],
     /// Commanded effort (before latency).
     pub tau: &'a [f64],
+    /// Desired joint positions (the joint reference, or the start configuration).
     pub q_des: &'a [f64],
+    /// Desired tool-origin position (m, world).
     pub x_des: Vec3,
+    /// Tool-origin position (m, world).
     pub x: Vec3,
+    /// Desired tool-origin velocity (m/s, world).
     pub v_des: Vec3,
+    /// Tool-origin velocity (m/s, world).
     pub v: Vec3,
     /// |log(R_desᵀ R)| (rad).
     pub orientation_error: f64,
@@ -26,73 +34,96 @@ pub struct Row<'a> {
     pub sensor: Vec6,
     /// Commanded task wrench of Cartesian impedance (zero for joint controllers).
     pub f_task: Vec6,
+    /// The safe output replaced the control law this step.
     pub safe: bool,
+    /// At least one effort was clamped to its limit this step.
     pub saturated: bool,
 }
 
 /// Column offsets of the named groups.
 #[derive(Clone, Debug)]
 pub struct Columns {
+    /// The number of joints.
     pub n: usize,
+    /// The joint names, model order.
     pub names: Vec<String>,
 }
 
 impl Columns {
+    /// The time column `t`.
     pub const T: usize = 0;
+    /// The column of joint k's position `q[…]`.
     pub fn q(&self, k: usize) -> usize {
         1 + k
     }
+    /// The column of joint k's velocity `qd[…]`.
     pub fn qd(&self, k: usize) -> usize {
         1 + self.n + k
     }
+    /// The column of joint k's commanded effort `tau[…]`.
     pub fn tau(&self, k: usize) -> usize {
         1 + 2 * self.n + k
     }
+    /// The column of joint k's desired position `q_des[…]`.
     pub fn q_des(&self, k: usize) -> usize {
         1 + 3 * self.n + k
     }
     fn base(&self) -> usize {
         1 + 4 * self.n
     }
+    /// The column of the desired tool position along axis a (0 = x, 1 = y, 2 = z).
     pub fn x_des(&self, a: usize) -> usize {
         self.base() + a
     }
+    /// The column of the tool position along axis a.
     pub fn x(&self, a: usize) -> usize {
         self.base() + 3 + a
     }
+    /// The column of the desired tool velocity along axis a.
     pub fn v_des(&self, a: usize) -> usize {
         self.base() + 6 + a
     }
+    /// The column of the tool velocity along axis a.
     pub fn v(&self, a: usize) -> usize {
         self.base() + 9 + a
     }
+    /// The column `pos_err`: |x_des − x| (m).
     pub fn pos_err(&self) -> usize {
         self.base() + 12
     }
+    /// The column `orient_err` (rad).
     pub fn orient_err(&self) -> usize {
         self.base() + 13
     }
+    /// The column `q_err`: the largest |q_des − q| over the joints.
     pub fn q_err(&self) -> usize {
         self.base() + 14
     }
+    /// The column of the disturbance force along axis a (N).
     pub fn f_ext(&self, a: usize) -> usize {
         self.base() + 15 + a
     }
+    /// The column of the contact force along axis a (N).
     pub fn f_contact(&self, a: usize) -> usize {
         self.base() + 18 + a
     }
+    /// The column of sensor component a (0–2 force in N, 3–5 moment in N·m).
     pub fn sensor(&self, a: usize) -> usize {
         self.base() + 21 + a
     }
+    /// The column of task-wrench component a (0–2 force in N, 3–5 moment in N·m).
     pub fn f_task(&self, a: usize) -> usize {
         self.base() + 27 + a
     }
+    /// The column `safe` (1 when the safe output acted).
     pub fn safe(&self) -> usize {
         self.base() + 33
     }
+    /// The column `saturated` (1 when an effort was clamped).
     pub fn saturated(&self) -> usize {
         self.base() + 34
     }
+    /// The number of columns.
     pub fn count(&self) -> usize {
         self.base() + 35
     }
@@ -101,7 +132,9 @@ impl Columns {
 /// The log of a run.
 #[derive(Clone, Debug)]
 pub struct Log {
+    /// Where each value is in a row.
     pub cols: Columns,
+    /// The CSV header: one name per column.
     pub header: Vec<String>,
     data: Vec<f64>,
     rows: usize,
@@ -166,12 +199,15 @@ impl Log {
         }
     }
 
+    /// The number of columns.
     pub fn width(&self) -> usize {
         self.cols.count()
     }
+    /// The number of rows pushed.
     pub fn rows(&self) -> usize {
         self.rows
     }
+    /// Row r (panics when r ≥ [`Log::rows`]).
     pub fn row(&self, r: usize) -> &[f64] {
         let w = self.width();
         &self.data[r * w..(r + 1) * w]
@@ -182,6 +218,7 @@ impl Log {
             .map(|r| self.data[r * self.width() + c])
             .collect()
     }
+    /// The value at row r, column c.
     pub fn get(&self, r: usize, c: usize) -> f64 {
         self.data[r * self.width() + c]
     }

@@ -37,6 +37,7 @@ const COLORS: [RGBColor; 10] = [
     RGBColor(23, 190, 207),
 ];
 
+/// The k-th colour of the palette (it repeats after ten).
 pub fn color(k: usize) -> RGBColor {
     COLORS[k % COLORS.len()]
 }
@@ -44,18 +45,26 @@ pub fn color(k: usize) -> RGBColor {
 /// One curve.
 #[derive(Clone, Debug)]
 pub struct Series {
+    /// The legend entry.
     pub label: String,
+    /// The abscissae (the time, s, in the run plots).
     pub xs: Vec<f64>,
+    /// The ordinates, as many as `xs`.
     pub ys: Vec<f64>,
+    /// The line colour.
     pub color: RGBColor,
+    /// Drawn dashed rather than solid.
     pub dashed: bool,
 }
 
 /// One set of axes.
 #[derive(Clone, Debug)]
 pub struct Panel {
+    /// The panel's title.
     pub title: String,
+    /// The y-axis label (with its unit).
     pub y_label: String,
+    /// The curves drawn.
     pub series: Vec<Series>,
 }
 

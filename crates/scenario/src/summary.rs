@@ -8,50 +8,73 @@ use std::fmt;
 /// Steady displacement along one axis under a constant disturbance force at the tool.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SteadyState {
+    /// The disturbance (index into the scenario's `disturbances`).
     pub disturbance: usize,
     /// 0, 1, 2 = x, y, z.
     pub axis: usize,
+    /// F: the disturbance force along the axis (N).
     pub force: f64,
+    /// K: the Cartesian stiffness along the axis (N/m).
     pub stiffness: f64,
     /// F/K (m).
     pub predicted: f64,
     /// x − x_des at the end of the force window (m).
     pub measured: f64,
+    /// |measured − predicted| / |predicted| (%).
     pub error_percent: f64,
-    /// Time at which it was measured.
+    /// Time at which it was measured (s): the last logged step before the force ends.
     pub t: f64,
 }
 
+/// The numbers that summarise one run ([`Summary::compute`]); `Display` prints them as the
+/// CLI's `summary.txt`.
 #[derive(Clone, Debug, Default)]
 pub struct Summary {
+    /// The scenario's name.
     pub name: String,
     /// The plant the run drove (`built-in simulator`, …).
     pub plant: String,
+    /// The controller's type name (`cartesian_impedance`, …).
     pub controller: String,
+    /// Control steps logged.
     pub steps: usize,
+    /// Simulated duration: steps · dt (s).
     pub duration: f64,
-    /// Joint tracking: the largest per-joint RMS and the largest |q_des − q| (rad or m).
+    /// Joint tracking: the largest per-joint RMS of q_des − q (rad or m).
     pub joint_rms: f64,
+    /// Joint tracking: the largest |q_des − q| (rad or m).
     pub joint_max: f64,
-    /// Tool position tracking: RMS and max of |x_des − x| (m).
+    /// Tool position tracking: RMS of |x_des − x| (m).
     pub cartesian_rms: f64,
+    /// Tool position tracking: max of |x_des − x| (m).
     pub cartesian_max: f64,
+    /// The largest orientation error (rad).
     pub orientation_max: f64,
-    /// max |q − q0| over joints and time, and per joint.
+    /// max |q − q0| over joints and time (rad or m).
     pub drift: f64,
+    /// max |q − q0| over time, per joint.
     pub drift_per_joint: Vec<f64>,
     /// Hold scenario (the drift is the measure).
     pub hold: bool,
     /// Time after the last event (end of the reference or a disturbance switching) until the
     /// tracking error stays within 2 % of its excursion about its final value.
     pub settling_time: Option<f64>,
+    /// The largest magnitude of the obstacles' total contact force (N).
     pub peak_contact_force: f64,
+    /// The magnitude of the contact force at the last step (N).
     pub final_contact_force: f64,
+    /// The largest magnitude of the total disturbance force (N).
     pub peak_external_force: f64,
+    /// The largest magnitude of the task force (N; Cartesian impedance only).
     pub peak_task_force: f64,
+    /// The largest magnitude of the sensed force (N).
     pub peak_sensor_force: f64,
+    /// Per constant disturbance force at the tool and axis, the steady displacement vs F/K
+    /// (Cartesian impedance only).
     pub steady: Vec<SteadyState>,
+    /// Steps in which the safe output replaced the law.
     pub safe_steps: usize,
+    /// Steps in which an effort was clamped.
     pub saturated_steps: usize,
     /// The scenario loader's warnings (e.g. a stiffness too high for the step).
     pub warnings: Vec<String>,
@@ -65,6 +88,7 @@ fn norm3(log: &Log, r: usize, c0: usize) -> f64 {
 }
 
 impl Summary {
+    /// The summary of the run of `s` logged in `log`.
     pub fn compute(s: &Scenario, log: &Log) -> Summary {
         let c = &log.cols;
         let rows = log.rows();

@@ -8,10 +8,14 @@ use std::path::{Path, PathBuf};
 /// `key=v1,v2,...` of `--sweep`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sweep {
+    /// The dotted key (`controller.stiffness_scale`).
     pub key: String,
+    /// The values, as written (each parsed as YAML when applied).
     pub values: Vec<String>,
 }
 
+/// Parses `KEY=V1,V2,...`, splitting on the commas outside brackets and braces; fails on an
+/// empty key, key segment or value.
 pub fn parse_sweep(s: &str) -> Result<Sweep, String> {
     let (key, values) = s
         .split_once('=')
@@ -50,9 +54,13 @@ pub fn parse_sweep(s: &str) -> Result<Sweep, String> {
 
 /// What one run wrote.
 pub struct Outcome {
+    /// The run's overrides as `key=value`, space-separated (empty for none).
     pub label: String,
+    /// The folder it wrote into.
     pub dir: PathBuf,
+    /// The run's log and summary.
     pub result: RunResult,
+    /// The files written: `log.csv`, `summary.txt`, then the plots.
     pub files: Vec<PathBuf>,
 }
 

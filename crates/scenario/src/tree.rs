@@ -7,21 +7,31 @@ pub use crate::origin::Origin;
 use saphyr::{LoadableYamlNode, MarkedYaml, Scalar, YamlData};
 use std::path::Path;
 
+/// A YAML value.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Value {
+    /// `null`, `~` or an empty value.
     Null,
+    /// `true` / `false`.
     Bool(bool),
+    /// An integer.
     Int(i64),
+    /// A floating-point number.
     Float(f64),
+    /// A string (plain or quoted).
     Str(String),
+    /// A sequence.
     Seq(Vec<Node>),
     /// Entries in file order: key, the key's origin, value.
     Map(Vec<(String, Origin, Node)>),
 }
 
+/// A YAML value and where it came from.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Node {
+    /// The value.
     pub value: Value,
+    /// Its position in the file, or the command-line override that set it.
     pub origin: Origin,
 }
 
@@ -142,10 +152,12 @@ impl Node {
         Ok(())
     }
 
+    /// `true` for a `null` value.
     pub fn is_null(&self) -> bool {
         matches!(self.value, Value::Null)
     }
 
+    /// A mapping's entries (`None` for any other value).
     pub fn entries(&self) -> Option<&[(String, Origin, Node)]> {
         match &self.value {
             Value::Map(e) => Some(e),
@@ -162,6 +174,7 @@ impl Node {
             .filter(|v| !v.is_null())
     }
 
+    /// The value in words for error messages (`the string 'x'`, `a list`, …).
     pub fn describe(&self) -> String {
         match &self.value {
             Value::Null => "nothing (null)".into(),
@@ -214,11 +227,14 @@ pub fn nearest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) ->
 /// The reading context of one object of the scenario (for error messages).
 #[derive(Clone, Copy)]
 pub struct Ctx<'f> {
+    /// The scenario file.
     pub file: &'f Path,
+    /// The object being read (`controller`, `disturbances[1]`, …).
     pub object: &'f str,
 }
 
 impl<'f> Ctx<'f> {
+    /// The same file, another object.
     pub fn with<'g>(&self, object: &'g str) -> Ctx<'g>
     where
         'f: 'g,
@@ -229,10 +245,12 @@ impl<'f> Ctx<'f> {
         }
     }
 
+    /// An error about this object at the position of `n`.
     pub fn err(&self, n: &Node, message: impl Into<String>) -> ScenarioError {
         ScenarioError::at(self.file, &n.origin, self.object, message)
     }
 
+    /// An error about this object at `origin`.
     pub fn err_at(&self, origin: &Origin, message: impl Into<String>) -> ScenarioError {
         ScenarioError::at(self.file, origin, self.object, message)
     }
@@ -267,6 +285,7 @@ impl<'f> Ctx<'f> {
         Ok(entries)
     }
 
+    /// The value of `key` in the mapping `map` (the object `what`); an error when missing.
     pub fn require<'n>(
         &self,
         map: &'n Node,
@@ -277,6 +296,7 @@ impl<'f> Ctx<'f> {
             .ok_or_else(|| self.err(map, format!("`{what}` is missing the required key `{key}`")))
     }
 
+    /// A finite number (integers and numeric strings included).
     pub fn f64(&self, n: &Node, what: &str) -> Result<f64, ScenarioError> {
         match n.as_number() {
             Some(x) if x.is_finite() => Ok(x),
@@ -288,10 +308,12 @@ impl<'f> Ctx<'f> {
         }
     }
 
+    /// The number at `key` of `map`, or `default` when absent.
     pub fn f64_or(&self, map: &Node, key: &str, default: f64) -> Result<f64, ScenarioError> {
         map.get(key).map_or(Ok(default), |n| self.f64(n, key))
     }
 
+    /// The number at `key` of `map`, if present.
     pub fn opt_f64(&self, map: &Node, key: &str) -> Result<Option<f64>, ScenarioError> {
         map.get(key).map(|n| self.f64(n, key)).transpose()
     }
@@ -305,6 +327,7 @@ impl<'f> Ctx<'f> {
         Ok(x)
     }
 
+    /// A positive number.
     pub fn positive(&self, n: &Node, what: &str) -> Result<f64, ScenarioError> {
         let x = self.f64(n, what)?;
         if x <= 0.0 {
@@ -313,6 +336,7 @@ impl<'f> Ctx<'f> {
         Ok(x)
     }
 
+    /// A non-negative integer.
     pub fn usize(&self, n: &Node, what: &str) -> Result<usize, ScenarioError> {
         match &n.value {
             Value::Int(i) if *i >= 0 => Ok(*i as usize),
@@ -326,6 +350,7 @@ impl<'f> Ctx<'f> {
         }
     }
 
+    /// A boolean (`true`/`false`, or the strings `yes`/`on`/`true`, `no`/`off`/`false`).
     pub fn bool(&self, n: &Node, what: &str) -> Result<bool, ScenarioError> {
         match &n.value {
             Value::Bool(b) => Ok(*b),
@@ -338,10 +363,12 @@ impl<'f> Ctx<'f> {
         }
     }
 
+    /// The boolean at `key` of `map`, or `default` when absent.
     pub fn bool_or(&self, map: &Node, key: &str, default: bool) -> Result<bool, ScenarioError> {
         map.get(key).map_or(Ok(default), |n| self.bool(n, key))
     }
 
+    /// A string.
     pub fn str<'n>(&self, n: &'n Node, what: &str) -> Result<&'n str, ScenarioError> {
         match &n.value {
             Value::Str(s) => Ok(s),
@@ -374,6 +401,7 @@ impl<'f> Ctx<'f> {
         })
     }
 
+    /// A list.
     pub fn seq<'n>(&self, n: &'n Node, what: &str) -> Result<&'n [Node], ScenarioError> {
         match &n.value {
             Value::Seq(items) => Ok(items),

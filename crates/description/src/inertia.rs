@@ -62,26 +62,25 @@ pub fn vertex_mean(vertices: &[Vec3]) -> Option<Vec3> {
 /// Mass properties of a closed triangle mesh at unit density.
 #[derive(Clone, Debug)]
 pub struct VolumeProps {
+    /// Enclosed volume (m³ for a mesh in metres).
     pub volume: f64,
+    /// The centroid (the COM at uniform density), in the mesh axes.
     pub centroid: Vec3,
     /// The inertia tensor about the centroid (mesh axes) at unit density.
     pub inertia_about_centroid: Mat3,
 }
 
 /// Why the mesh volume cannot be integrated.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum VolumeError {
+    /// No triangles, an edge not matched by an opposite one ([`is_closed`] is false), or a
+    /// triangle indexing a missing vertex.
+    #[error("the mesh is not closed")]
     NotClosed,
+    /// The enclosed volume is not finite or at most 1e-9 of the bounding box's largest side
+    /// cubed (or there are no vertices).
+    #[error("the mesh encloses (almost) no volume")]
     ZeroVolume,
-}
-
-impl std::fmt::Display for VolumeError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            VolumeError::NotClosed => write!(f, "the mesh is not closed"),
-            VolumeError::ZeroVolume => write!(f, "the mesh encloses (almost) no volume"),
-        }
-    }
 }
 
 /// `true` if every edge a→b is matched by as many edges b→a (a closed, consistently oriented

@@ -5,15 +5,19 @@ use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
 /// A spatial force vector: linear force and moment about the frame origin.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Force {
+    /// Linear force f (N).
     pub lin: Vec3,
+    /// Moment n about the frame origin (N m).
     pub ang: Vec3,
 }
 
 impl Force {
+    /// From the linear and angular parts.
     #[inline(always)]
     pub fn new(lin: Vec3, ang: Vec3) -> Self {
         Self { lin, ang }
     }
+    /// The zero vector.
     #[inline(always)]
     pub fn zero() -> Self {
         Self {
@@ -28,6 +32,7 @@ impl Force {
             self.lin.x, self.lin.y, self.lin.z, self.ang.x, self.ang.y, self.ang.z,
         )
     }
+    /// From a 6-vector, linear part first (the inverse of `to_vec6`).
     #[inline(always)]
     pub fn from_vec6(v: &Vec6) -> Self {
         Self {

@@ -7,8 +7,11 @@ use std::ops::{Add, AddAssign};
 /// origin. In this form composite inertias add element by element.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Inertia {
+    /// Mass m (kg).
     pub mass: f64,
+    /// First moment h = m c about the frame origin (kg m).
     pub h: Vec3,
+    /// Rotational inertia I_o about the frame origin (kg m²).
     pub rot: Mat3,
 }
 
@@ -19,6 +22,7 @@ impl Default for Inertia {
 }
 
 impl Inertia {
+    /// The inertia of nothing (a massless body).
     pub fn zero() -> Self {
         Self {
             mass: 0.0,

@@ -5,15 +5,19 @@ use std::ops::{Add, AddAssign, Mul, Neg, Sub};
 /// A spatial motion vector: linear velocity of the point at the frame origin and angular velocity.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Motion {
+    /// Linear velocity v of the point at the frame origin (m/s, or m/s² for an acceleration).
     pub lin: Vec3,
+    /// Angular velocity ω (rad/s, or rad/s²).
     pub ang: Vec3,
 }
 
 impl Motion {
+    /// From the linear and angular parts.
     #[inline(always)]
     pub fn new(lin: Vec3, ang: Vec3) -> Self {
         Self { lin, ang }
     }
+    /// The zero vector.
     #[inline(always)]
     pub fn zero() -> Self {
         Self {
@@ -28,6 +32,7 @@ impl Motion {
             self.lin.x, self.lin.y, self.lin.z, self.ang.x, self.ang.y, self.ang.z,
         )
     }
+    /// From a 6-vector, linear part first (the inverse of `to_vec6`).
     #[inline(always)]
     pub fn from_vec6(v: &Vec6) -> Self {
         Self {

@@ -239,7 +239,9 @@ fn cross4(a: F4, b: F4) -> F4 {
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(32))]
 pub struct PaddedSe3 {
+    /// The columns of R, padded.
     pub rot: [Lanes; 3],
+    /// The translation t, padded.
     pub trans: Lanes,
 }
 
@@ -247,7 +249,9 @@ pub struct PaddedSe3 {
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 #[repr(C, align(32))]
 pub struct PaddedMotion {
+    /// Linear part v, padded.
     pub lin: Lanes,
+    /// Angular part ω, padded.
     pub ang: Lanes,
 }
 
@@ -255,7 +259,9 @@ pub struct PaddedMotion {
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 #[repr(C, align(32))]
 pub struct PaddedForce {
+    /// Linear part f, padded.
     pub lin: Lanes,
+    /// Moment n, padded.
     pub ang: Lanes,
 }
 
@@ -264,8 +270,11 @@ pub struct PaddedForce {
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 #[repr(C, align(32))]
 pub struct PaddedInertia {
+    /// The columns of I_o, padded.
     pub rot: [Lanes; 3],
+    /// The first moment h = m c, padded.
     pub h: Lanes,
+    /// The mass m.
     pub mass: f64,
 }
 

@@ -7,7 +7,9 @@ use std::ops::Mul;
 /// `p_parent = R · p_local + t` (Pinocchio's `aMb`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Se3 {
+    /// Rotation R: the local frame's axes in parent coordinates.
     pub rot: Mat3,
+    /// Translation t: the local frame's origin in parent coordinates (m).
     pub trans: Vec3,
 }
 
@@ -18,10 +20,12 @@ impl Default for Se3 {
 }
 
 impl Se3 {
+    /// From a rotation R and a translation t.
     #[inline(always)]
     pub fn new(rot: Mat3, trans: Vec3) -> Self {
         Self { rot, trans }
     }
+    /// The identity transform.
     #[inline(always)]
     pub fn identity() -> Self {
         Self {
@@ -29,6 +33,7 @@ impl Se3 {
             trans: Vec3::zeros(),
         }
     }
+    /// A pure translation `(1, t)`.
     #[inline(always)]
     pub fn from_translation(trans: Vec3) -> Self {
         Self {
@@ -36,6 +41,7 @@ impl Se3 {
             trans,
         }
     }
+    /// A pure rotation `(R, 0)`.
     #[inline(always)]
     pub fn from_rotation(rot: Mat3) -> Self {
         Self {

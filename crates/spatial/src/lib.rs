@@ -5,6 +5,7 @@
 //! All types are small `Copy` values on the stack; nothing here allocates.
 #![warn(missing_docs)]
 
+pub mod cpu_features;
 mod force;
 mod inertia;
 mod motion;

@@ -76,28 +76,35 @@ const fn feature(name: &'static str, used: bool, word: CpuidWord, bit: u32, os: 
 
 use CpuidWord::{Ext1Ecx, Leaf1Ecx, Leaf7Ebx};
 
+/// A [`CpuFeature`] whose `used` is whether this crate is compiled with it.
+macro_rules! used {
+    ($name:literal, $word:ident, $bit:literal, $os:ident) => {
+        feature($name, cfg!(target_feature = $name), $word, $bit, $os)
+    };
+}
+
 /// The x86-64 extensions beyond the baseline that a `-C target-cpu` may enable (x86-64-v2,
 /// -v3 and -v4's sets), with CPUID bits from the Intel SDM, vol. 2A, table 3-8 and 3-10.
 pub const FEATURES: [CpuFeature; 19] = [
-    feature("sse3", cfg!(target_feature = "sse3"), Leaf1Ecx, 0, NONE),
-    feature("ssse3", cfg!(target_feature = "ssse3"), Leaf1Ecx, 9, NONE),
-    feature("fma", cfg!(target_feature = "fma"), Leaf1Ecx, 12, YMM),
-    feature("cmpxchg16b", cfg!(target_feature = "cmpxchg16b"), Leaf1Ecx, 13, NONE),
-    feature("sse4.1", cfg!(target_feature = "sse4.1"), Leaf1Ecx, 19, NONE),
-    feature("sse4.2", cfg!(target_feature = "sse4.2"), Leaf1Ecx, 20, NONE),
-    feature("movbe", cfg!(target_feature = "movbe"), Leaf1Ecx, 22, NONE),
-    feature("popcnt", cfg!(target_feature = "popcnt"), Leaf1Ecx, 23, NONE),
-    feature("avx", cfg!(target_feature = "avx"), Leaf1Ecx, 28, YMM),
-    feature("f16c", cfg!(target_feature = "f16c"), Leaf1Ecx, 29, YMM),
-    feature("bmi1", cfg!(target_feature = "bmi1"), Leaf7Ebx, 3, NONE),
-    feature("avx2", cfg!(target_feature = "avx2"), Leaf7Ebx, 5, YMM),
-    feature("bmi2", cfg!(target_feature = "bmi2"), Leaf7Ebx, 8, NONE),
-    feature("avx512f", cfg!(target_feature = "avx512f"), Leaf7Ebx, 16, ZMM),
-    feature("avx512dq", cfg!(target_feature = "avx512dq"), Leaf7Ebx, 17, ZMM),
-    feature("avx512cd", cfg!(target_feature = "avx512cd"), Leaf7Ebx, 28, ZMM),
-    feature("avx512bw", cfg!(target_feature = "avx512bw"), Leaf7Ebx, 30, ZMM),
-    feature("avx512vl", cfg!(target_feature = "avx512vl"), Leaf7Ebx, 31, ZMM),
-    feature("lzcnt", cfg!(target_feature = "lzcnt"), Ext1Ecx, 5, NONE),
+    used!("sse3", Leaf1Ecx, 0, NONE),
+    used!("ssse3", Leaf1Ecx, 9, NONE),
+    used!("fma", Leaf1Ecx, 12, YMM),
+    used!("cmpxchg16b", Leaf1Ecx, 13, NONE),
+    used!("sse4.1", Leaf1Ecx, 19, NONE),
+    used!("sse4.2", Leaf1Ecx, 20, NONE),
+    used!("movbe", Leaf1Ecx, 22, NONE),
+    used!("popcnt", Leaf1Ecx, 23, NONE),
+    used!("avx", Leaf1Ecx, 28, YMM),
+    used!("f16c", Leaf1Ecx, 29, YMM),
+    used!("bmi1", Leaf7Ebx, 3, NONE),
+    used!("avx2", Leaf7Ebx, 5, YMM),
+    used!("bmi2", Leaf7Ebx, 8, NONE),
+    used!("avx512f", Leaf7Ebx, 16, ZMM),
+    used!("avx512dq", Leaf7Ebx, 17, ZMM),
+    used!("avx512cd", Leaf7Ebx, 28, ZMM),
+    used!("avx512bw", Leaf7Ebx, 30, ZMM),
+    used!("avx512vl", Leaf7Ebx, 31, ZMM),
+    used!("lzcnt", Ext1Ecx, 5, NONE),
 ];
 
 /// Calls `each` with the name of every feature of `features` that is used but that the CPU
@@ -214,7 +221,10 @@ mod tests {
     use super::*;
 
     fn all_used() -> Vec<CpuFeature> {
-        FEATURES.iter().map(|f| CpuFeature { used: true, ..*f }).collect()
+        FEATURES
+            .iter()
+            .map(|f| CpuFeature { used: true, ..*f })
+            .collect()
     }
 
     fn missing(cpu: &CpuidWords, features: &[CpuFeature]) -> Vec<&'static str> {
@@ -269,6 +279,15 @@ mod tests {
         let m = missing(&cpu, &all_used());
         assert!(m.contains(&"avx") && m.contains(&"fma") && m.contains(&"avx512f"));
         assert!(!m.contains(&"bmi2") && !m.contains(&"popcnt"));
+    }
+
+    #[test]
+    fn the_table_reads_this_build_s_flags() {
+        let used = |name: &str| FEATURES.iter().find(|f| f.name == name).unwrap().used;
+        assert_eq!(used("avx2"), cfg!(target_feature = "avx2"));
+        assert_eq!(used("fma"), cfg!(target_feature = "fma"));
+        assert_eq!(used("avx512f"), cfg!(target_feature = "avx512f"));
+        assert_eq!(used("sse4.1"), cfg!(target_feature = "sse4.1"));
     }
 
     #[cfg(target_arch = "x86_64")]

@@ -380,6 +380,18 @@ pub(crate) fn parse_body(
         (Mat3::from_diagonal(&diag), InertiaSource::AmbfEstimate)
     };
 
+    check_inertia(
+        &ctx,
+        node,
+        key,
+        env,
+        is_static,
+        mass,
+        &inertia,
+        &inertial_offset,
+        scale,
+    )?;
+
     Ok(Body {
         id: id.to_string(),
         name,
@@ -399,4 +411,60 @@ pub(crate) fn parse_body(
         collision_margin: margin,
         passive,
     })
+}
+
+/// What no rigid body can have: a non-finite mass, inertia or COM (e.g. a `scale` or `mass` so
+/// large that the estimate overflows) and negative principal moments are errors; moments that
+/// break the triangle inequality (I_x + I_y ≥ I_z and its permutations) are warned about,
+/// since AMBF simulates them, but no mass distribution has them.
+#[allow(clippy::too_many_arguments)]
+fn check_inertia(
+    ctx: &Ctx,
+    node: &Node,
+    key: &Node,
+    env: &mut BodyEnv,
+    is_static: bool,
+    mass: f64,
+    inertia: &Mat3,
+    offset: &Se3,
+    scale: f64,
+) -> Result<(), AdfError> {
+    if is_static {
+        return Ok(());
+    }
+    let at = ctx.get(node, "inertia").unwrap_or(key);
+    let finite = inertia.iter().all(|x| x.is_finite())
+        && offset.trans.iter().all(|x| x.is_finite())
+        && offset.rot.iter().all(|x| x.is_finite());
+    if !finite {
+        return Err(ctx.err(
+            at,
+            format!(
+                "the inertia or inertial offset of this body is not finite (mass {mass} kg, \
+                 scale {scale:e}): the numbers overflow"
+            ),
+        ));
+    }
+    let d = inertia.symmetric_eigenvalues();
+    let tol = 1e-9 * d.iter().map(|x| x.abs()).sum::<f64>();
+    if d.iter().any(|&x| x < -tol) {
+        return Err(ctx.err(
+            at,
+            format!(
+                "principal moments of inertia must not be negative, got ({}, {}, {}) kg m²",
+                d.x, d.y, d.z
+            ),
+        ));
+    }
+    if d.x + d.y < d.z - tol || d.y + d.z < d.x - tol || d.z + d.x < d.y - tol {
+        env.warnings.push(ctx.warn(
+            at,
+            format!(
+                "no rigid body has the principal moments ({}, {}, {}) kg m²: each must be at \
+                 most the sum of the other two (AMBF simulates them anyway)",
+                d.x, d.y, d.z
+            ),
+        ));
+    }
+    Ok(())
 }

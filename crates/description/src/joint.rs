@@ -103,6 +103,54 @@ fn unit_axis(ctx: &Ctx, n: &Node, what: &str) -> Result<Vec3, AdfError> {
     Ok(v / norm)
 }
 
+/// `joint limits: {low, high}` as AMBF reads it: both keys or none (one alone leaves the joint
+/// unlimited, with a warning), and `low > high` leaves it unlimited as Bullet's hinge and slider
+/// do (their limit is tested only for `high - low >= 0`), with a warning. Not a mapping: error.
+fn joint_limits(
+    ctx: &Ctx,
+    l: &Node,
+    warnings: &mut Vec<Warning>,
+) -> Result<Option<(f64, f64)>, AdfError> {
+    let l = ctx.mapping_of(l, "joint limits")?;
+    let low = ctx.opt_f64(l, "low")?;
+    let high = ctx.opt_f64(l, "high")?;
+    Ok(match (low, high) {
+        (Some(lo), Some(hi)) if lo <= hi => Some((lo, hi)),
+        (Some(lo), Some(hi)) => {
+            warnings.push(ctx.warn(
+                l,
+                format!(
+                    "joint limits low {lo} > high {hi}: Bullet (and so AMBF) leaves such a joint \
+                     unlimited, and so does ambf-force"
+                ),
+            ));
+            None
+        }
+        (None, None) => {
+            warnings.push(ctx.warn(
+                l,
+                "`joint limits` has neither `low` nor `high`: the joint is unlimited",
+            ));
+            None
+        }
+        (lo, _) => {
+            let (given, missing) = if lo.is_some() {
+                ("low", "high")
+            } else {
+                ("high", "low")
+            };
+            warnings.push(ctx.warn(
+                l,
+                format!(
+                    "`joint limits` gives `{given}` but not `{missing}`: AMBF enables limits only \
+                     when both are given, so the joint is unlimited"
+                ),
+            ));
+            None
+        }
+    })
+}
+
 pub(crate) fn parse_joint(
     file: &std::path::Path,
     namespace: &str,
@@ -147,14 +195,14 @@ pub(crate) fn parse_joint(
         None => ctx.f64_or(node, "child offset", 0.0)?,
     };
     let limits = match ctx.get(node, "joint limits") {
-        Some(l) => {
-            let low = ctx.opt_f64(l, "low")?;
-            let high = ctx.opt_f64(l, "high")?;
-            match (low, high) {
-                (Some(lo), Some(hi)) => Some((lo, hi)),
-                _ => None,
-            }
+        Some(l) if matches!(joint_type, JointType::Revolute | JointType::Prismatic) => {
+            joint_limits(&ctx, l, warnings)?
         }
+        // Ignored by AMBF for fixed and p2p joints: kept as written, for `inspect`.
+        Some(l) => match (ctx.opt_f64(l, "low")?, ctx.opt_f64(l, "high")?) {
+            (Some(lo), Some(hi)) => Some((lo, hi)),
+            _ => None,
+        },
         None => None,
     };
     let passive = ctx.bool_or(node, "passive", false)?;

@@ -125,7 +125,12 @@ impl<'f> Ctx<'f> {
         self.get(map, key).map(|n| self.f64_of(n, key)).transpose()
     }
 
-    fn mapping_of<'n, 'a>(&self, n: &'n Node<'a>, what: &str) -> Result<&'n Node<'a>, AdfError> {
+    /// `n` itself if it is a mapping, else an error naming `what`.
+    pub fn mapping_of<'n, 'a>(
+        &self,
+        n: &'n Node<'a>,
+        what: &str,
+    ) -> Result<&'n Node<'a>, AdfError> {
         if untag(n).data.is_mapping() {
             Ok(untag(n))
         } else {

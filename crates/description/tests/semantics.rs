@@ -177,3 +177,79 @@ fn vertex_mean_offset_matches_a_direct_mean() {
     assert!((b.inertial_offset.trans - mean).norm() < 1e-12);
     assert_eq!(b.inertial_offset.rot, ambf_spatial::Mat3::identity());
 }
+
+/// `joint limits` as AMBF reads it (docs/adf.md §4.6): both keys or none, `low > high` unlimited
+/// (Bullet tests a hinge or slider limit only for high − low ≥ 0), a non-mapping refused.
+#[test]
+fn joint_limits_as_ambf_reads_them() {
+    let with = |limits: &str| {
+        BASE.replace(
+            "  type: revolute\n",
+            &format!("  type: revolute\n  joint limits: {limits}\n"),
+        )
+    };
+    let m = load(&with("{low: -1, high: 2}"));
+    assert_eq!(m.joints[0].limits, Some((-1.0, 2.0)));
+    assert!(m.warnings.is_empty(), "{:?}", m.warnings);
+
+    for (limits, says) in [
+        ("{low: 2, high: -1}", "low 2 > high -1"),
+        ("{high: 1}", "gives `high` but not `low`"),
+        ("{low: 1}", "gives `low` but not `high`"),
+        ("{}", "neither `low` nor `high`"),
+    ] {
+        let m = load(&with(limits));
+        assert_eq!(m.joints[0].limits, None, "{limits}");
+        assert_eq!(m.warnings.len(), 1, "{limits}: {:?}", m.warnings);
+        let w = &m.warnings[0];
+        assert_eq!(w.object, "JOINT a-b");
+        assert!(w.message.contains(says), "{limits}: {}", w.message);
+        // The warning points at the limits line (line 21 of the synthetic file).
+        assert_eq!(w.loc.line, 21, "{limits}: {w}");
+    }
+
+    let err = load_adf_str(
+        &with("3"),
+        &common::models_dir().join("synthetic.yaml"),
+        &LoadOptions::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("`joint limits` must be a mapping") && err.contains("JOINT a-b"),
+        "{err}"
+    );
+    assert!(err.contains("synthetic.yaml:21:"), "{err}");
+}
+
+/// Inertias no rigid body has: negative principal moments are refused at the `inertia` line,
+/// moments that break the triangle inequality are warned about (AMBF simulates them).
+#[test]
+fn impossible_inertias() {
+    let err = load_adf_str(
+        &BASE.replace("{ix: 1, iy: 2, iz: 3}", "{ix: -1, iy: 2, iz: 3}"),
+        &common::models_dir().join("synthetic.yaml"),
+        &LoadOptions::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("synthetic.yaml:10:") && err.contains("BODY b"),
+        "{err}"
+    );
+    assert!(err.contains("must not be negative"), "{err}");
+
+    let m = load(&BASE.replace("{ix: 1, iy: 2, iz: 3}", "{ix: 1, iy: 1, iz: 5}"));
+    assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
+    assert_eq!(
+        (m.warnings[0].object.as_str(), m.warnings[0].loc.line),
+        ("BODY b", 10)
+    );
+    assert!(
+        m.warnings[0].message.contains("triangle")
+            || m.warnings[0].message.contains("sum of the other two")
+    );
+    // A thin rod (I_x = 0, I_y = I_z) is the limit, not a violation.
+    let m = load(&BASE.replace("{ix: 1, iy: 2, iz: 3}", "{ix: 0, iy: 2, iz: 2}"));
+    assert!(m.warnings.is_empty(), "{:?}", m.warnings);
+}

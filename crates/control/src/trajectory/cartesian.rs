@@ -68,7 +68,8 @@ impl CartesianTrajectory for CartesianLine {
             0.0
         };
         let dir = if len > 0.0 { d / len } else { Vec3::zeros() };
-        let tau = (t - self.t0).clamp(0.0, travel);
+        // max/min, not clamp: a non-finite travel must not panic.
+        let tau = (t - self.t0).max(0.0).min(travel);
         let moving = t > self.t0 && t < self.t0 + travel;
         let mut pose = self.start;
         pose.trans += dir * (self.speed * tau);

@@ -1,6 +1,32 @@
 //! `ambf-force`: inspect AMBF robots, evaluate their dynamics, benchmark, export URDF.
+
+/// Appends a line to a command's standard output (a `String`; see [`output`]).
+macro_rules! outln {
+    ($out:expr, $($arg:tt)*) => {{
+        use std::fmt::Write as _;
+        // Writing into a String cannot fail.
+        let _ = writeln!($out, $($arg)*);
+    }};
+}
+
+/// Appends text to a command's standard output (a `String`; see [`output`]).
+macro_rules! out {
+    ($out:expr, $($arg:tt)*) => {{
+        use std::fmt::Write as _;
+        let _ = write!($out, $($arg)*);
+    }};
+}
+
+/// A line on standard error; a closed or full stderr is ignored.
+macro_rules! errln {
+    ($($arg:tt)*) => {
+        $crate::output::to_stderr(&format!("{}\n", format_args!($($arg)*)))
+    };
+}
+
 mod args;
 mod commands;
+mod output;
 mod values;
 
 use clap::{Parser, Subcommand};
@@ -39,22 +65,17 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let mut out = String::new();
     let result = match cli.command {
-        Command::Inspect(a) => commands::inspect::run(&a),
-        Command::Dynamics(a) => commands::dynamics::run(&a),
-        Command::Eval(a) => commands::eval::run(&a),
-        Command::ExportUrdf(a) => commands::export::run(&a),
-        Command::Bench(a) => commands::bench::run(&a),
-        Command::Run(a) => commands::run::run(&a),
-        Command::Ik(a) => commands::ik::run(&a),
+        Command::Inspect(a) => commands::inspect::run(&a, &mut out),
+        Command::Dynamics(a) => commands::dynamics::run(&a, &mut out),
+        Command::Eval(a) => commands::eval::run(&a, &mut out),
+        Command::ExportUrdf(a) => commands::export::run(&a, &mut out),
+        Command::Bench(a) => commands::bench::run(&a, &mut out),
+        Command::Run(a) => commands::run::run(&a, &mut out),
+        Command::Ik(a) => commands::ik::run(&a, &mut out),
     };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    output::finish(&out, result)
 }
 
 // Refuses to start, with a message instead of an illegal-instruction crash, on a CPU that

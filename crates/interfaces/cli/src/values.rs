@@ -57,3 +57,57 @@ pub fn from_value(model: &Model, value: &Value, what: &str, out: &mut [f64]) -> 
         )),
     }
 }
+
+/// Refuses a result that is not finite (a NaN or ∞ would print as `null` or `NaN` and exit 0):
+/// the error names the result, the first joint (of `names`, one per entry or per row) where it
+/// fails, and what made it so — the
+/// largest input given, the gravity and the model's mass range, whichever overflows.
+pub fn ensure_finite(
+    model: &Model,
+    what: &str,
+    values: &[f64],
+    names: &[&str],
+    inputs: &[(&str, &[f64])],
+) -> Result<(), String> {
+    let Some(k) = values.iter().position(|v| !v.is_finite()) else {
+        return Ok(());
+    };
+    // One name per entry, or per row of a matrix in nalgebra's column-major order.
+    let at = match names.len() {
+        0 => String::new(),
+        n => format!(" at '{}'", names[k % n]),
+    };
+    let mut causes = Vec::new();
+    for (name, v) in inputs {
+        if let Some((i, x)) = v
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+        {
+            if x.abs() > 1e6 {
+                let j = model.joint_names().nth(i).unwrap_or("?");
+                causes.push(format!("{name}['{j}'] = {x:e}"));
+            }
+        }
+    }
+    let g = model.gravity.amax();
+    if g > 1e6 {
+        causes.push(format!("a gravity component of {g:e} m/s²"));
+    }
+    let masses = model.inertias.iter().skip(1).map(|i| i.mass);
+    let (lo, hi) = masses.fold((f64::INFINITY, 0.0_f64), |(lo, hi), m| {
+        (if m > 0.0 { lo.min(m) } else { lo }, hi.max(m))
+    });
+    if hi > 1e12 || lo < 1e-12 {
+        causes.push(format!("link masses from {lo:e} to {hi:e} kg"));
+    }
+    let why = if causes.is_empty() {
+        "the inputs and the model overflow f64".to_string()
+    } else {
+        format!("from {}", causes.join(", "))
+    };
+    Err(format!(
+        "{what} is not finite (first{at}: {}): {why}",
+        values[k]
+    ))
+}

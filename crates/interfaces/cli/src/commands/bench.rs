@@ -109,7 +109,7 @@ fn median_ns(runs: usize, calls: usize, cpu_clock: bool, mut f: impl FnMut(usize
     t[t.len() / 2]
 }
 
-pub fn run(a: &Args) -> Result<(), String> {
+pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
     let model = a.model.load()?;
     let n = model.nv;
     if n == 0 {
@@ -213,12 +213,14 @@ pub fn run(a: &Args) -> Result<(), String> {
             .iter()
             .map(|(k, v)| (k.to_string(), json!(v)))
             .collect();
-        println!(
+        outln!(
+            out,
             "{}",
             json!({"engine": "ambf-force", "model": a.model.model.display().to_string(), "nv": n, "calls": calls, "runs": runs, "ns_per_call": map})
         );
     } else {
-        println!(
+        outln!(
+            out,
             "{} ({} joints), median of {} runs × {} calls",
             a.model.model.display(),
             n,
@@ -226,7 +228,7 @@ pub fn run(a: &Args) -> Result<(), String> {
             calls
         );
         for (k, v) in results {
-            println!("  {k:<20} {v:>10.1} ns");
+            outln!(out, "  {k:<20} {v:>10.1} ns");
         }
     }
     Ok(())

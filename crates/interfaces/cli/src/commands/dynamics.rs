@@ -1,6 +1,6 @@
 //! `ambf-force dynamics`: the tree dynamics (loops cut) at one state.
 use crate::args::ModelArgs;
-use crate::values::joint_values;
+use crate::values::{ensure_finite, joint_values};
 use ambf_algorithms::{aba, crba, gravity, rnea, Data};
 use serde_json::json;
 
@@ -32,9 +32,9 @@ pub struct Args {
     pub closed: bool,
 }
 
-pub fn run(a: &Args) -> Result<(), String> {
+pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
     if a.closed {
-        return run_closed(a);
+        return run_closed(a, out);
     }
     let model = a.model.load()?;
     let q = joint_values(&model, a.q.as_deref(), "q")?;
@@ -63,16 +63,27 @@ pub fn run(a: &Args) -> Result<(), String> {
         .copied()
         .collect();
     let names: Vec<&str> = model.joint_names().collect();
+    let inputs = [
+        ("q", &q[..]),
+        ("qd", &qd[..]),
+        ("qdd", &qdd[..]),
+        ("tau", &tau_in[..]),
+    ];
+    ensure_finite(&model, "tau", &tau, &names, &inputs)?;
+    ensure_finite(&model, "g", &g, &names, &inputs)?;
+    ensure_finite(&model, "M", m.as_slice(), &names, &inputs)?;
+    ensure_finite(&model, "qdd_aba", &qdd_aba, &names, &inputs)?;
     let loops: Vec<&str> = model.loops.iter().map(|l| l.name.as_str()).collect();
     let rows: Vec<Vec<f64>> = (0..model.nv)
         .map(|r| m.row(r).iter().copied().collect())
         .collect();
     if a.json {
-        let out = json!({"joints": names, "loops": loops, "tau": tau, "g": g, "M": rows, "qdd_aba": qdd_aba});
-        println!("{out}");
+        let report = json!({"joints": names, "loops": loops, "tau": tau, "g": g, "M": rows, "qdd_aba": qdd_aba});
+        outln!(out, "{report}");
         return Ok(());
     }
-    println!(
+    outln!(
+        out,
         "{} — tree dynamics ({} joints; loops cut: {})",
         model.source.display(),
         model.nv,
@@ -82,20 +93,33 @@ pub fn run(a: &Args) -> Result<(), String> {
             loops.join(", ")
         }
     );
-    println!("gravity {:?} m/s²", model.gravity.as_slice());
-    println!(
+    outln!(out, "gravity {:?} m/s²", model.gravity.as_slice());
+    outln!(
+        out,
         "{:<36} {:>12} {:>12} {:>12} {:>12} {:>12}",
-        "joint", "q", "tau(RNEA)", "g(q)", "tau(ABA in)", "qdd(ABA)"
+        "joint",
+        "q",
+        "tau(RNEA)",
+        "g(q)",
+        "tau(ABA in)",
+        "qdd(ABA)"
     );
     for k in 0..model.nv {
-        println!(
+        outln!(
+            out,
             "{:<36} {:>12.6} {:>12.6} {:>12.6} {:>12.6} {:>12.6}",
-            names[k], q[k], tau[k], g[k], tau_in[k], qdd_aba[k]
+            names[k],
+            q[k],
+            tau[k],
+            g[k],
+            tau_in[k],
+            qdd_aba[k]
         );
     }
-    println!("M(q):");
+    outln!(out, "M(q):");
     for r in rows {
-        println!(
+        outln!(
+            out,
             "  {}",
             r.iter()
                 .map(|x| format!("{x:>11.6}"))
@@ -107,14 +131,14 @@ pub fn run(a: &Args) -> Result<(), String> {
 }
 
 /// `--closed`: actuated-coordinate dynamics of a loop model.
-fn run_closed(a: &Args) -> Result<(), String> {
+fn run_closed(a: &Args, out: &mut String) -> Result<(), String> {
     use ambf_algorithms::{
         closed_forward_dynamics, closed_inverse_dynamics, closed_mass_matrix, solve_closure,
         LoopData,
     };
     let model = a.model.load()?;
     if let Some(note) = ambf_control::Loops::Closed.note(&model) {
-        eprintln!("note: {note}");
+        errln!("note: {note}");
     }
     let mut q = joint_values(&model, a.q.as_deref(), "q")?;
     let qd_all = joint_values(&model, a.qd.as_deref(), "qd")?;
@@ -156,6 +180,24 @@ fn run_closed(a: &Args) -> Result<(), String> {
         .iter()
         .map(|&k| model.joints[k + 1].name.as_str())
         .collect();
+    let tree_tau = joint_values(&model, a.tau.as_deref(), "tau")?;
+    let inputs = [
+        ("q", &q[..]),
+        ("qd", &qd_all[..]),
+        ("qdd", &qdd_all[..]),
+        ("tau", &tree_tau[..]),
+    ];
+    ensure_finite(&model, "tau", &tau, &names, &inputs)?;
+    ensure_finite(
+        &model,
+        "constraint forces",
+        &constraint_forces,
+        &[],
+        &inputs,
+    )?;
+    ensure_finite(&model, "g", &g, &names, &inputs)?;
+    ensure_finite(&model, "M_a", m.as_slice(), &names, &inputs)?;
+    ensure_finite(&model, "qdd", &qdd_fd, &names, &inputs)?;
     let passive: serde_json::Map<String, serde_json::Value> = ld
         .passive
         .iter()
@@ -170,20 +212,23 @@ fn run_closed(a: &Args) -> Result<(), String> {
         .collect();
     let loops: Vec<&str> = model.loops.iter().map(|l| l.name.as_str()).collect();
     if a.json {
-        println!(
+        outln!(
+            out,
             "{}",
             json!({"joints": names, "loops": loops, "passive": passive, "q": q_closed, "closure_residual": report.pivot_residual,
                    "tau": tau, "g": g, "M": rows, "qdd_fd": qdd_fd, "constraint_forces": constraint_forces})
         );
         return Ok(());
     }
-    println!(
+    outln!(
+        out,
         "{} — closed-loop dynamics in actuated coordinates ({} DOF; loops: {})",
         model.source.display(),
         names.len(),
         loops.join(", ")
     );
-    println!(
+    outln!(
+        out,
         "passive joints solved by the closure (residual {:.1e} m): {}",
         report.pivot_residual,
         ld.passive
@@ -192,19 +237,30 @@ fn run_closed(a: &Args) -> Result<(), String> {
             .collect::<Vec<_>>()
             .join(", ")
     );
-    println!(
+    outln!(
+        out,
         "{:<36} {:>12} {:>12} {:>12} {:>12}",
-        "actuated joint", "q", "tau", "g(q)", "qdd(FD)"
+        "actuated joint",
+        "q",
+        "tau",
+        "g(q)",
+        "qdd(FD)"
     );
     for (c, &k) in ld.actuated.iter().enumerate() {
-        println!(
+        outln!(
+            out,
             "{:<36} {:>12.6} {:>12.6} {:>12.6} {:>12.6}",
-            names[c], q[k], tau[c], g[c], qdd_fd[c]
+            names[c],
+            q[k],
+            tau[c],
+            g[c],
+            qdd_fd[c]
         );
     }
-    println!("M_a(q):");
+    outln!(out, "M_a(q):");
     for r in rows {
-        println!(
+        outln!(
+            out,
             "  {}",
             r.iter()
                 .map(|x| format!("{x:>11.6}"))

@@ -1,7 +1,7 @@
 //! `ambf-force eval`: batch evaluation at many states, for cross-checks against other
 //! libraries (see tests/python/test_pinocchio.py).
 use crate::args::ModelArgs;
-use crate::values::from_value;
+use crate::values::{ensure_finite, from_value};
 use ambf_algorithms::*;
 use ambf_spatial::Se3;
 use serde_json::{json, Map, Value};
@@ -17,6 +17,9 @@ pub struct Args {
     pub input: PathBuf,
 }
 
+/// The keys a state may have; a missing one is zero.
+const STATE_KEYS: [&str; 4] = ["q", "qd", "qdd", "tau"];
+
 fn mat4(x: &Se3) -> Value {
     let h = x.to_homogeneous();
     json!((0..4)
@@ -30,7 +33,7 @@ fn rows6(j: &nalgebra::Matrix6xX<f64>) -> Value {
         .collect::<Vec<_>>())
 }
 
-pub fn run(a: &Args) -> Result<(), String> {
+pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
     let model = a.model.load()?;
     let text =
         std::fs::read_to_string(&a.input).map_err(|e| format!("{}: {e}", a.input.display()))?;
@@ -46,11 +49,21 @@ pub fn run(a: &Args) -> Result<(), String> {
     let e = |e: DynamicsError| e.to_string();
     let n = model.nv;
     let mut results = Vec::with_capacity(states.len());
+    let input = a.input.display();
     for (si, s) in states.iter().enumerate() {
+        let fields = s.as_object().ok_or_else(|| {
+            format!("{input}: states[{si}] must be an object with keys q, qd, qdd, tau, got {s}")
+        })?;
+        if let Some(k) = fields.keys().find(|k| !STATE_KEYS.contains(&k.as_str())) {
+            return Err(format!(
+                "{input}: states[{si}] has the unknown key \"{k}\" (the keys are q, qd, qdd, tau)"
+            ));
+        }
         let get = |key: &str| -> Result<Vec<f64>, String> {
             let mut v = vec![0.0; n];
-            if let Some(x) = s.get(key) {
-                from_value(&model, x, &format!("states[{si}].{key}"), &mut v)?;
+            if let Some(x) = fields.get(key) {
+                from_value(&model, x, &format!("states[{si}].{key}"), &mut v)
+                    .map_err(|e| format!("{input}: {e}"))?;
             }
             Ok(v)
         };
@@ -100,19 +113,38 @@ pub fn run(a: &Args) -> Result<(), String> {
             .iter()
             .copied()
             .collect();
+        let names: Vec<&str> = model.joint_names().collect();
+        let inputs = [
+            ("q", &q[..]),
+            ("qd", &qd[..]),
+            ("qdd", &qdd[..]),
+            ("tau", &tau_in[..]),
+        ];
+        for (what, v) in [
+            ("tau", &tau[..]),
+            ("g", &g[..]),
+            ("nle", &nle[..]),
+            ("qdd_aba", &qdd_aba[..]),
+        ] {
+            ensure_finite(&model, &format!("states[{si}].{what}"), v, &names, &inputs)
+                .map_err(|e| format!("{input}: {e}"))?;
+        }
+        let m_flat: Vec<f64> = m_rows.iter().flatten().copied().collect();
+        ensure_finite(&model, &format!("states[{si}].M"), &m_flat, &[], &inputs)
+            .map_err(|e| format!("{input}: {e}"))?;
         results.push(json!({
             "link_placements": links, "body_placements": bodies,
             "jacobians_local": j_local, "jacobians_world": j_world, "jacobians_local_world_aligned": j_lwa,
             "tau": tau, "g": g, "M": m_rows, "nle": nle, "qdd_aba": qdd_aba,
         }));
     }
-    let out = json!({
+    let report = json!({
         "joints": model.joint_names().collect::<Vec<_>>(),
         "links": model.link_names[1..].to_vec(),
         "bodies": model.bodies.iter().map(|b| b.name.clone()).collect::<Vec<_>>(),
         "gravity": model.gravity.as_slice(),
         "results": results,
     });
-    println!("{out}");
+    outln!(out, "{report}");
     Ok(())
 }

@@ -20,7 +20,7 @@ pub struct Args {
     pub q: Option<String>,
 }
 
-pub fn run(a: &Args) -> Result<(), String> {
+pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
     let model = a.model.load()?;
     let name = a
         .model
@@ -45,7 +45,7 @@ pub fn run(a: &Args) -> Result<(), String> {
     match &a.output {
         Some(p) => std::fs::write(p, text).map_err(|e| format!("{}: {e}", p.display())),
         None => {
-            print!("{text}");
+            out!(out, "{text}");
             Ok(())
         }
     }

@@ -46,7 +46,7 @@ fn numbers(s: &str) -> Result<Vec<f64>, String> {
         .collect()
 }
 
-pub fn run(a: &Args) -> Result<(), String> {
+pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
     let model = a.model.load()?;
     let bi = model.body_index(&a.frame).ok_or_else(|| {
         format!(
@@ -106,7 +106,7 @@ pub fn run(a: &Args) -> Result<(), String> {
     };
     let r = if a.closed {
         if let Some(note) = ambf_control::Loops::Closed.note(&model) {
-            eprintln!("note: {note}");
+            errln!("note: {note}");
         }
         let mut ld = ambf_algorithms::LoopData::new(&model);
         solve_ik_closed(&model, &mut data, &mut ld, tool, &target, mode, &q0, &opts)?
@@ -118,16 +118,17 @@ pub fn run(a: &Args) -> Result<(), String> {
         .zip(&r.q)
         .map(|(n, v)| (n.to_string(), serde_json::json!(v)))
         .collect();
-    let out = serde_json::json!({
+    let report = serde_json::json!({
         "q": q,
         "converged": r.converged,
         "iterations": r.iterations,
         "residual": {"position": r.position_error, "orientation": r.orientation_error},
         "mode": if mode == IkMode::Pose { "pose" } else { "position" },
     });
-    println!(
+    outln!(
+        out,
         "{}",
-        serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?
+        serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?
     );
     if !r.converged {
         return Err(format!(

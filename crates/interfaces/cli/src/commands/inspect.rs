@@ -7,8 +7,8 @@ pub struct Args {
     pub model: ModelArgs,
 }
 
-pub fn run(a: &Args) -> Result<(), String> {
+pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
     let model = a.model.load()?;
-    print!("{}", ambf_algorithms::model_summary(&model));
+    out!(out, "{}", ambf_algorithms::model_summary(&model));
     Ok(())
 }

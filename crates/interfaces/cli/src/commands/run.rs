@@ -26,7 +26,7 @@ pub struct Args {
     pub quiet: bool,
 }
 
-pub fn run(a: &Args) -> Result<(), String> {
+pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
     if let Some(d) = a.duration {
         if !(d.is_finite() && d > 0.0) {
             return Err(format!(
@@ -49,31 +49,33 @@ pub fn run(a: &Args) -> Result<(), String> {
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "run".into());
-    let out = a
+    let out_dir = a
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(stem));
     match &a.sweep {
         None => {
-            let o = execute(&a.scenario, &overrides, &out, &opts).map_err(|e| e.to_string())?;
-            print!("{}", o.result.summary);
-            println!(
+            let o = execute(&a.scenario, &overrides, &out_dir, &opts).map_err(|e| e.to_string())?;
+            out!(out, "{}", o.result.summary);
+            outln!(
+                out,
                 "  wall-clock                 {:.3} s ({:.2} µs/step)",
                 o.result.elapsed.as_secs_f64(),
                 o.result.elapsed.as_secs_f64() * 1e6 / o.result.summary.steps.max(1) as f64
             );
-            println!("wrote {}", files(&o.files));
+            outln!(out, "wrote {}", files(&o.files));
         }
         Some(s) => {
             let sweep = parse_sweep(s)?;
-            let (outcomes, overlay) = execute_sweep(&a.scenario, &overrides, &sweep, &out, &opts)
-                .map_err(|e| e.to_string())?;
+            let (outcomes, overlay) =
+                execute_sweep(&a.scenario, &overrides, &sweep, &out_dir, &opts)
+                    .map_err(|e| e.to_string())?;
             for o in &outcomes {
-                println!("[{}]", o.label);
-                print!("{}", o.result.summary);
-                println!("  wrote {}", o.dir.display());
+                outln!(out, "[{}]", o.label);
+                out!(out, "{}", o.result.summary);
+                outln!(out, "  wrote {}", o.dir.display());
             }
-            println!("overlays: {}", files(&overlay));
+            outln!(out, "overlays: {}", files(&overlay));
         }
     }
     Ok(())

@@ -414,3 +414,21 @@ fn library_errors_are_the_source() {
     let e = err(&with_line(4, "durration: 0.05"));
     assert!(e.source().is_none(), "{e}");
 }
+
+/// A latency the command queue cannot hold is refused at its line before anything allocates
+/// (`latency_steps: 1000000000000` used to abort on a 24 TB allocation).
+#[test]
+fn absurd_latency_is_refused_before_allocating() {
+    let e = err(&with_line(
+        4,
+        "duration: 0.05\nlatency_steps: 1000000000000",
+    ));
+    check(
+        &e,
+        5,
+        "scenario",
+        &["latency_steps = 1000000000000 is more than 10000 steps"],
+    );
+    let ok = with_line(4, "duration: 0.05\nlatency_steps: 10000");
+    assert!(Scenario::from_str_with(&ok, &path(), &[]).is_ok());
+}

@@ -47,7 +47,7 @@ pub use contact::{ContactReport, Obstacle, Probe};
 pub use damping::BodyDamping;
 pub use disturbance::Disturbance;
 pub use error::SimError;
-pub use options::{Integrator, LoopMode, SimOptions};
+pub use options::{Integrator, LoopMode, SimOptions, MAX_DT, MAX_LATENCY_STEPS};
 pub use plant::{Freshness, Measurement, Paced, Plant, PlantError, PlantForces};
 pub use report::StepReport;
 pub use simulator::{check_start, Simulator};

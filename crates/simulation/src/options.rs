@@ -111,6 +111,33 @@ pub struct SimOptions {
     pub loops: LoopMode,
 }
 
+/// The longest command latency a [`crate::Simulator`] accepts, in steps (10 s at AMBF's 1 ms):
+/// the command queue holds this many effort vectors.
+pub const MAX_LATENCY_STEPS: usize = 10_000;
+/// The largest step accepted, in seconds.
+pub const MAX_DT: f64 = 0.1;
+
+impl SimOptions {
+    /// Refuses options no simulation can run with: `dt` not in (0, [`MAX_DT`]], or
+    /// `latency_steps` above [`MAX_LATENCY_STEPS`] (the scenario loader and Python both call
+    /// this, so the same values are refused everywhere).
+    pub fn check(&self) -> Result<(), crate::SimError> {
+        if !(self.dt > 0.0 && self.dt <= MAX_DT) {
+            return Err(crate::SimError::InvalidValue(format!(
+                "dt = {} s must be positive and at most {MAX_DT} s",
+                self.dt
+            )));
+        }
+        if self.latency_steps > MAX_LATENCY_STEPS {
+            return Err(crate::SimError::InvalidValue(format!(
+                "latency_steps = {} is more than {MAX_LATENCY_STEPS} steps",
+                self.latency_steps
+            )));
+        }
+        Ok(())
+    }
+}
+
 impl Default for SimOptions {
     fn default() -> Self {
         Self {

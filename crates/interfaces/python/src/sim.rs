@@ -75,6 +75,8 @@ impl PySimulator {
                 loops,
             }
         };
+        opts.check()
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
         let m = model.model.clone();
         let n = m.nv;
         let mut s = Self {

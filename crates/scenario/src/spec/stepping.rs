@@ -36,6 +36,7 @@ pub(crate) fn read_stepping(
     sim.body_damping = top.bool_or(root, "body_damping", true)?;
     if let Some(l) = root.get("latency_steps") {
         sim.latency_steps = top.usize(l, "latency_steps")?;
+        sim.check().map_err(|e| top.err(l, e.to_string()))?;
     }
     sim.joint_limits = top.bool_or(root, "joint_limits", true)?;
     // `loops: closed` on a model without closures closes nothing: the tree, said once.

@@ -6,6 +6,9 @@
 # Steps (every step runs even if an earlier one failed, except pytest, which needs the
 # venv and the CLI binary):
 #   1. scripts/setup_venv.sh                 .venv with requirements-test.txt
+#      scripts/setup_ros.sh                  Debian's ROS 1 packages (rospy, genmsg, rosmaster)
+#                                            for the ROS layer's tests, which then must run
+#                                            (AMBF_REQUIRE_ROS=1) instead of skipping
 #   2. cargo build --release -p ambf-force   the CLI that tests/python shell out to
 #   3. cargo test --workspace                Rust tests
 #   4. .venv/bin/python -m pytest tests/python -q   (exit 5, "no tests collected", fails)
@@ -28,6 +31,13 @@ failed=()
 step "python venv (scripts/setup_venv.sh)"
 venv_ok=1
 ./scripts/setup_venv.sh || { venv_ok=0; failed+=("setup_venv.sh"); }
+
+step "ROS 1 packages (scripts/setup_ros.sh)"
+if ./scripts/setup_ros.sh; then
+    export AMBF_REQUIRE_ROS="${AMBF_REQUIRE_ROS:-1}"
+else
+    failed+=("setup_ros.sh")
+fi
 
 step "cargo build --release -p ambf-force"
 build_ok=1

@@ -12,6 +12,7 @@ pub use types::*;
 mod body;
 pub mod frames;
 pub mod inertia;
+pub mod input_file;
 mod joint;
 mod load;
 pub mod mesh;

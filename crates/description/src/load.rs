@@ -8,14 +8,14 @@ use std::path::Path;
 
 /// Reads and loads an ADF model file (see [`load_adf_str`]).
 pub fn load_adf(path: &Path, opts: &LoadOptions) -> Result<AdfModel, AdfError> {
-    let source = std::fs::read_to_string(path).map_err(|e| AdfError {
+    let source = crate::input_file::read_input_text(path).map_err(|message| AdfError {
         loc: SourceLoc {
             file: path.to_path_buf(),
             line: 0,
             column: 0,
         },
         object: String::new(),
-        message: format!("cannot read the file: {e}"),
+        message: format!("cannot read the file: {message}"),
     })?;
     load_adf_str(&source, path, opts)
 }
@@ -110,23 +110,39 @@ pub fn load_adf_str(source: &str, path: &Path, opts: &LoadOptions) -> Result<Adf
     };
 
     let mut bodies = Vec::with_capacity(body_ids.len());
+    let mut body_names = HashMap::new();
     for (id, entry) in &body_ids {
         let (k, v) = lookup(id, entry, "body")?;
-        bodies.push(parse_body(&mut env, id, k, v)?);
+        let body = parse_body(&mut env, id, k, v)?;
+        let earlier = body_names.insert(body.name.clone(), bodies.len());
+        if let Some(i) = earlier {
+            let b: &crate::Body = &bodies[i];
+            return Err(duplicate(
+                path, "body", &body.id, &body.name, &body.loc, &b.id, &b.loc,
+            ));
+        }
+        bodies.push(body);
     }
     let mut warnings = env.warnings;
     let mut joints = Vec::with_capacity(joint_ids.len());
+    let mut joint_names = HashMap::new();
     for (id, entry) in &joint_ids {
         let (k, v) = lookup(id, entry, "joint")?;
-        joints.push(parse_joint(
-            path,
-            &namespace,
-            &bodies,
-            id,
-            k,
-            v,
-            &mut warnings,
-        )?);
+        let joint = parse_joint(path, &namespace, &bodies, id, k, v, &mut warnings)?;
+        let earlier = joint_names.insert(joint.name.clone(), joints.len());
+        if let Some(i) = earlier {
+            let j: &crate::Joint = &joints[i];
+            return Err(duplicate(
+                path,
+                "joint",
+                &joint.id,
+                &joint.name,
+                &joint.loc,
+                &j.id,
+                &j.loc,
+            ));
+        }
+        joints.push(joint);
     }
     Ok(AdfModel {
         path: path.to_path_buf(),
@@ -135,4 +151,29 @@ pub fn load_adf_str(source: &str, path: &Path, opts: &LoadOptions) -> Result<Adf
         joints,
         warnings,
     })
+}
+
+/// A body's or joint's AMBF name (spaces removed) must be its own: AMBF would rename a
+/// duplicate with a numeric suffix, so its topics and joint names would not be the file's.
+fn duplicate(
+    path: &Path,
+    kind: &str,
+    id: &str,
+    name: &str,
+    loc: &SourceLoc,
+    other_id: &str,
+    other_loc: &SourceLoc,
+) -> AdfError {
+    let ctx = Ctx {
+        file: path,
+        object: id,
+    };
+    ctx.err_at(
+        loc.clone(),
+        format!(
+            "{kind} name '{name}' is also the name of {other_id} (line {}); AMBF renames a \
+             duplicate with a numeric suffix, so give each {kind} its own name",
+            other_loc.line
+        ),
+    )
 }

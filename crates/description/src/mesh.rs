@@ -32,10 +32,10 @@ pub enum MeshError {
 /// Reads an STL or OBJ file (chosen by extension, case-insensitive; other extensions are tried
 /// as STL, then OBJ).
 pub fn load_mesh(path: &Path) -> Result<Mesh, MeshError> {
-    if !path.is_file() {
+    if !path.exists() {
         return Err(MeshError::NotFound);
     }
-    let bytes = std::fs::read(path).map_err(|e| MeshError::Unreadable(e.to_string()))?;
+    let bytes = crate::input_file::read_input(path).map_err(MeshError::Unreadable)?;
     let ext = path
         .extension()
         .and_then(|e| e.to_str())

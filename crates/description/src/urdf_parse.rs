@@ -186,14 +186,14 @@ impl UrdfRobot {
 
 /// Reads and loads a URDF file (see [`load_urdf_str`]).
 pub fn load_urdf(path: &Path) -> Result<UrdfRobot, UrdfError> {
-    let source = std::fs::read_to_string(path).map_err(|e| AdfError {
+    let source = crate::input_file::read_input_text(path).map_err(|message| AdfError {
         loc: SourceLoc {
             file: path.to_path_buf(),
             line: 0,
             column: 0,
         },
         object: String::new(),
-        message: format!("cannot read the file: {e}"),
+        message: format!("cannot read the file: {message}"),
     })?;
     load_urdf_str(&source, path)
 }

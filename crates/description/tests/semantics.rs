@@ -253,3 +253,39 @@ fn impossible_inertias() {
     let m = load(&BASE.replace("{ix: 1, iy: 2, iz: 3}", "{ix: 0, iy: 2, iz: 2}"));
     assert!(m.warnings.is_empty(), "{:?}", m.warnings);
 }
+
+/// Two bodies or two joints with the same AMBF name (spaces removed) are refused at the second.
+#[test]
+fn duplicate_names_are_refused() {
+    let src = BASE.replace("  name: b\n", "  name: Top Panel\n");
+    let err = load_adf_str(
+        &src,
+        &common::models_dir().join("synthetic.yaml"),
+        &LoadOptions::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("synthetic.yaml:7:") && err.contains("BODY b"),
+        "{err}"
+    );
+    assert!(
+        err.contains("body name 'TopPanel' is also the name of BODY a (line 3)"),
+        "{err}"
+    );
+
+    let two_joints = BASE.replace("joints: [JOINT a-b]", "joints: [JOINT a-b, JOINT a-b2]")
+        + &BASE[BASE.find("JOINT a-b:").unwrap()..].replace("JOINT a-b:", "JOINT a-b2:");
+    let err = load_adf_str(
+        &two_joints,
+        &common::models_dir().join("synthetic.yaml"),
+        &LoadOptions::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("JOINT a-b2")
+            && err.contains("joint name 'ab' is also the name of JOINT a-b (line 12)"),
+        "{err}"
+    );
+}

@@ -68,3 +68,40 @@ fn eval_refuses_states_that_are_not_objects_and_unknown_keys() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn bench_refuses_zero_calls_and_unknown_operations() {
+    let (code, out, err) = cli(&["bench", &kuka(), "--calls", "0"]);
+    assert_eq!(code, Some(1), "{out}{err}");
+    assert!(
+        err.contains("--calls and --runs must be at least 1"),
+        "{err}"
+    );
+    let (code, out, err) = cli(&[
+        "bench",
+        &kuka(),
+        "--only",
+        "foo",
+        "--calls",
+        "10",
+        "--runs",
+        "1",
+    ]);
+    assert_eq!(code, Some(1), "{out}{err}");
+    assert!(
+        err.contains("'foo' is not an operation of this model") && err.contains("rnea"),
+        "{err}"
+    );
+    // The closed-loop operations are not offered on the loop-free KUKA.
+    let (code, _, err) = cli(&[
+        "bench",
+        &kuka(),
+        "--only",
+        "closed_fd",
+        "--calls",
+        "10",
+        "--runs",
+        "1",
+    ]);
+    assert_eq!(code, Some(1), "{err}");
+}

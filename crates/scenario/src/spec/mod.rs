@@ -115,7 +115,7 @@ impl Scenario {
         path: &Path,
         overrides: &[(String, String)],
     ) -> Result<Scenario, ScenarioError> {
-        let text = std::fs::read_to_string(path)
+        let text = ambf_description::input_file::read_input_text(path)
             .map_err(|e| ScenarioError::file(path, format!("cannot read the scenario: {e}")))?;
         Self::from_str_with(&text, path, overrides)
     }

@@ -118,6 +118,12 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
     let calls = a
         .calls
         .unwrap_or(if n <= 12 { 200_000 } else { 2_400_000 / n });
+    if calls == 0 || a.runs == 0 {
+        return Err(format!(
+            "--calls and --runs must be at least 1 (got {calls} calls, {} runs)",
+            a.runs
+        ));
+    }
     let p = pool(&model);
     let mut d = Data::new(&model);
     let tip = n;
@@ -125,7 +131,12 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
     let at = |k: usize| k % 1024;
     let mut results: Vec<(&str, f64)> = Vec::new();
     let runs = a.runs;
-    let wanted = |name: &str| a.only.is_empty() || a.only.iter().any(|o| o == name);
+    // Every operation this model offers, as it is asked about: to name an unknown `--only`.
+    let offered = std::cell::RefCell::new(Vec::<String>::new());
+    let wanted = |name: &str| {
+        offered.borrow_mut().push(name.to_string());
+        a.only.is_empty() || a.only.iter().any(|o| o == name)
+    };
     // Each entry: name, calls per run, and the call (its result goes through black_box).
     macro_rules! bench {
         ($name:literal, $calls:expr, |$k:ident| $call:expr) => {
@@ -207,6 +218,13 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
     });
     if !model.loops.is_empty() {
         closed_benches(&model, &p, runs, calls, a, &wanted, &mut results);
+    }
+    let offered = offered.into_inner();
+    if let Some(unknown) = a.only.iter().find(|o| !offered.contains(o)) {
+        return Err(format!(
+            "--only: '{unknown}' is not an operation of this model; its operations: {}",
+            offered.join(", ")
+        ));
     }
     if a.json {
         let map: serde_json::Map<String, serde_json::Value> = results

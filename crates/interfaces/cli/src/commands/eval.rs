@@ -35,8 +35,8 @@ fn rows6(j: &nalgebra::Matrix6xX<f64>) -> Value {
 
 pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
     let model = a.model.load()?;
-    let text =
-        std::fs::read_to_string(&a.input).map_err(|e| format!("{}: {e}", a.input.display()))?;
+    let text = ambf_description::input_file::read_input_text(&a.input)
+        .map_err(|e| format!("{}: cannot read the input: {e}", a.input.display()))?;
     let doc: Value = serde_json::from_str(&text)
         .map_err(|e| format!("{}: not valid JSON: {e}", a.input.display()))?;
     let states = doc.get("states").and_then(Value::as_array).ok_or_else(|| {

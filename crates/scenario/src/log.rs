@@ -199,6 +199,11 @@ impl Log {
         }
     }
 
+    /// Reserves room for `rows` more rows.
+    pub fn reserve(&mut self, rows: usize) {
+        self.data.reserve(rows * self.width());
+    }
+
     /// The number of columns.
     pub fn width(&self) -> usize {
         self.cols.count()

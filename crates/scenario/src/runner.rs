@@ -117,6 +117,9 @@ pub struct RunResult {
     pub elapsed: Duration,
 }
 
+/// The most memory a run's log may take (it is kept whole for the summary and the plots).
+pub const MAX_LOG_BYTES: usize = 4 << 30;
+
 impl Prepared<Simulator> {
     /// Builds everything a run in the built-in simulator needs; nothing is stepped.
     pub fn new(scenario: Scenario, opts: &RunOptions) -> Result<Self, ScenarioError> {
@@ -161,9 +164,24 @@ impl<P: Plant> Prepared<P> {
         let duration = opts.duration.unwrap_or(s.duration);
         let steps = (duration / plant.period()).round().max(1.0) as usize;
         let names: Vec<String> = s.model.joint_names().map(str::to_string).collect();
+        let mut log = Log::new(&names, 0);
+        let bytes = (steps as f64) * (log.width() as f64) * 8.0;
+        if bytes > MAX_LOG_BYTES as f64 {
+            return Err(ScenarioError::file(
+                &s.path,
+                format!(
+                    "the run's log would hold {steps} rows of {} columns ({:.1} GB, more than \
+                     the {} GB a run may log in memory): shorten `duration` or lengthen `dt`",
+                    log.width(),
+                    bytes / 1e9,
+                    MAX_LOG_BYTES >> 30
+                ),
+            ));
+        }
+        log.reserve(steps);
         let idle = (0..n).filter(|k| !plant.actuated().contains(k)).collect();
         Ok(Prepared {
-            log: Log::new(&names, steps),
+            log,
             data: Data::new(&s.model),
             loops: (!s.model.loops.is_empty()).then(|| LoopData::new(&s.model)),
             idle,

@@ -432,3 +432,18 @@ fn absurd_latency_is_refused_before_allocating() {
     let ok = with_line(4, "duration: 0.05\nlatency_steps: 10000");
     assert!(Scenario::from_str_with(&ok, &path(), &[]).is_ok());
 }
+
+/// A run whose in-memory log would be absurd (20 million steps of the KUKA's ~80 columns,
+/// 13 GB) is refused before anything is allocated, with the numbers.
+#[test]
+fn a_log_too_large_for_memory_is_refused_before_allocating() {
+    let s = Scenario::from_str_with(&with_line(4, "duration: 20000"), &path(), &[]).unwrap();
+    let e = match ambf_scenario::Prepared::new(s, &ambf_scenario::RunOptions::default()) {
+        Ok(_) => panic!("a 20 million step run was prepared"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        e.contains("20000000 rows") && e.contains("shorten `duration`"),
+        "{e}"
+    );
+}

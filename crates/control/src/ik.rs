@@ -208,6 +208,24 @@ fn check_inputs(
     {
         return Err("the start configuration or the target is not finite".into());
     }
+    for (name, v) in [
+        ("tolerance", opts.tolerance),
+        ("damping", opts.damping),
+        ("max_step", opts.max_step),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(format!("the IK {name} must be a positive number, got {v}"));
+        }
+    }
+    if !(opts.posture_gain.is_finite() && opts.posture_gain >= 0.0) {
+        return Err(format!(
+            "the IK posture_gain must be a non-negative number, got {}",
+            opts.posture_gain
+        ));
+    }
+    if opts.posture.iter().flatten().any(|x| !x.is_finite()) {
+        return Err("the IK posture is not finite".into());
+    }
     Ok(())
 }
 

@@ -77,3 +77,67 @@ fn closed_ik_reaches_poses_with_the_loops_closed() {
         }
     }
 }
+
+/// Options no solver can use are refused by name, on the tree and the closed IK alike
+/// (`--tolerance nan` used to run 2000 iterations and report "did not converge").
+#[test]
+fn bad_options_are_refused_by_name() {
+    let m = load("mtm");
+    let (mut d, mut ld) = (Data::new(&m), LoopData::new(&m));
+    let tool = ToolFrame {
+        link: m.nv,
+        placement: Se3::identity(),
+    };
+    let q0 = vec![0.0; m.nv];
+    let target = Se3::identity();
+    for (opts, says) in [
+        (
+            IkOptions {
+                tolerance: f64::NAN,
+                ..IkOptions::default()
+            },
+            "tolerance must be a positive number, got NaN",
+        ),
+        (
+            IkOptions {
+                tolerance: 0.0,
+                ..IkOptions::default()
+            },
+            "tolerance must be a positive number, got 0",
+        ),
+        (
+            IkOptions {
+                damping: -1.0,
+                ..IkOptions::default()
+            },
+            "damping must be a positive number",
+        ),
+        (
+            IkOptions {
+                max_step: f64::INFINITY,
+                ..IkOptions::default()
+            },
+            "max_step must be a positive number",
+        ),
+        (
+            IkOptions {
+                posture_gain: f64::NAN,
+                ..IkOptions::default()
+            },
+            "posture_gain must be a non-negative number",
+        ),
+        (
+            IkOptions {
+                posture: Some(vec![f64::NAN; m.nv]),
+                ..IkOptions::default()
+            },
+            "posture is not finite",
+        ),
+    ] {
+        let e = solve_ik(&m, &mut d, tool, &target, IkMode::Pose, &q0, &opts).unwrap_err();
+        assert!(e.contains(says), "{e}");
+        let e = solve_ik_closed(&m, &mut d, &mut ld, tool, &target, IkMode::Pose, &q0, &opts)
+            .unwrap_err();
+        assert!(e.contains(says), "{e}");
+    }
+}

@@ -447,3 +447,18 @@ fn a_log_too_large_for_memory_is_refused_before_allocating() {
         "{e}"
     );
 }
+
+/// A gain that takes a number, a list or a mapping says so when given a string.
+#[test]
+fn a_gain_of_the_wrong_kind_names_every_form_it_takes() {
+    let e = err(&with_line(12, "  stiffness_scale: abc"));
+    check(
+        &e,
+        12,
+        "controller",
+        &[
+            "`stiffness_scale` must be a number, a list of 6 numbers or a mapping",
+            "got the string 'abc'",
+        ],
+    );
+}

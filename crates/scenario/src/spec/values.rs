@@ -293,6 +293,16 @@ pub(crate) fn axis6(c: &Ctx, n: &Node, what: &str, default: Vec6) -> Result<Vec6
     }
     let mut keys: Vec<&str> = AXES.to_vec();
     keys.extend(["translational", "rotational"]);
+    if n.entries().is_none() {
+        return Err(c.err(
+            n,
+            format!(
+                "`{what}` must be a number, a list of 6 numbers or a mapping of {}, got {}",
+                keys.join("/"),
+                n.describe()
+            ),
+        ));
+    }
     let entries = c.map(n, what, &keys)?;
     for (k, _, v) in entries {
         let x = c.nonneg(v, &format!("{what}.{k}"))?;

@@ -14,7 +14,7 @@ use ambf_algorithms::{
 };
 use ambf_control::trajectory::{CartesianTrajectory, JointTrajectory};
 use ambf_control::{pose_error, ControlStatus, Controller, RobotState, SafeReason, ToolFrame};
-use ambf_simulation::{Freshness, Paced, Plant, PlantError, Simulator, Vec3};
+use ambf_simulation::{Freshness, Paced, Plant, PlantError, Seconds, Simulator, Vec3};
 use ambf_spatial::{Force, Vec6};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -279,9 +279,12 @@ impl<P: Plant> Prepared<P> {
                     qd: &self.qd,
                     wrench_ext: wrench,
                 };
-                self.controller
-                    .update(&state, &mut self.tau)
-                    .map_err(|e| err(format!("controller failed at t = {t} s: {e}"), e.into()))?
+                self.controller.update(&state, &mut self.tau).map_err(|e| {
+                    err(
+                        format!("controller failed at t = {} s: {e}", Seconds(t)),
+                        e.into(),
+                    )
+                })?
             } else {
                 self.controller
                     .safe_output(&self.q, &mut self.tau, SafeReason::StaleState)
@@ -336,9 +339,12 @@ impl<P: Plant> Prepared<P> {
                     .hold(&self.tau)
                     .map_err(|e| err(e.to_string(), e.into()))?;
             }
-            self.plant
-                .step(&self.tau)
-                .map_err(|e| err(format!("the plant failed at t = {t} s: {e}"), e.into()))?;
+            self.plant.step(&self.tau).map_err(|e| {
+                err(
+                    format!("the plant failed at t = {} s: {e}", Seconds(t)),
+                    e.into(),
+                )
+            })?;
             let forces = self.plant.forces().unwrap_or_default();
             if sense {
                 sensor = self

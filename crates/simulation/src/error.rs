@@ -49,10 +49,19 @@ pub enum SimError {
         upper: f64,
     },
     /// The step produced a non-finite state; the simulator kept the last finite one.
-    #[error("the state became non-finite at t = {t} s; the last finite state was kept")]
+    #[error(
+        "the state became non-finite at t = {} s, first at joint '{joint}' ({context}); the \
+         last finite state was kept",
+        crate::report::Seconds(*t)
+    )]
     Diverged {
         /// The time (s) at the start of the step that diverged (that of the kept state).
         t: f64,
+        /// The first joint whose position or velocity became non-finite.
+        joint: String,
+        /// What went into the step: the largest applied effort and the largest velocity
+        /// before it, with their joints.
+        context: String,
     },
     /// A dynamics algorithm refused its inputs; the source is that error.
     #[error("{0}")]

@@ -49,7 +49,7 @@ pub use disturbance::Disturbance;
 pub use error::SimError;
 pub use options::{Integrator, LoopMode, SimOptions, MAX_DT, MAX_LATENCY_STEPS};
 pub use plant::{Freshness, Measurement, Paced, Plant, PlantError, PlantForces};
-pub use report::StepReport;
+pub use report::{Seconds, StepReport};
 pub use simulator::{check_start, Simulator};
 
 pub use ambf_model::Model;

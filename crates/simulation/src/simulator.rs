@@ -351,7 +351,7 @@ impl Simulator {
             .chain(self.qd_new.iter())
             .any(|x| !x.is_finite())
         {
-            return Err(SimError::Diverged { t: self.t });
+            return Err(self.diverged());
         }
         std::mem::swap(&mut self.q, &mut self.q_new);
         std::mem::swap(&mut self.qd, &mut self.qd_new);
@@ -479,6 +479,37 @@ impl Simulator {
         let w = self.dynamics.ext.wrench_world[link];
         let o_s = self.dynamics.ext.placements[link].act_point(&placement.trans);
         Ok(Force::new(w.lin, w.ang - o_s.cross(&w.lin)))
+    }
+}
+
+impl Simulator {
+    /// The error of a step whose result is not finite: the first joint, the largest applied
+    /// effort and the largest velocity that went into it.
+    fn diverged(&self) -> SimError {
+        let names: Vec<&str> = self.dynamics.model.joint_names().collect();
+        let name = |k: usize| names.get(k).copied().unwrap_or("?").to_string();
+        let n = self.q.len();
+        let first = (0..n)
+            .find(|&k| !(self.q_new[k].is_finite() && self.qd_new[k].is_finite()))
+            .unwrap_or(0);
+        let largest = |v: &[f64]| {
+            v.iter()
+                .enumerate()
+                .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+                .map(|(k, x)| (k, *x))
+                .unwrap_or((0, 0.0))
+        };
+        let (ke, e) = largest(&self.applied);
+        let (kv, v) = largest(&self.qd);
+        SimError::Diverged {
+            t: self.t,
+            joint: name(first),
+            context: format!(
+                "applied efforts up to {e:e} at '{}', velocities before the step up to {v:e} at '{}'",
+                name(ke),
+                name(kv)
+            ),
+        }
     }
 }
 

@@ -180,10 +180,18 @@ fn divergence_keeps_the_last_finite_state() {
     let q0 = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7];
     let qd0 = [1e200; 7];
     sim.reset(&q0, &qd0).unwrap();
-    assert!(matches!(
-        sim.step(&[0.0; 7]),
-        Err(SimError::Diverged { .. })
-    ));
+    let e = sim.step(&[0.0; 7]).unwrap_err();
+    assert!(matches!(e, SimError::Diverged { .. }), "{e}");
+    // The message names the time, the first joint and what went into the step.
+    let shown = e.to_string();
+    assert!(
+        shown.contains("at t = 0 s, first at joint 'base-link1'"),
+        "{shown}"
+    );
+    assert!(
+        shown.contains("velocities before the step up to 1e200"),
+        "{shown}"
+    );
     assert_eq!(sim.q(), &q0);
     assert_eq!(sim.qd(), &qd0);
     assert_eq!(sim.t(), 0.0);

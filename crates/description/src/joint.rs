@@ -51,6 +51,7 @@ pub(crate) fn edit_distance(a: &str, b: &str) -> usize {
 fn find_body(
     ctx: &Ctx,
     bodies: &[Body],
+    unlisted: &[String],
     namespace: &str,
     which: &str,
     n: &Node,
@@ -83,6 +84,15 @@ fn find_body(
             format!(
                 "{which} body '{want}' is ambiguous: it matches {}",
                 names.join(", ")
+            ),
+        ));
+    }
+    if unlisted.iter().any(|u| *u == want) {
+        return Err(ctx.err(
+            n,
+            format!(
+                "{which} body '{want}' is defined in the file but not listed in `bodies`; \
+                 AMBF loads only the listed bodies: add it to the list"
             ),
         ));
     }
@@ -155,6 +165,7 @@ pub(crate) fn parse_joint(
     file: &std::path::Path,
     namespace: &str,
     bodies: &[Body],
+    unlisted: &[String],
     id: &str,
     key: &Node,
     node: &Node,
@@ -172,6 +183,7 @@ pub(crate) fn parse_joint(
     let parent = find_body(
         &ctx,
         bodies,
+        unlisted,
         namespace,
         "parent",
         ctx.require(node, "parent", &at)?,
@@ -179,6 +191,7 @@ pub(crate) fn parse_joint(
     let child = find_body(
         &ctx,
         bodies,
+        unlisted,
         namespace,
         "child",
         ctx.require(node, "child", &at)?,

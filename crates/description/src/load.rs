@@ -124,11 +124,28 @@ pub fn load_adf_str(source: &str, path: &Path, opts: &LoadOptions) -> Result<Adf
         bodies.push(body);
     }
     let mut warnings = env.warnings;
+    // Bodies the file defines but does not list: a joint naming one gets a precise message.
+    let listed: std::collections::HashSet<&str> =
+        body_ids.iter().map(|(id, _)| id.as_str()).collect();
+    let unlisted: Vec<String> = objects
+        .keys()
+        .filter(|k| k.starts_with("BODY") && !listed.contains(k.as_str()))
+        .cloned()
+        .collect();
     let mut joints = Vec::with_capacity(joint_ids.len());
     let mut joint_names = HashMap::new();
     for (id, entry) in &joint_ids {
         let (k, v) = lookup(id, entry, "joint")?;
-        let joint = parse_joint(path, &namespace, &bodies, id, k, v, &mut warnings)?;
+        let joint = parse_joint(
+            path,
+            &namespace,
+            &bodies,
+            &unlisted,
+            id,
+            k,
+            v,
+            &mut warnings,
+        )?;
         let earlier = joint_names.insert(joint.name.clone(), joints.len());
         if let Some(i) = earlier {
             let j: &crate::Joint = &joints[i];

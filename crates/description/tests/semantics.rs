@@ -289,3 +289,20 @@ fn duplicate_names_are_refused() {
         "{err}"
     );
 }
+
+/// A joint naming a body that the file defines but does not list says so.
+#[test]
+fn a_defined_but_unlisted_body_is_named_as_such() {
+    let src = BASE.replace("bodies: [BODY a, BODY b]", "bodies: [BODY b]");
+    let err = load_adf_str(
+        &src,
+        &common::models_dir().join("synthetic.yaml"),
+        &LoadOptions::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("parent body 'BODY a' is defined in the file but not listed in `bodies`"),
+        "{err}"
+    );
+}

@@ -15,6 +15,7 @@
 mod error;
 pub mod log;
 mod origin;
+pub mod output_file;
 pub mod plot;
 mod runner;
 mod spec;

@@ -262,9 +262,13 @@ impl Log {
         self.rows += 1;
     }
 
-    /// Writes the log as CSV with a header line.
-    pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {
-        let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+    /// Writes the log as CSV with a header line, completely or not at all
+    /// ([`crate::output_file`]); the error names the file.
+    pub fn write_csv(&self, path: &Path) -> Result<(), String> {
+        crate::output_file::write_with(path, |w| self.csv_into(w))
+    }
+
+    fn csv_into(&self, w: &mut impl Write) -> std::io::Result<()> {
         writeln!(w, "{}", self.header.join(","))?;
         let width = self.width();
         for r in 0..self.rows {
@@ -281,6 +285,6 @@ impl Log {
             }
             w.write_all(b"\n")?;
         }
-        w.flush()
+        Ok(())
     }
 }

@@ -83,21 +83,31 @@ pub fn figure(stem: &Path, title: &str, panels: &[Panel]) -> Result<Vec<PathBuf>
         root.present().map_err(|e| e.to_string())?;
     }
     write_png(&png_path, &buf, w, h)?;
+    let mut svg = String::new();
     {
-        let root = SVGBackend::new(&svg_path, (w, h)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
         draw(&root, title, panels).map_err(|e| format!("{}: {e}", svg_path.display()))?;
         root.present().map_err(|e| e.to_string())?;
     }
+    crate::output_file::write_whole(&svg_path, svg.as_bytes())?;
     Ok(vec![png_path, svg_path])
 }
 
+/// Encodes the image in memory, then writes it whole ([`crate::output_file`]).
 fn write_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<(), String> {
-    let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w, h);
-    enc.set_color(png::ColorType::Rgb);
-    enc.set_depth(png::BitDepth::Eight);
-    let mut writer = enc.write_header().map_err(|e| e.to_string())?;
-    writer.write_image_data(rgb).map_err(|e| e.to_string())
+    let mut bytes = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut bytes, w, h);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc
+            .write_header()
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        writer
+            .write_image_data(rgb)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    crate::output_file::write_whole(path, &bytes)
 }
 
 /// At most ~3000 points per curve.

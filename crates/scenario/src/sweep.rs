@@ -62,6 +62,11 @@ pub struct Outcome {
     pub result: RunResult,
     /// The files written: `log.csv`, `summary.txt`, then the plots.
     pub files: Vec<PathBuf>,
+    /// Files of an earlier run in the same folder that this one overwrote.
+    pub replaced: Vec<PathBuf>,
+    /// Plots of an earlier run in the same folder that this run does not make, removed so
+    /// that the folder holds one run.
+    pub removed: Vec<PathBuf>,
 }
 
 /// Loads `path` with `overrides`, runs it and writes `log.csv`, `summary.txt` and the
@@ -79,16 +84,19 @@ pub fn execute(
     let result = run_scenario(scenario, opts)?;
     let io = |e: String| ScenarioError::file(path, e);
     std::fs::create_dir_all(out).map_err(|e| io(format!("{}: {e}", out.display())))?;
+    let previous = run_outputs(out);
     let csv = out.join("log.csv");
-    result
-        .log
-        .write_csv(&csv)
-        .map_err(|e| io(format!("{}: {e}", csv.display())))?;
+    result.log.write_csv(&csv).map_err(io)?;
     let summary = out.join("summary.txt");
-    std::fs::write(&summary, result.summary.to_string())
-        .map_err(|e| io(format!("{}: {e}", summary.display())))?;
+    crate::output_file::write_whole(&summary, result.summary.to_string().as_bytes()).map_err(io)?;
     let mut files = vec![csv, summary];
     files.extend(crate::plot::plot_run(&result.log, out, &name, &plots).map_err(io)?);
+    // What an earlier run left here: replaced, or (its other plots) removed.
+    let (replaced, stale): (Vec<PathBuf>, Vec<PathBuf>) =
+        previous.into_iter().partition(|p| files.contains(p));
+    for p in &stale {
+        std::fs::remove_file(p).map_err(|e| io(format!("{}: {e}", p.display())))?;
+    }
     Ok(Outcome {
         label: overrides
             .iter()
@@ -98,7 +106,23 @@ pub fn execute(
         dir: out.to_path_buf(),
         result,
         files,
+        replaced,
+        removed: stale,
     })
+}
+
+/// The files of a run already in `dir`: its log, summary and plots (by their fixed names).
+fn run_outputs(dir: &Path) -> Vec<PathBuf> {
+    let mut names = vec!["log.csv".to_string(), "summary.txt".to_string()];
+    for p in crate::PLOTS {
+        names.push(format!("{p}.png"));
+        names.push(format!("{p}.svg"));
+    }
+    names
+        .into_iter()
+        .map(|n| dir.join(n))
+        .filter(|p| p.is_file())
+        .collect()
 }
 
 /// Runs the scenario once per sweep value into `out/KEY=VALUE/`, on all cores, then overlays

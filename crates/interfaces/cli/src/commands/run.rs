@@ -64,6 +64,7 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
                 o.result.elapsed.as_secs_f64() * 1e6 / o.result.summary.steps.max(1) as f64
             );
             outln!(out, "wrote {}", files(&o.files));
+            replaced(out, &o);
         }
         Some(s) => {
             let sweep = parse_sweep(s)?;
@@ -74,6 +75,7 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
                 outln!(out, "[{}]", o.label);
                 out!(out, "{}", o.result.summary);
                 outln!(out, "  wrote {}", o.dir.display());
+                replaced(out, o);
             }
             outln!(out, "overlays: {}", files(&overlay));
         }
@@ -86,4 +88,14 @@ fn files(f: &[PathBuf]) -> String {
         .map(|p| p.display().to_string())
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+/// Says what an earlier run in the same folder lost: the files overwritten, the plots removed.
+fn replaced(out: &mut String, o: &ambf_scenario::Outcome) {
+    if !o.replaced.is_empty() {
+        outln!(out, "replaced the earlier run's {}", files(&o.replaced));
+    }
+    if !o.removed.is_empty() {
+        outln!(out, "removed the earlier run's {}", files(&o.removed));
+    }
 }

@@ -1,0 +1,118 @@
+//! The whole pipeline never panics on mutated shipped files: load, build, `inspect`'s
+//! summary, the neutral pose, the tree dynamics, the loop closure and closed dynamics, and
+//! the IK (tree and closed). Errors are fine; a panic, an abort or a hang is not.
+//!
+//! Mutations: line deletion, duplication and truncation, swapped values, and values replaced
+//! by extreme numbers (0, ±1e308, 1e-308, 5e-324, .nan, ±.inf, huge integers) or garbage.
+//! `AMBF_FUZZ_CASES=N` sets the number of cases (the suite runs a short form).
+use ambf_algorithms::{aba, crba, gravity, model_summary, rnea, solve_closure, Data, LoopData};
+use ambf_control::{solve_ik, solve_ik_closed, IkMode, IkOptions, ToolFrame};
+use ambf_description::{load_adf_str, LoadOptions};
+use ambf_model::{build_model, BuildOptions};
+use ambf_spatial::Se3;
+use ambf_test_support::mutate::{apply_all, mutation, yaml_values};
+use proptest::prelude::*;
+
+const MODELS: [&str; 5] = ["kuka", "kuka-lbr-med", "mtm", "psm", "ecm"];
+
+/// What a YAML value may be replaced by.
+const EXTREMES: &[&str] = &[
+    "0",
+    "-0.0",
+    "1e308",
+    "-1e308",
+    "1e-308",
+    "5e-324",
+    ".nan",
+    ".inf",
+    "-.inf",
+    "99999999999999999999",
+    "-9223372036854775809",
+    "1000000000000",
+    "abc",
+    "",
+    "~",
+    "[1, 2]",
+    "{low: 1}",
+    "{high: -1, low: 1}",
+];
+
+fn sources() -> &'static [(std::path::PathBuf, String)] {
+    static S: std::sync::OnceLock<Vec<(std::path::PathBuf, String)>> = std::sync::OnceLock::new();
+    S.get_or_init(|| {
+        MODELS
+            .iter()
+            .map(|m| {
+                let p = ambf_test_support::models::shipped_path(m);
+                let s = std::fs::read_to_string(&p).unwrap();
+                (p, s)
+            })
+            .collect()
+    })
+}
+
+fn cases() -> u32 {
+    std::env::var("AMBF_FUZZ_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(48)
+}
+
+/// Everything a user can run on a model file; errors are returned, not raised.
+fn pipeline(src: &str, path: &std::path::Path) {
+    let Ok(adf) = load_adf_str(src, path, &LoadOptions::default()) else {
+        return;
+    };
+    let Ok(model) = build_model(&adf, &BuildOptions::default()) else {
+        return;
+    };
+    let _ = model_summary(&model);
+    let q = model.neutral();
+    let n = model.nv;
+    let v = vec![0.5; n];
+    let mut d = Data::new(&model);
+    let _ = rnea(&model, &mut d, &q, &v, &v);
+    let _ = gravity(&model, &mut d, &q);
+    let _ = crba(&model, &mut d, &q);
+    let _ = aba(&model, &mut d, &q, &v, &v);
+    if n == 0 {
+        return;
+    }
+    let tool = ToolFrame {
+        link: n,
+        placement: Se3::identity(),
+    };
+    let opts = IkOptions {
+        max_iterations: 20,
+        ..IkOptions::default()
+    };
+    let target = Se3::from_translation(ambf_spatial::Vec3::new(0.1, 0.1, 0.1));
+    let _ = solve_ik(&model, &mut d, tool, &target, IkMode::Position, &q, &opts);
+    if !model.loops.is_empty() {
+        let mut ld = LoopData::new(&model);
+        let mut qc = q.clone();
+        let _ = solve_closure(&model, &mut d, &mut ld, &mut qc, 1e-12, 20);
+        let _ = solve_ik_closed(
+            &model,
+            &mut d,
+            &mut ld,
+            tool,
+            &target,
+            IkMode::Position,
+            &q,
+            &opts,
+        );
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
+    #[test]
+    fn mutated_models_never_panic_anywhere(
+        file in 0usize..MODELS.len(),
+        muts in prop::collection::vec(mutation(EXTREMES), 1..4),
+    ) {
+        let (path, src) = &sources()[file];
+        pipeline(&apply_all(src, &muts, yaml_values), path);
+    }
+}

@@ -46,24 +46,35 @@ pub(crate) fn edit_distance(a: &str, b: &str) -> usize {
     prev.last().copied().unwrap_or(0)
 }
 
+/// The listed bodies by identifier, and the identifiers the file defines but does not list.
+pub(crate) struct BodyLookup {
+    /// Identifier → index into the bodies.
+    pub ids: std::collections::HashMap<String, usize>,
+    /// `BODY …` keys of the file that are not in `bodies`.
+    pub unlisted: std::collections::HashSet<String>,
+}
+
 /// `afJoint::findConnectingBody`: an exact identifier (bare or namespaced), else a *unique*
 /// substring of the namespaced identifier; otherwise an error with the nearest identifier.
 fn find_body(
     ctx: &Ctx,
     bodies: &[Body],
-    unlisted: &[String],
+    lookup: &BodyLookup,
     namespace: &str,
     which: &str,
     n: &Node,
 ) -> Result<usize, AdfError> {
     let want = ctx.str_of(n, which)?;
-    if let Some(i) = bodies.iter().position(|b| b.id == want) {
+    if let Some(&i) = lookup.ids.get(want.as_str()) {
+        return Ok(i);
+    }
+    if let Some(&i) = want
+        .strip_prefix(namespace)
+        .and_then(|bare| lookup.ids.get(bare))
+    {
         return Ok(i);
     }
     let full = |b: &Body| format!("{namespace}{}", b.id);
-    if let Some(i) = bodies.iter().position(|b| full(b) == want) {
-        return Ok(i);
-    }
     let hits: Vec<usize> = (0..bodies.len())
         .filter(|&i| {
             bodies
@@ -87,7 +98,7 @@ fn find_body(
             ),
         ));
     }
-    if unlisted.iter().any(|u| *u == want) {
+    if lookup.unlisted.contains(&want) {
         return Err(ctx.err(
             n,
             format!(
@@ -165,7 +176,7 @@ pub(crate) fn parse_joint(
     file: &std::path::Path,
     namespace: &str,
     bodies: &[Body],
-    unlisted: &[String],
+    lookup: &BodyLookup,
     id: &str,
     key: &Node,
     node: &Node,
@@ -183,7 +194,7 @@ pub(crate) fn parse_joint(
     let parent = find_body(
         &ctx,
         bodies,
-        unlisted,
+        lookup,
         namespace,
         "parent",
         ctx.require(node, "parent", &at)?,
@@ -191,7 +202,7 @@ pub(crate) fn parse_joint(
     let child = find_body(
         &ctx,
         bodies,
-        unlisted,
+        lookup,
         namespace,
         "child",
         ctx.require(node, "child", &at)?,

@@ -125,13 +125,17 @@ pub fn load_adf_str(source: &str, path: &Path, opts: &LoadOptions) -> Result<Adf
     }
     let mut warnings = env.warnings;
     // Bodies the file defines but does not list: a joint naming one gets a precise message.
-    let listed: std::collections::HashSet<&str> =
-        body_ids.iter().map(|(id, _)| id.as_str()).collect();
-    let unlisted: Vec<String> = objects
+    let ids: HashMap<String, usize> = bodies
+        .iter()
+        .enumerate()
+        .map(|(i, b)| (b.id.clone(), i))
+        .collect();
+    let unlisted = objects
         .keys()
-        .filter(|k| k.starts_with("BODY") && !listed.contains(k.as_str()))
+        .filter(|k| k.starts_with("BODY") && !ids.contains_key(k.as_str()))
         .cloned()
         .collect();
+    let body_lookup = crate::joint::BodyLookup { ids, unlisted };
     let mut joints = Vec::with_capacity(joint_ids.len());
     let mut joint_names = HashMap::new();
     for (id, entry) in &joint_ids {
@@ -140,7 +144,7 @@ pub fn load_adf_str(source: &str, path: &Path, opts: &LoadOptions) -> Result<Adf
             path,
             &namespace,
             &bodies,
-            &unlisted,
+            &body_lookup,
             id,
             k,
             v,

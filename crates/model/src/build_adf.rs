@@ -101,9 +101,17 @@ pub fn build_model(adf: &AdfModel, _opts: &BuildOptions) -> Result<Model, ModelE
     let mut lower = Vec::new();
     let mut upper = Vec::new();
 
+    // Each body's joints as parent, in file order (one pass instead of a scan per body).
+    let mut by_parent: Vec<Vec<usize>> = vec![Vec::new(); nb];
+    for (ji, j) in adf.joints.iter().enumerate() {
+        if let Some(v) = by_parent.get_mut(j.parent) {
+            v.push(ji);
+        }
+    }
     let mut queue: VecDeque<usize> = roots.iter().copied().collect();
     while let Some(b) = queue.pop_front() {
-        for (ji, j) in adf.joints.iter().enumerate() {
+        for &ji in &by_parent[b] {
+            let j = &adf.joints[ji];
             if j.parent != b
                 || j.joint_type == JointType::P2p
                 || used[ji]

@@ -8,7 +8,7 @@
 //! URDF files build the same kind of model ([`Model::from_urdf`]).
 #![warn(missing_docs)]
 
-mod active;
+pub mod active;
 mod build_adf;
 mod build_urdf;
 mod error;

@@ -47,7 +47,9 @@ pub(crate) fn edit_distance(a: &str, b: &str) -> usize {
 }
 
 /// The listed bodies by identifier, and the identifiers the file defines but does not list.
-pub(crate) struct BodyLookup {
+pub(crate) struct BodyLookup<'b> {
+    /// The listed bodies, in file order.
+    pub bodies: &'b [Body],
     /// Identifier → index into the bodies.
     pub ids: std::collections::HashMap<String, usize>,
     /// `BODY …` keys of the file that are not in `bodies`.
@@ -58,13 +60,13 @@ pub(crate) struct BodyLookup {
 /// substring of the namespaced identifier; otherwise an error with the nearest identifier.
 fn find_body(
     ctx: &Ctx,
-    bodies: &[Body],
     lookup: &BodyLookup,
     namespace: &str,
     which: &str,
     n: &Node,
 ) -> Result<usize, AdfError> {
     let want = ctx.str_of(n, which)?;
+    let bodies = lookup.bodies;
     if let Some(&i) = lookup.ids.get(want.as_str()) {
         return Ok(i);
     }
@@ -175,7 +177,6 @@ fn joint_limits(
 pub(crate) fn parse_joint(
     file: &std::path::Path,
     namespace: &str,
-    bodies: &[Body],
     lookup: &BodyLookup,
     id: &str,
     key: &Node,
@@ -193,7 +194,6 @@ pub(crate) fn parse_joint(
     };
     let parent = find_body(
         &ctx,
-        bodies,
         lookup,
         namespace,
         "parent",
@@ -201,7 +201,6 @@ pub(crate) fn parse_joint(
     )?;
     let child = find_body(
         &ctx,
-        bodies,
         lookup,
         namespace,
         "child",
@@ -257,7 +256,7 @@ pub(crate) fn parse_joint(
         }
     }
 
-    let (pb, cb) = match (bodies.get(parent), bodies.get(child)) {
+    let (pb, cb) = match (lookup.bodies.get(parent), lookup.bodies.get(child)) {
         (Some(p), Some(c)) => (p, c),
         _ => return Err(ctx.err_at(at, "internal error: body index out of range")),
     };

@@ -135,21 +135,16 @@ pub fn load_adf_str(source: &str, path: &Path, opts: &LoadOptions) -> Result<Adf
         .filter(|k| k.starts_with("BODY") && !ids.contains_key(k.as_str()))
         .cloned()
         .collect();
-    let body_lookup = crate::joint::BodyLookup { ids, unlisted };
+    let body_lookup = crate::joint::BodyLookup {
+        bodies: &bodies,
+        ids,
+        unlisted,
+    };
     let mut joints = Vec::with_capacity(joint_ids.len());
     let mut joint_names = HashMap::new();
     for (id, entry) in &joint_ids {
         let (k, v) = lookup(id, entry, "joint")?;
-        let joint = parse_joint(
-            path,
-            &namespace,
-            &bodies,
-            &body_lookup,
-            id,
-            k,
-            v,
-            &mut warnings,
-        )?;
+        let joint = parse_joint(path, &namespace, &body_lookup, id, k, v, &mut warnings)?;
         let earlier = joint_names.insert(joint.name.clone(), joints.len());
         if let Some(i) = earlier {
             let j: &crate::Joint = &joints[i];

@@ -46,23 +46,37 @@ pub(crate) fn edit_distance(a: &str, b: &str) -> usize {
     prev.last().copied().unwrap_or(0)
 }
 
+/// The listed bodies by identifier, and the identifiers the file defines but does not list.
+pub(crate) struct BodyLookup<'b> {
+    /// The listed bodies, in file order.
+    pub bodies: &'b [Body],
+    /// Identifier → index into the bodies.
+    pub ids: std::collections::HashMap<String, usize>,
+    /// `BODY …` keys of the file that are not in `bodies`.
+    pub unlisted: std::collections::HashSet<String>,
+}
+
 /// `afJoint::findConnectingBody`: an exact identifier (bare or namespaced), else a *unique*
 /// substring of the namespaced identifier; otherwise an error with the nearest identifier.
 fn find_body(
     ctx: &Ctx,
-    bodies: &[Body],
+    lookup: &BodyLookup,
     namespace: &str,
     which: &str,
     n: &Node,
 ) -> Result<usize, AdfError> {
     let want = ctx.str_of(n, which)?;
-    if let Some(i) = bodies.iter().position(|b| b.id == want) {
+    let bodies = lookup.bodies;
+    if let Some(&i) = lookup.ids.get(want.as_str()) {
+        return Ok(i);
+    }
+    if let Some(&i) = want
+        .strip_prefix(namespace)
+        .and_then(|bare| lookup.ids.get(bare))
+    {
         return Ok(i);
     }
     let full = |b: &Body| format!("{namespace}{}", b.id);
-    if let Some(i) = bodies.iter().position(|b| full(b) == want) {
-        return Ok(i);
-    }
     let hits: Vec<usize> = (0..bodies.len())
         .filter(|&i| {
             bodies
@@ -83,6 +97,15 @@ fn find_body(
             format!(
                 "{which} body '{want}' is ambiguous: it matches {}",
                 names.join(", ")
+            ),
+        ));
+    }
+    if lookup.unlisted.contains(&want) {
+        return Err(ctx.err(
+            n,
+            format!(
+                "{which} body '{want}' is defined in the file but not listed in `bodies`; \
+                 AMBF loads only the listed bodies: add it to the list"
             ),
         ));
     }
@@ -154,7 +177,7 @@ fn joint_limits(
 pub(crate) fn parse_joint(
     file: &std::path::Path,
     namespace: &str,
-    bodies: &[Body],
+    lookup: &BodyLookup,
     id: &str,
     key: &Node,
     node: &Node,
@@ -171,14 +194,14 @@ pub(crate) fn parse_joint(
     };
     let parent = find_body(
         &ctx,
-        bodies,
+        lookup,
         namespace,
         "parent",
         ctx.require(node, "parent", &at)?,
     )?;
     let child = find_body(
         &ctx,
-        bodies,
+        lookup,
         namespace,
         "child",
         ctx.require(node, "child", &at)?,
@@ -233,7 +256,7 @@ pub(crate) fn parse_joint(
         }
     }
 
-    let (pb, cb) = match (bodies.get(parent), bodies.get(child)) {
+    let (pb, cb) = match (lookup.bodies.get(parent), lookup.bodies.get(child)) {
         (Some(p), Some(c)) => (p, c),
         _ => return Err(ctx.err_at(at, "internal error: body index out of range")),
     };

@@ -15,6 +15,7 @@
 mod error;
 pub mod log;
 mod origin;
+pub mod output_file;
 pub mod plot;
 mod runner;
 mod spec;
@@ -25,7 +26,7 @@ pub mod tree;
 pub use error::{LibraryError, ScenarioError};
 pub use log::{Columns, Log};
 pub use runner::{
-    build_controller, run_scenario, simulated_plant, Prepared, RunOptions, RunResult,
+    build_controller, run_scenario, simulated_plant, Prepared, RunOptions, RunResult, MAX_LOG_BYTES,
 };
 pub use spec::{Scenario, PLOTS, STIFFNESS_REFERENCE, TOP_KEYS};
 pub use summary::{SteadyState, Summary};

@@ -14,7 +14,7 @@ use ambf_algorithms::{
 };
 use ambf_control::trajectory::{CartesianTrajectory, JointTrajectory};
 use ambf_control::{pose_error, ControlStatus, Controller, RobotState, SafeReason, ToolFrame};
-use ambf_simulation::{Freshness, Paced, Plant, PlantError, Simulator, Vec3};
+use ambf_simulation::{Freshness, Paced, Plant, PlantError, Seconds, Simulator, Vec3};
 use ambf_spatial::{Force, Vec6};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -117,6 +117,9 @@ pub struct RunResult {
     pub elapsed: Duration,
 }
 
+/// The most memory a run's log may take (it is kept whole for the summary and the plots).
+pub const MAX_LOG_BYTES: usize = 4 << 30;
+
 impl Prepared<Simulator> {
     /// Builds everything a run in the built-in simulator needs; nothing is stepped.
     pub fn new(scenario: Scenario, opts: &RunOptions) -> Result<Self, ScenarioError> {
@@ -161,9 +164,24 @@ impl<P: Plant> Prepared<P> {
         let duration = opts.duration.unwrap_or(s.duration);
         let steps = (duration / plant.period()).round().max(1.0) as usize;
         let names: Vec<String> = s.model.joint_names().map(str::to_string).collect();
+        let mut log = Log::new(&names, 0);
+        let bytes = (steps as f64) * (log.width() as f64) * 8.0;
+        if bytes > MAX_LOG_BYTES as f64 {
+            return Err(ScenarioError::file(
+                &s.path,
+                format!(
+                    "the run's log would hold {steps} rows of {} columns ({:.1} GB, more than \
+                     the {} GB a run may log in memory): shorten `duration` or lengthen `dt`",
+                    log.width(),
+                    bytes / 1e9,
+                    MAX_LOG_BYTES >> 30
+                ),
+            ));
+        }
+        log.reserve(steps);
         let idle = (0..n).filter(|k| !plant.actuated().contains(k)).collect();
         Ok(Prepared {
-            log: Log::new(&names, steps),
+            log,
             data: Data::new(&s.model),
             loops: (!s.model.loops.is_empty()).then(|| LoopData::new(&s.model)),
             idle,
@@ -261,9 +279,12 @@ impl<P: Plant> Prepared<P> {
                     qd: &self.qd,
                     wrench_ext: wrench,
                 };
-                self.controller
-                    .update(&state, &mut self.tau)
-                    .map_err(|e| err(format!("controller failed at t = {t} s: {e}"), e.into()))?
+                self.controller.update(&state, &mut self.tau).map_err(|e| {
+                    err(
+                        format!("controller failed at t = {} s: {e}", Seconds(t)),
+                        e.into(),
+                    )
+                })?
             } else {
                 self.controller
                     .safe_output(&self.q, &mut self.tau, SafeReason::StaleState)
@@ -318,9 +339,12 @@ impl<P: Plant> Prepared<P> {
                     .hold(&self.tau)
                     .map_err(|e| err(e.to_string(), e.into()))?;
             }
-            self.plant
-                .step(&self.tau)
-                .map_err(|e| err(format!("the plant failed at t = {t} s: {e}"), e.into()))?;
+            self.plant.step(&self.tau).map_err(|e| {
+                err(
+                    format!("the plant failed at t = {} s: {e}", Seconds(t)),
+                    e.into(),
+                )
+            })?;
             let forces = self.plant.forces().unwrap_or_default();
             if sense {
                 sensor = self

@@ -432,3 +432,33 @@ fn absurd_latency_is_refused_before_allocating() {
     let ok = with_line(4, "duration: 0.05\nlatency_steps: 10000");
     assert!(Scenario::from_str_with(&ok, &path(), &[]).is_ok());
 }
+
+/// A run whose in-memory log would be absurd (20 million steps of the KUKA's ~80 columns,
+/// 13 GB) is refused before anything is allocated, with the numbers.
+#[test]
+fn a_log_too_large_for_memory_is_refused_before_allocating() {
+    let s = Scenario::from_str_with(&with_line(4, "duration: 20000"), &path(), &[]).unwrap();
+    let e = match ambf_scenario::Prepared::new(s, &ambf_scenario::RunOptions::default()) {
+        Ok(_) => panic!("a 20 million step run was prepared"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        e.contains("20000000 rows") && e.contains("shorten `duration`"),
+        "{e}"
+    );
+}
+
+/// A gain that takes a number, a list or a mapping says so when given a string.
+#[test]
+fn a_gain_of_the_wrong_kind_names_every_form_it_takes() {
+    let e = err(&with_line(12, "  stiffness_scale: abc"));
+    check(
+        &e,
+        12,
+        "controller",
+        &[
+            "`stiffness_scale` must be a number, a list of 6 numbers or a mapping",
+            "got the string 'abc'",
+        ],
+    );
+}

@@ -239,3 +239,28 @@ def test_no_memory_growth_over_a_million_calls(kuka):
 
 
 MEMORY_RESULT: dict = {}
+
+
+def test_limits_low_above_high_load_as_ambf_does_and_never_panic(tmp_path):
+    """`joint limits` with low > high: Bullet leaves the hinge free, so the model loads with a
+    warning and the joint unlimited; neutral(), the IK and the simulator run (they used to
+    raise PanicException "min > max")."""
+    src = harness.model_path("blender-kuka").read_text()
+    first = "joint limits: {high: 2.094, low: -2.094}"
+    assert first in src
+    bad = tmp_path / "kuka.yaml"
+    bad.write_text(src.replace(first, "joint limits: {high: -2.094, low: 2.094}", 1))
+    # The meshes are found relative to the file: link the folder beside the copy.
+    (tmp_path / "meshes").symlink_to(harness.model_path("blender-kuka").parent / "meshes")
+    m = af.Model.from_adf(str(bad), gravity=harness.GRAVITY)
+    assert any("low 2.094 > high -2.094" in w for w in m.warnings), m.warnings
+    q = m.neutral()
+    assert np.all(np.isfinite(q))
+    r = af.solve_ik(m, "link7", np.eye(4), q, mode="position", max_iterations=5)
+    assert np.all(np.isfinite(r["q"]))
+    af.Simulator(m, q0=q).step(np.zeros(m.nv))
+
+
+def test_an_absurd_latency_is_refused_before_allocating(kuka):
+    with pytest.raises(ValueError, match="latency_steps = 1000000000000 is more than 10000 steps"):
+        af.Simulator(kuka, latency_steps=10**12)

@@ -104,7 +104,14 @@ pub fn model_summary(model: &Model) -> String {
         "  {:<38} {:<9} {:<44} {:<26} {:<17} {:<8} role",
         "name", "type", "parent -> child", "axis", "limits", "ADF"
     );
-    let active = |name: &str| model.ambf_active_joints.iter().position(|n| n == name);
+    let active_index: std::collections::HashMap<&str, usize> = model
+        .ambf_active_joints
+        .iter()
+        .enumerate()
+        .map(|(k, n)| (n.as_str(), k))
+        .rev() // the first of repeated names wins, as `position` would
+        .collect();
+    let active = |name: &str| active_index.get(name).copied();
     for i in 1..=model.nv {
         let j = &model.joints[i];
         let axis = o[i].rot.column(2).into_owned();

@@ -1,0 +1,72 @@
+//! Mutated shipped scenario files never panic the loader or a short run: errors are fine, a
+//! panic, an abort, a huge allocation or a hang is not. The runs are cut to 20 ms.
+//! `AMBF_FUZZ_CASES=N` sets the number of cases (the suite runs a short form).
+use ambf_scenario::{run_scenario, RunOptions, Scenario};
+use ambf_test_support::mutate::{apply_all, mutation, yaml_values};
+use proptest::prelude::*;
+use std::path::PathBuf;
+
+const EXTREMES: &[&str] = &[
+    "0",
+    "-0.0",
+    "1e308",
+    "-1e308",
+    "1e-308",
+    "5e-324",
+    ".nan",
+    ".inf",
+    "-.inf",
+    "99999999999999999999",
+    "1000000000000",
+    "-1",
+    "abc",
+    "",
+    "~",
+    "[1, 2]",
+    "{x: 1}",
+    "[0, 0, 0, 0, 0, 0, 0]",
+    "closed",
+    "exact",
+];
+
+fn sources() -> &'static [(PathBuf, String)] {
+    static S: std::sync::OnceLock<Vec<(PathBuf, String)>> = std::sync::OnceLock::new();
+    S.get_or_init(|| {
+        let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+        let mut v: Vec<(PathBuf, String)> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "yaml"))
+            .map(|p| {
+                let s = std::fs::read_to_string(&p).unwrap();
+                (p, s)
+            })
+            .collect();
+        v.sort();
+        v
+    })
+}
+
+fn cases() -> u32 {
+    std::env::var("AMBF_FUZZ_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(24)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
+    #[test]
+    fn mutated_scenarios_never_panic(
+        file in 0usize..64,
+        muts in prop::collection::vec(mutation(EXTREMES), 1..4),
+    ) {
+        let srcs = sources();
+        let (path, src) = &srcs[file % srcs.len()];
+        let text = apply_all(src, &muts, yaml_values);
+        if let Ok(s) = Scenario::from_str_with(&text, path, &[]) {
+            let opts = RunOptions { duration: Some(0.02), ..RunOptions::default() };
+            let _ = run_scenario(s, &opts);
+        }
+    }
+}

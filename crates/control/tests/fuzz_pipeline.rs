@@ -10,32 +10,10 @@ use ambf_control::{solve_ik, solve_ik_closed, IkMode, IkOptions, ToolFrame};
 use ambf_description::{load_adf_str, LoadOptions};
 use ambf_model::{build_model, BuildOptions};
 use ambf_spatial::Se3;
-use ambf_test_support::mutate::{apply_all, mutation, yaml_values};
+use ambf_test_support::mutate::{apply_all, fuzz_cases, mutation, yaml_values, HOSTILE_YAML};
 use proptest::prelude::*;
 
 const MODELS: [&str; 5] = ["kuka", "kuka-lbr-med", "mtm", "psm", "ecm"];
-
-/// What a YAML value may be replaced by.
-const EXTREMES: &[&str] = &[
-    "0",
-    "-0.0",
-    "1e308",
-    "-1e308",
-    "1e-308",
-    "5e-324",
-    ".nan",
-    ".inf",
-    "-.inf",
-    "99999999999999999999",
-    "-9223372036854775809",
-    "1000000000000",
-    "abc",
-    "",
-    "~",
-    "[1, 2]",
-    "{low: 1}",
-    "{high: -1, low: 1}",
-];
 
 fn sources() -> &'static [(std::path::PathBuf, String)] {
     static S: std::sync::OnceLock<Vec<(std::path::PathBuf, String)>> = std::sync::OnceLock::new();
@@ -49,13 +27,6 @@ fn sources() -> &'static [(std::path::PathBuf, String)] {
             })
             .collect()
     })
-}
-
-fn cases() -> u32 {
-    std::env::var("AMBF_FUZZ_CASES")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(48)
 }
 
 /// Everything a user can run on a model file; errors are returned, not raised.
@@ -106,11 +77,11 @@ fn pipeline(src: &str, path: &std::path::Path) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: fuzz_cases(48), failure_persistence: None, ..ProptestConfig::default() })]
     #[test]
     fn mutated_models_never_panic_anywhere(
         file in 0usize..MODELS.len(),
-        muts in prop::collection::vec(mutation(EXTREMES), 1..4),
+        muts in prop::collection::vec(mutation(HOSTILE_YAML), 1..4),
     ) {
         let (path, src) = &sources()[file];
         pipeline(&apply_all(src, &muts, yaml_values), path);

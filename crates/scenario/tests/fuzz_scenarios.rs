@@ -2,32 +2,9 @@
 //! panic, an abort, a huge allocation or a hang is not. The runs are cut to 20 ms.
 //! `AMBF_FUZZ_CASES=N` sets the number of cases (the suite runs a short form).
 use ambf_scenario::{run_scenario, RunOptions, Scenario};
-use ambf_test_support::mutate::{apply_all, mutation, yaml_values};
+use ambf_test_support::mutate::{apply_all, fuzz_cases, mutation, yaml_values, HOSTILE_YAML};
 use proptest::prelude::*;
 use std::path::PathBuf;
-
-const EXTREMES: &[&str] = &[
-    "0",
-    "-0.0",
-    "1e308",
-    "-1e308",
-    "1e-308",
-    "5e-324",
-    ".nan",
-    ".inf",
-    "-.inf",
-    "99999999999999999999",
-    "1000000000000",
-    "-1",
-    "abc",
-    "",
-    "~",
-    "[1, 2]",
-    "{x: 1}",
-    "[0, 0, 0, 0, 0, 0, 0]",
-    "closed",
-    "exact",
-];
 
 fn sources() -> &'static [(PathBuf, String)] {
     static S: std::sync::OnceLock<Vec<(PathBuf, String)>> = std::sync::OnceLock::new();
@@ -47,19 +24,12 @@ fn sources() -> &'static [(PathBuf, String)] {
     })
 }
 
-fn cases() -> u32 {
-    std::env::var("AMBF_FUZZ_CASES")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(24)
-}
-
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: fuzz_cases(24), failure_persistence: None, ..ProptestConfig::default() })]
     #[test]
     fn mutated_scenarios_never_panic(
         file in 0usize..64,
-        muts in prop::collection::vec(mutation(EXTREMES), 1..4),
+        muts in prop::collection::vec(mutation(HOSTILE_YAML), 1..4),
     ) {
         let srcs = sources();
         let (path, src) = &srcs[file % srcs.len()];

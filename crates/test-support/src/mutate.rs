@@ -45,6 +45,47 @@ pub const HOSTILE_NUMBERS: &[&str] = &[
     "0x10",
 ];
 
+/// [`HOSTILE_NUMBERS`] and the YAML values that are not numbers: null, a list, mappings (also
+/// `joint limits` shapes), words the scenario files use, and integers past u32/i64.
+pub const HOSTILE_YAML: &[&str] = &[
+    "0",
+    "-0",
+    "1e308",
+    "-1e308",
+    "1e-308",
+    "5e-324",
+    ".nan",
+    ".inf",
+    "-.inf",
+    "nan",
+    "1e999",
+    "18446744073709551616",
+    "99999999999999999999",
+    "1000000000000",
+    "-1",
+    "1",
+    "abc",
+    "",
+    "0x10",
+    "~",
+    "[1, 2]",
+    "[0, 0, 0, 0, 0, 0, 0]",
+    "{x: 1}",
+    "{low: 1}",
+    "{high: -1, low: 1}",
+    "closed",
+    "exact",
+];
+
+/// The number of cases of a long fuzz run: `AMBF_FUZZ_CASES` if set, else `default` (the
+/// suite's short form).
+pub fn fuzz_cases(default: u32) -> u32 {
+    std::env::var("AMBF_FUZZ_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(default)
+}
+
 /// Any mutation, with replacement values drawn from `vocabulary` (a format's hostile values;
 /// [`HOSTILE_NUMBERS`] is a start).
 pub fn mutation(vocabulary: &'static [&'static str]) -> impl Strategy<Value = Mutation> {

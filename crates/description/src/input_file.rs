@@ -40,9 +40,20 @@ pub fn read_input(path: &Path) -> Result<Vec<u8>, String> {
 /// [`read_input`] as UTF-8 text.
 pub fn read_input_text(path: &Path) -> Result<String, String> {
     String::from_utf8(read_input(path)?).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let before = &e.as_bytes()[..at];
+        let line = 1 + before.iter().filter(|&&b| b == b'\n').count();
+        let line_start = before
+            .iter()
+            .rposition(|&b| b == b'\n')
+            .map_or(0, |i| i + 1);
+        // The prefix is valid UTF-8: count its characters on the last line.
+        let column = 1 + String::from_utf8_lossy(&before[line_start..])
+            .chars()
+            .count();
         format!(
-            "it is not UTF-8 text (a binary file?): invalid byte at offset {}",
-            e.utf8_error().valid_up_to()
+            "it is not UTF-8 text (a binary file?): invalid byte at line {line}, column \
+             {column} (offset {at})"
         )
     })
 }

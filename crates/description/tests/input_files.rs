@@ -27,13 +27,13 @@ fn devices_and_directories_are_refused() {
 #[test]
 fn binary_text_is_named_as_such() {
     let p = std::env::temp_dir().join(format!("ambf-binary-{}.yaml", std::process::id()));
-    std::fs::write(&p, [0x62, 0x6f, 0x64, 0x79, 0xff, 0xfe, 0x00]).unwrap();
+    std::fs::write(&p, b"bodies: []\nbody\xff\xfe\x00").unwrap();
     let e = load_adf(&p, &LoadOptions::default())
         .unwrap_err()
         .to_string();
     std::fs::remove_file(&p).unwrap();
     assert!(
-        e.contains("not UTF-8 text") && e.contains("offset 4"),
+        e.contains("not UTF-8 text") && e.contains("line 2, column 5 (offset 15)"),
         "{e}"
     );
 }

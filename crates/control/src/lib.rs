@@ -35,6 +35,7 @@ mod safety;
 mod spec;
 mod status;
 pub mod trajectory;
+mod velocity_filter;
 mod view;
 
 pub use cartesian_impedance::{CartesianImpedance, CartesianImpedanceGains, TaskMode};
@@ -53,6 +54,7 @@ pub use pose_error::{log_so3, pose_error};
 pub use safety::Safety;
 pub use spec::{ControllerSpec, JointLawKind};
 pub use status::{ControlStatus, SafeReason};
+pub use velocity_filter::{VelocityFilter, VelocityFilterState};
 pub use view::{DynamicsView, TaskTerms, TreeView};
 
 /// The laws on the actuated joints of a closed-loop model (see [`ClosedView`]).

@@ -82,21 +82,32 @@ pub fn ambf_root_pairs(nb: usize, joints: &[(usize, usize)], root: usize) -> Vec
     lists[root].take().map(|(l, _)| l).unwrap_or_default()
 }
 
-/// The active joints (AMBF names) of the model's root: the first static body that has joints.
-pub fn ambf_active_joints(adf: &AdfModel) -> Vec<String> {
+/// The model's root as AMBF finds it: the first static body that has joints (its index).
+fn ambf_root(adf: &AdfModel) -> Option<usize> {
     let mut has_children = vec![false; adf.bodies.len()];
     for j in &adf.joints {
         if let Some(h) = has_children.get_mut(j.parent) {
             *h = true;
         }
     }
-    let root = adf
-        .bodies
+    adf.bodies
         .iter()
         .enumerate()
         .find(|(bi, b)| b.is_static() && has_children[*bi])
-        .map(|(bi, _)| bi);
-    let Some(root) = root else { return Vec::new() };
+        .map(|(bi, _)| bi)
+}
+
+/// The AMBF name of the model's root body (the body whose `State` topic reports the joints),
+/// if the model has one.
+pub fn ambf_root_name(adf: &AdfModel) -> Option<String> {
+    ambf_root(adf).map(|bi| adf.bodies[bi].name.clone())
+}
+
+/// The active joints (AMBF names) of the model's root: the first static body that has joints.
+pub fn ambf_active_joints(adf: &AdfModel) -> Vec<String> {
+    let Some(root) = ambf_root(adf) else {
+        return Vec::new();
+    };
     let joints: Vec<(usize, usize)> = adf.joints.iter().map(|j| (j.parent, j.child)).collect();
     ambf_root_pairs(adf.bodies.len(), &joints, root)
         .iter()

@@ -289,6 +289,7 @@ pub fn build_model(adf: &AdfModel, _opts: &BuildOptions) -> Result<Model, ModelE
         loops,
         unreached_bodies,
         ambf_active_joints: crate::active::ambf_active_joints(adf),
+        ambf_root: crate::active::ambf_root_name(adf).unwrap_or_default(),
         warnings,
     };
     check_zero_configuration(adf, &mut model);

@@ -211,6 +211,8 @@ pub fn build_from_urdf(robot: &UrdfRobot, opts: &UrdfOptions) -> Result<Model, M
         loops: Vec::new(),
         unreached_bodies: Vec::new(),
         ambf_active_joints: active,
+        // A URDF robot is no AMBF object.
+        ambf_root: String::new(),
         warnings: robot.warnings.clone(),
     })
 }

@@ -80,6 +80,9 @@ pub struct Model {
     /// AMBF's active-joint order of the root body (what it publishes and accepts commands
     /// for), as AMBF joint names; tree and closure joints alike.
     pub ambf_active_joints: Vec<String>,
+    /// The AMBF name of the root body that reports and takes those joints (its topics are
+    /// `NAMESPACE ROOT /State` and `/Command`); empty when the model has none.
+    pub ambf_root: String,
     /// The loader's and the builder's warnings about the file.
     pub warnings: Vec<Warning>,
 }
@@ -217,6 +220,7 @@ impl Model {
             loops: Vec::new(),
             unreached_bodies: Vec::new(),
             ambf_active_joints: links.iter().map(|l| format!("joint_{}", l.name)).collect(),
+            ambf_root: "world".into(),
             warnings: Vec::new(),
         };
         for (k, l) in links.iter().enumerate() {

@@ -30,4 +30,4 @@ pub use runner::{
 };
 pub use spec::{Scenario, PLOTS, STIFFNESS_REFERENCE, TOP_KEYS};
 pub use summary::{SteadyState, Summary};
-pub use sweep::{execute, execute_sweep, parse_sweep, Outcome, Sweep};
+pub use sweep::{execute, execute_sweep, execute_with, parse_sweep, Outcome, Sweep};

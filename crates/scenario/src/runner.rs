@@ -36,7 +36,7 @@ pub struct RunOptions {
     /// Replace the scenario's duration.
     pub duration: Option<f64>,
     /// The oldest measurement (s) the law may act on; an older or missing one gives the
-    /// safe output (default: two control periods).
+    /// safe output (default: the plant's, two control periods for the built-in simulator).
     pub max_state_age: Option<f64>,
 }
 
@@ -246,7 +246,9 @@ impl<P: Plant> Prepared<P> {
     pub fn run(mut self, opts: &RunOptions) -> Result<RunResult, ScenarioError> {
         let n = self.scenario.model.nv;
         let tool = self.scenario.tool;
-        let max_age = opts.max_state_age.unwrap_or(2.0 * self.plant.period());
+        let max_age = opts
+            .max_state_age
+            .unwrap_or_else(|| self.plant.max_state_age());
         let own_bar = (opts.progress && opts.shared_progress.is_none()).then(|| {
             let b = indicatif::ProgressBar::new(self.steps as u64);
             b.set_style(
@@ -268,10 +270,21 @@ impl<P: Plant> Prepared<P> {
         let err = |message: String, source: LibraryError| {
             ScenarioError::file(&path, message).with_source(source)
         };
+        let mut stopped_early = None;
         for k in 0..self.steps {
-            let (t, usable) = self
-                .measure(max_age)
-                .map_err(|e| err(format!("the plant's measurement failed: {e}"), e.into()))?;
+            let (t, usable) = match self.measure(max_age) {
+                Ok(m) => m,
+                Err(PlantError::Interrupted(why)) => {
+                    stopped_early = Some(why);
+                    break;
+                }
+                Err(e) => {
+                    return Err(err(
+                        format!("the plant's measurement failed: {e}"),
+                        e.into(),
+                    ))
+                }
+            };
             let status: ControlStatus = if usable {
                 let state = RobotState {
                     t,
@@ -339,12 +352,19 @@ impl<P: Plant> Prepared<P> {
                     .hold(&self.tau)
                     .map_err(|e| err(e.to_string(), e.into()))?;
             }
-            self.plant.step(&self.tau).map_err(|e| {
-                err(
-                    format!("the plant failed at t = {} s: {e}", Seconds(t)),
-                    e.into(),
-                )
-            })?;
+            let stepped = self.plant.step(&self.tau);
+            if let Err(PlantError::Interrupted(why)) = &stepped {
+                stopped_early = Some(why.clone());
+            }
+            match stepped {
+                Ok(()) | Err(PlantError::Interrupted(_)) => {}
+                Err(e) => {
+                    return Err(err(
+                        format!("the plant failed at t = {} s: {e}", Seconds(t)),
+                        e.into(),
+                    ))
+                }
+            }
             let forces = self.plant.forces().unwrap_or_default();
             if sense {
                 sensor = self
@@ -378,6 +398,9 @@ impl<P: Plant> Prepared<P> {
                     b.inc(200);
                 }
             }
+            if stopped_early.is_some() {
+                break;
+            }
         }
         let elapsed = start.elapsed();
         if let Some(b) = bar {
@@ -388,6 +411,8 @@ impl<P: Plant> Prepared<P> {
         }
         let mut summary = Summary::compute(&self.scenario, &self.log);
         summary.plant = self.plant.describe();
+        summary.stopped_early = stopped_early;
+        summary.plant_report = self.plant.report();
         Ok(RunResult {
             log: self.log,
             summary,

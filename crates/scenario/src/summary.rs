@@ -34,6 +34,10 @@ pub struct Summary {
     pub name: String,
     /// The plant the run drove (`built-in simulator`, …).
     pub plant: String,
+    /// Why the run ended before its duration (the plant was interrupted), if it did.
+    pub stopped_early: Option<String>,
+    /// The plant's own report (a link's timing and faults), if it has one.
+    pub plant_report: Option<String>,
     /// The controller's type name (`cartesian_impedance`, …).
     pub controller: String,
     /// Control steps logged.
@@ -113,7 +117,9 @@ impl Summary {
                 let e = log.get(r, c.q_des(k)) - log.get(r, c.q(k));
                 sq[k] += e * e;
                 out.joint_max = out.joint_max.max(e.abs());
-                let d = (log.get(r, c.q(k)) - s.q0[k]).abs();
+                // Drift from the first measured state (the scenario's q0 on the built-in
+                // simulator; wherever a real plant was when the run began).
+                let d = (log.get(r, c.q(k)) - log.get(0, c.q(k))).abs();
                 out.drift_per_joint[k] = out.drift_per_joint[k].max(d);
             }
             let pe = log.get(r, c.pos_err());
@@ -209,6 +215,15 @@ impl fmt::Display for Summary {
             "{}: {} for {:.3} s ({} steps) on the {}",
             self.name, self.controller, self.duration, self.steps, self.plant
         )?;
+        if let Some(why) = &self.stopped_early {
+            writeln!(f, "  stopped early              {why}")?;
+        }
+        if let Some(report) = &self.plant_report {
+            for (k, line) in report.lines().enumerate() {
+                let label = if k == 0 { "plant link" } else { "" };
+                writeln!(f, "  {label:<26} {line}")?;
+            }
+        }
         if self.hold {
             writeln!(f, "  drift max |q - q0|         {:.3e} rad", self.drift)?;
         }

@@ -69,19 +69,30 @@ pub struct Outcome {
     pub removed: Vec<PathBuf>,
 }
 
-/// Loads `path` with `overrides`, runs it and writes `log.csv`, `summary.txt` and the
-/// scenario's plots into `out`.
+/// Loads `path` with `overrides`, runs it in the built-in simulator and writes `log.csv`,
+/// `summary.txt` and the scenario's plots into `out`.
 pub fn execute(
     path: &Path,
     overrides: &[(String, String)],
     out: &Path,
     opts: &RunOptions,
 ) -> Result<Outcome, ScenarioError> {
+    execute_with(path, overrides, out, |s| run_scenario(s, opts))
+}
+
+/// [`execute`] on any plant: `run` builds the plant for the loaded scenario and runs it
+/// (e.g. `Prepared::with_plant(s, plant, opts)?.run(opts)`); the outputs are the same.
+pub fn execute_with(
+    path: &Path,
+    overrides: &[(String, String)],
+    out: &Path,
+    run: impl FnOnce(Scenario) -> Result<RunResult, ScenarioError>,
+) -> Result<Outcome, ScenarioError> {
     let scenario = Scenario::load_with(path, overrides)?;
     let plots = scenario.plots.clone();
     let name = scenario.name.clone();
     // Everything is built (and checked) before the output folder is touched.
-    let result = run_scenario(scenario, opts)?;
+    let result = run(scenario)?;
     let io = |e: String| ScenarioError::file(path, e);
     std::fs::create_dir_all(out).map_err(|e| io(format!("{}: {e}", out.display())))?;
     let previous = run_outputs(out);

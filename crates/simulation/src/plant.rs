@@ -63,6 +63,10 @@ pub enum PlantError {
     /// A link to a real plant failed.
     #[error("{0}")]
     Link(String),
+    /// The operator stopped the plant (Ctrl-C); the plant has been left safe. The loop ends
+    /// here and keeps what it logged.
+    #[error("interrupted: {0}")]
+    Interrupted(String),
 }
 
 /// A robot a control loop drives, one control period at a time.
@@ -73,6 +77,11 @@ pub trait Plant {
     fn model(&self) -> &Model;
     /// The control period (s).
     fn period(&self) -> f64;
+    /// The oldest measurement (s) the law may act on; an older one gets the safe output
+    /// (default: two periods; a link with jitter allows more).
+    fn max_state_age(&self) -> f64 {
+        2.0 * self.period()
+    }
     /// The joints whose efforts act (model indices); the others have no motor (a closed
     /// arm's passive joints) and the loop sends them zero.
     fn actuated(&self) -> &[usize];
@@ -92,6 +101,11 @@ pub trait Plant {
     /// the last period, `[f; n]` in world axes, moment about the sensor origin; `None` where the
     /// plant has no such sensor.
     fn sensor_wrench(&self, _link: usize, _placement: &Se3) -> Option<Force> {
+        None
+    }
+    /// What the plant has to say about the run when it ends (a link's timing and faults),
+    /// for the summary; `None` for a plant with nothing to add.
+    fn report(&self) -> Option<String> {
         None
     }
 }
@@ -172,6 +186,9 @@ impl<P: Plant> Plant for Paced<P> {
     fn period(&self) -> f64 {
         self.plant.period()
     }
+    fn max_state_age(&self) -> f64 {
+        self.plant.max_state_age()
+    }
     fn actuated(&self) -> &[usize] {
         self.plant.actuated()
     }
@@ -196,5 +213,8 @@ impl<P: Plant> Plant for Paced<P> {
     }
     fn sensor_wrench(&self, link: usize, placement: &Se3) -> Option<Force> {
         self.plant.sensor_wrench(link, placement)
+    }
+    fn report(&self) -> Option<String> {
+        self.plant.report()
     }
 }

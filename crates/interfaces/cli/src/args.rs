@@ -24,7 +24,7 @@ pub enum InertiaArg {
     Mesh,
 }
 
-fn parse_gravity(s: &str) -> Result<Vec3, String> {
+pub fn parse_gravity(s: &str) -> Result<Vec3, String> {
     let parts: Vec<&str> = s.split(',').collect();
     if parts.len() != 3 {
         return Err(format!("expected GX,GY,GZ (three numbers), got '{s}'"));

@@ -59,6 +59,9 @@ enum Command {
     /// Closed-loop simulation of a scenario file (controller + built-in simulator): log.csv,
     /// summary and plots; `--sweep KEY=V1,V2` overlays several runs.
     Run(commands::run::Args),
+    /// The built-in simulator under AMBF 2.0's ROS 1 topics (State/Command of the root body,
+    /// World lock-step, watchdogs), for AMBF clients and `run --plant ambf`.
+    Serve(commands::serve::Args),
     /// Inverse kinematics of a body frame: q as JSON by AMBF joint name, converged, residual.
     Ik(commands::ik::Args),
 }
@@ -74,6 +77,7 @@ fn main() -> ExitCode {
         Command::Bench(a) => commands::bench::run(&a, &mut out),
         Command::Run(a) => commands::run::run(&a, &mut out),
         Command::Ik(a) => commands::ik::run(&a, &mut out),
+        Command::Serve(a) => commands::serve::run(&a, &mut out),
     };
     output::finish(&out, result)
 }

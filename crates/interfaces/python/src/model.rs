@@ -157,6 +157,10 @@ impl PyModel {
     fn read_x(&mut self, x: &Bound<'_, PyAny>, name: &str) -> PyResult<()> {
         read_vec(x, name, &mut self.x, true)
     }
+    /// AMBF's active-joint order of the model.
+    fn ambf_map(&self) -> PyResult<ambf_model::JointMap> {
+        ambf_model::JointMap::ambf(&self.model).map_err(|e| PyValueError::new_err(e.to_string()))
+    }
 }
 
 #[pymethods]
@@ -344,10 +348,9 @@ impl PyModel {
         let mut v = vec![0.0; self.model.nv];
         read_vec(x, "x", &mut v, false)?;
         let out: Vec<f64> = self
-            .model
-            .ambf_active_joints
-            .iter()
-            .map(|n| self.model.joint_index(n).map(|k| v[k]).unwrap_or(fill))
+            .ambf_map()?
+            .gather(&v)
+            .map(|x| x.unwrap_or(fill))
             .collect();
         out_vec(py, None, &out)
     }
@@ -366,11 +369,7 @@ impl PyModel {
         let mut y = vec![0.0; na];
         read_vec(x, "x", &mut y, false)?;
         let mut out = vec![fill; self.model.nv];
-        for (k, n) in self.model.ambf_active_joints.iter().enumerate() {
-            if let Some(i) = self.model.joint_index(n) {
-                out[i] = y[k];
-            }
-        }
+        self.ambf_map()?.to_model(&y, &mut out);
         out_vec(py, None, &out)
     }
 

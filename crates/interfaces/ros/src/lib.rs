@@ -33,6 +33,18 @@
 
 #![warn(missing_docs)]
 
+mod ambf_plant;
+mod error;
+mod node;
+mod serve;
+mod stats;
+
+pub use ambf_plant::{check_gravity, AmbfOptions, AmbfPlant, LinkReport, AMBF_PHYSICS_STEP};
+pub use error::BridgeError;
+pub use node::{master_uri_from_env, Ros};
+pub use serve::{serve, ServeOptions, ServeReport};
+pub use stats::LatencyHistogram;
+
 /// The re-exported roslibrust, so that users of this crate name the same version's node,
 /// traits and time types as the generated messages.
 pub use roslibrust;

@@ -12,10 +12,11 @@
 
 mod common;
 
+use common::{free_port, ros_env, start_master, Killed, DEADLINE, ROSMASTER};
+
 use std::io::{BufRead, BufReader};
-use std::net::{Ipv4Addr, SocketAddr, TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
-use std::process::{Child, ChildStdin, Command, Stdio};
+use std::process::{ChildStdin, Command, Stdio};
 use std::sync::mpsc::{self, Receiver};
 use std::time::{Duration, Instant};
 
@@ -24,68 +25,10 @@ use ambf_force_ros::roslibrust::ros1::NodeHandle;
 use ambf_force_ros::roslibrust::RosMessageType;
 use ambf_force_ros::{ambf_msgs, geometry_msgs, std_msgs};
 
-const ROSMASTER: &str = "/usr/bin/rosmaster";
 const CMD_IN: &str = "/ambf_force_test/cmd/in";
 const CMD_OUT: &str = "/ambf_force_test/cmd/out";
 const STATE_IN: &str = "/ambf_force_test/state/in";
 const STATE_OUT: &str = "/ambf_force_test/state/out";
-const DEADLINE: Duration = Duration::from_secs(30);
-
-/// A child process killed (by its PID) and reaped when dropped.
-struct Killed {
-    child: Child,
-    name: &'static str,
-}
-
-impl Drop for Killed {
-    fn drop(&mut self) {
-        if let Err(err) = self.child.kill() {
-            eprintln!("killing {} (pid {}): {err}", self.name, self.child.id());
-        }
-        let _ = self.child.wait();
-    }
-}
-
-fn free_port() -> u16 {
-    TcpListener::bind((Ipv4Addr::LOCALHOST, 0))
-        .and_then(|l| l.local_addr())
-        .expect("a free port on 127.0.0.1")
-        .port()
-}
-
-/// Environment for the ROS children: loopback only, logs in our scratch folder.
-fn ros_env(cmd: &mut Command, master: &str, home: &Path) {
-    cmd.env("ROS_MASTER_URI", master)
-        .env("ROS_IP", "127.0.0.1")
-        .env_remove("ROS_HOSTNAME")
-        .env("ROS_HOME", home)
-        .env("ROS_LOG_DIR", home.join("log"));
-}
-
-fn start_master(port: u16, home: &Path) -> Killed {
-    let mut cmd = Command::new(ROSMASTER);
-    cmd.args(["--core", "-p", &port.to_string()])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null());
-    ros_env(&mut cmd, &format!("http://127.0.0.1:{port}/"), home);
-    let mut master = Killed {
-        child: cmd.spawn().expect("start rosmaster"),
-        name: "rosmaster",
-    };
-    let addr = SocketAddr::from((Ipv4Addr::LOCALHOST, port));
-    let start = Instant::now();
-    while TcpStream::connect_timeout(&addr, Duration::from_millis(200)).is_err() {
-        if let Ok(Some(status)) = master.child.try_wait() {
-            panic!("rosmaster exited before listening on port {port}: {status}");
-        }
-        assert!(
-            start.elapsed() < DEADLINE,
-            "rosmaster did not listen on {addr}"
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    master
-}
 
 /// The rospy peer, its stdin (closing it stops the peer) and its stdout lines.
 fn start_peer(master: &str, home: &Path) -> (Killed, ChildStdin, Receiver<String>) {

@@ -5,3 +5,4 @@ pub mod export;
 pub mod ik;
 pub mod inspect;
 pub mod run;
+pub mod serve;

@@ -1,7 +1,21 @@
 //! `ambf-force run SCENARIO`: closed-loop simulation of a scenario file; log.csv, summary and
-//! plots into a folder; optional parameter sweep.
-use ambf_scenario::{execute, execute_sweep, parse_sweep, RunOptions};
+//! plots into a folder; optional parameter sweep; `--plant ambf` runs the scenario's
+//! controller on a robot in AMBF over ROS 1 instead of the built-in simulator.
+use ambf_control::VelocityFilter;
+use ambf_force_ros::{check_gravity, AmbfOptions, AmbfPlant, Ros};
+use ambf_model::Model;
+use ambf_scenario::{execute, execute_sweep, execute_with, parse_sweep, Prepared, RunOptions};
+use ambf_simulation::Plant as _;
+use ambf_spatial::Vec3;
 use std::path::PathBuf;
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlantArg {
+    /// The built-in simulator.
+    Builtin,
+    /// A robot in a running AMBF 2.0 (or `ambf-force serve`) over ROS 1.
+    Ambf,
+}
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -24,6 +38,30 @@ pub struct Args {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// What the controller drives.
+    #[arg(long, value_enum, default_value_t = PlantArg::Builtin)]
+    pub plant: PlantArg,
+    /// AMBF plant: the robot's namespace (default: the model file's, e.g. /ambf/env/mtm/).
+    #[arg(long)]
+    pub ns: Option<String>,
+    /// AMBF plant: lock-step (one AMBF step per control period, clocked through AMBF's
+    /// World; deterministic). Default: free-running at the control rate.
+    #[arg(long)]
+    pub lockstep: bool,
+    /// AMBF plant, lock-step: reset AMBF's world (the robot to its ADF pose) first.
+    #[arg(long)]
+    pub reset: bool,
+    /// AMBF plant: what the law sees of AMBF's float32 backward-difference joint
+    /// velocities: `raw` or `lowpass:HZ` (first order).
+    #[arg(long, default_value = "raw", value_parser = VelocityFilter::parse)]
+    pub velocity_filter: VelocityFilter,
+    /// AMBF plant: the gravity AMBF applies to the robot (GX,GY,GZ), when it is not the
+    /// robot file's; the run is refused if the controller's model uses another.
+    #[arg(long, value_parser = crate::args::parse_gravity, allow_hyphen_values = true)]
+    pub plant_gravity: Option<Vec3>,
+    /// AMBF plant: the ROS master (default: $ROS_MASTER_URI, else http://localhost:11311).
+    #[arg(long)]
+    pub master: Option<String>,
 }
 
 pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
@@ -53,9 +91,38 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(stem));
+    if a.plant == PlantArg::Builtin {
+        let ambf_only = [
+            (a.ns.is_some(), "--ns"),
+            (a.lockstep, "--lockstep"),
+            (a.reset, "--reset"),
+            (a.plant_gravity.is_some(), "--plant-gravity"),
+            (a.master.is_some(), "--master"),
+            (
+                a.velocity_filter != VelocityFilter::Raw,
+                "--velocity-filter",
+            ),
+        ];
+        if let Some((_, flag)) = ambf_only.iter().find(|(given, _)| *given) {
+            return Err(format!("{flag} is an option of --plant ambf"));
+        }
+    }
     match &a.sweep {
+        Some(_) if a.plant == PlantArg::Ambf => Err(
+            "--sweep runs in the built-in simulator only (one AMBF cannot run several \
+                 variants at once)"
+                .to_string(),
+        ),
         None => {
-            let o = execute(&a.scenario, &overrides, &out_dir, &opts).map_err(|e| e.to_string())?;
+            let o = match a.plant {
+                PlantArg::Builtin => execute(&a.scenario, &overrides, &out_dir, &opts),
+                PlantArg::Ambf => execute_with(&a.scenario, &overrides, &out_dir, |s| {
+                    let plant = ambf_plant(a, &s)
+                        .map_err(|e| ambf_scenario::ScenarioError::file(&s.path, e))?;
+                    Prepared::with_plant(s, plant, &opts)?.run(&opts)
+                }),
+            }
+            .map_err(|e| e.to_string())?;
             out!(out, "{}", o.result.summary);
             outln!(
                 out,
@@ -65,6 +132,7 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
             );
             outln!(out, "wrote {}", files(&o.files));
             replaced(out, &o);
+            Ok(())
         }
         Some(s) => {
             let sweep = parse_sweep(s)?;
@@ -78,9 +146,39 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
                 replaced(out, o);
             }
             outln!(out, "overlays: {}", files(&overlay));
+            Ok(())
         }
     }
-    Ok(())
+}
+
+/// Connects to the scenario's robot in AMBF, after the gravity check.
+fn ambf_plant(a: &Args, s: &ambf_scenario::Scenario) -> Result<AmbfPlant, String> {
+    // The gravity AMBF applies: the robot file's (as loaded, without the scenario's override).
+    let file = Model::from_file(&s.model_path, &Default::default()).map_err(|e| e.to_string())?;
+    if let Some(warning) = check_gravity(s.model.gravity, file.gravity, a.plant_gravity)? {
+        errln!("warning: {warning}");
+    }
+    let master = a
+        .master
+        .clone()
+        .unwrap_or_else(ambf_force_ros::master_uri_from_env);
+    let ros = Ros::connect(&master, "ambf_force_run").map_err(|e| e.to_string())?;
+    let opts = AmbfOptions {
+        namespace: a.ns.clone(),
+        lockstep: a.lockstep,
+        reset: a.reset,
+        period: s.sim.dt,
+        velocity_filter: a.velocity_filter,
+        ..AmbfOptions::default()
+    };
+    let plant = AmbfPlant::connect(ros, (*s.model).clone(), opts).map_err(|e| e.to_string())?;
+    errln!(
+        "connected: {} ({} joints in AMBF's order: {})",
+        plant.describe(),
+        plant.ambf_joints().len(),
+        plant.ambf_joints().join(", ")
+    );
+    Ok(plant)
 }
 
 fn files(f: &[PathBuf]) -> String {

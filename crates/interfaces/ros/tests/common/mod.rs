@@ -8,8 +8,15 @@
 
 #![allow(dead_code)] // each test file uses part of it
 
-use std::path::PathBuf;
-use std::process::Command;
+use std::net::{Ipv4Addr, SocketAddr, TcpListener, TcpStream};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// Debian's ROS master.
+pub const ROSMASTER: &str = "/usr/bin/rosmaster";
+/// How long a test waits for a process to come up.
+pub const DEADLINE: Duration = Duration::from_secs(30);
 
 /// Debian's interpreter, the one python3-genmsg and python3-rospy install into.
 pub const DEBIAN_PYTHON: &str = "/usr/bin/python3";
@@ -63,4 +70,83 @@ pub fn require_python_modules(test: &str, modules: &[&str]) -> bool {
     }
     println!("SKIPPED {test}: {reason}; scripts/setup_ros.sh installs it (AMBF_REQUIRE_ROS=1 makes this a failure)");
     false
+}
+
+/// A child process killed (by its PID) and reaped when dropped.
+pub struct Killed {
+    pub child: Child,
+    pub name: &'static str,
+}
+
+impl Drop for Killed {
+    fn drop(&mut self) {
+        if let Err(err) = self.child.kill() {
+            eprintln!("killing {} (pid {}): {err}", self.name, self.child.id());
+        }
+        let _ = self.child.wait();
+    }
+}
+
+pub fn free_port() -> u16 {
+    TcpListener::bind((Ipv4Addr::LOCALHOST, 0))
+        .and_then(|l| l.local_addr())
+        .expect("a free port on 127.0.0.1")
+        .port()
+}
+
+/// Environment for the ROS children: loopback only, logs in our scratch folder.
+pub fn ros_env(cmd: &mut Command, master: &str, home: &Path) {
+    cmd.env("ROS_MASTER_URI", master)
+        .env("ROS_IP", "127.0.0.1")
+        .env_remove("ROS_HOSTNAME")
+        .env("ROS_HOME", home)
+        .env("ROS_LOG_DIR", home.join("log"));
+}
+
+pub fn start_master(port: u16, home: &Path) -> Killed {
+    let mut cmd = Command::new(ROSMASTER);
+    cmd.args(["--core", "-p", &port.to_string()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null());
+    ros_env(&mut cmd, &format!("http://127.0.0.1:{port}/"), home);
+    let mut master = Killed {
+        child: cmd.spawn().expect("start rosmaster"),
+        name: "rosmaster",
+    };
+    let addr = SocketAddr::from((Ipv4Addr::LOCALHOST, port));
+    let start = Instant::now();
+    while TcpStream::connect_timeout(&addr, Duration::from_millis(200)).is_err() {
+        if let Ok(Some(status)) = master.child.try_wait() {
+            panic!("rosmaster exited before listening on port {port}: {status}");
+        }
+        assert!(
+            start.elapsed() < DEADLINE,
+            "rosmaster did not listen on {addr}"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    master
+}
+
+/// A running master for one test: its URI, and the scratch folder of its logs. Returns
+/// `None` (the test is skipped, or fails under `AMBF_REQUIRE_ROS`) without Debian's rosmaster.
+pub fn master_for(test: &str) -> Option<(Killed, String, PathBuf)> {
+    if !require_python_modules(test, &["rosmaster"]) {
+        return None;
+    }
+    if !Path::new(ROSMASTER).is_file() {
+        let reason = format!("{ROSMASTER} is not installed (Debian's python3-rosmaster)");
+        assert!(!ros_required(), "AMBF_REQUIRE_ROS is set but {reason}");
+        println!("SKIPPED {test}: {reason}");
+        return None;
+    }
+    // Our nodes advertise the loopback address (roslibrust reads ROS_IP); every test sets
+    // the same value.
+    std::env::set_var("ROS_IP", "127.0.0.1");
+    std::env::remove_var("ROS_HOSTNAME");
+    let home = std::env::temp_dir().join(format!("ambf-force-ros-{test}-{}", std::process::id()));
+    std::fs::create_dir_all(&home).expect("scratch folder");
+    let port = free_port();
+    let master = start_master(port, &home);
+    Some((master, format!("http://127.0.0.1:{port}/"), home))
 }

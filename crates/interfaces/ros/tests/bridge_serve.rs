@@ -1,0 +1,398 @@
+//! `serve` and the AMBF plant against each other through a real `rosmaster` on loopback:
+//! the shipped scenarios' controllers run over ROS exactly as they run in the built-in
+//! simulator, the loop's watchdog turns a vanished peer into the safe output, and the
+//! served robot's watchdog zeroes the efforts of a client that stopped commanding.
+//!
+//! The reference of every comparison is the built-in simulator running the same scenario
+//! in-process (latency 1, as the protocol's), or a physical bound stated where it is used.
+
+mod common;
+
+use ambf_force_ros::{
+    ambf_msgs, serve, topics, AmbfOptions, AmbfPlant, Ros, ServeOptions, ServeReport,
+};
+use ambf_scenario::{run_scenario, Columns, Log, Prepared, RunOptions, Scenario};
+use ambf_simulation::{Plant, SimOptions, Simulator};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{mpsc, Arc};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+fn scenario(name: &str, duration: f64) -> Scenario {
+    let path = common::crate_dir().join("../../../scenarios").join(name);
+    Scenario::load_with(&path, &[("duration".into(), duration.to_string())])
+        .unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+/// `serve` on its own node and thread, until stopped.
+struct Served {
+    stop: Arc<AtomicBool>,
+    handle: JoinHandle<ServeReport>,
+}
+
+impl Served {
+    fn start(master: &str, s: &Scenario) -> Served {
+        let opts = ServeOptions {
+            sim: s.sim,
+            q0: Some(s.q0.clone()),
+            ..ServeOptions::default()
+        };
+        Served::start_with(master, (*s.model).clone(), opts)
+    }
+
+    fn start_with(master: &str, model: ambf_model::Model, opts: ServeOptions) -> Served {
+        let (tx, rx) = mpsc::channel();
+        let master = master.to_string();
+        let handle = std::thread::spawn(move || {
+            let ros = Ros::connect(&master, "served_robot").expect("serve's node");
+            let stop = ros.interrupt_flag();
+            serve(&ros, model, &opts, move |_| {
+                let _ = tx.send(stop);
+            })
+            .expect("serve")
+        });
+        let stop = rx
+            .recv_timeout(common::DEADLINE)
+            .expect("serve advertised its topics");
+        Served { stop, handle }
+    }
+
+    fn stop(self) -> ServeReport {
+        self.stop.store(true, Ordering::SeqCst);
+        self.handle.join().expect("serve's thread")
+    }
+}
+
+fn plant(master: &str, s: &Scenario, lockstep: bool) -> AmbfPlant {
+    let ros = Ros::connect(master, "controller_under_test").expect("the controller's node");
+    let opts = AmbfOptions {
+        lockstep,
+        reset: lockstep,
+        period: s.sim.dt,
+        ..AmbfOptions::default()
+    };
+    AmbfPlant::connect(ros, (*s.model).clone(), opts).expect("connect to the served robot")
+}
+
+/// max |q_k − q_first| over rows `first..` and all joints.
+fn drift_from(log: &Log, first: usize) -> f64 {
+    let c = log.cols.clone();
+    let mut worst: f64 = 0.0;
+    for r in first..log.rows() {
+        for k in 0..log.cols.n {
+            worst = worst.max((log.get(r, c.q(k)) - log.get(first, c.q(k))).abs());
+        }
+    }
+    worst
+}
+
+/// The gravity hold of a scenario through serve, lock-step: the drift after the start-up
+/// step (row 1 on; row 0 is the state before the plant's start-up reset) against the
+/// built-in run's and the fall the same robot makes with no effort.
+fn gravity_hold_through_serve(test: &str, file: &str, bound: f64) {
+    let Some((_master, uri, _home)) = common::master_for(test) else {
+        return;
+    };
+    let s = scenario(file, 2.0);
+    let builtin = run_scenario(s.clone(), &RunOptions::default()).expect("built-in run");
+    let served = Served::start(&uri, &s);
+    let p = plant(&uri, &s, true);
+    let unmeasured = p.measure_unmeasured();
+    let result = Prepared::with_plant(s.clone(), p, &RunOptions::default())
+        .expect("prepare")
+        .run(&RunOptions::default())
+        .expect("run over ROS");
+    let report = served.stop();
+    println!("{}", result.summary);
+    println!("serve: {report}");
+
+    assert_eq!(result.log.rows(), 2000, "every period ran");
+    let c = result.log.cols.clone();
+    let safe = (0..result.log.rows())
+        .filter(|&r| result.log.get(r, c.safe()) > 0.5)
+        .count();
+    assert_eq!(safe, 0, "no period fell back to the safe output");
+    let drift = drift_from(&result.log, 1);
+    let reference = builtin.summary.drift;
+    // The fall with zero effort over the first 0.2 s: what the hold prevents.
+    let mut sim = Simulator::new((*s.model).clone(), s.sim);
+    sim.reset(&s.q0, &s.qd0).unwrap();
+    let zero = vec![0.0; s.model.nv];
+    let mut fall: f64 = 0.0;
+    for _ in 0..200 {
+        sim.step(&zero).unwrap();
+    }
+    for (a, b) in sim.q().iter().zip(&s.q0) {
+        fall = fall.max((a - b).abs());
+    }
+    println!(
+        "{test}: drift over ROS {drift:.3e} rad, built-in {reference:.3e} rad, zero-effort fall \
+         in 0.2 s {fall:.3e} rad; AMBF does not publish {unmeasured:?}"
+    );
+    assert!(reference < 1e-9, "the built-in run holds ({reference:.3e})");
+    assert!(fall > 1e-2, "without the law the arm falls ({fall:.3e})");
+    assert!(
+        drift < bound,
+        "over ROS the hold drifts {drift:.3e} rad (bound {bound:.0e}: float32 states, one \
+         step of latency)"
+    );
+    assert!(report.steps >= 2000, "serve stepped {}", report.steps);
+    assert_eq!(report.refused, 0);
+}
+
+trait Unmeasured {
+    fn measure_unmeasured(&self) -> Vec<String>;
+}
+
+impl Unmeasured for AmbfPlant {
+    /// The model's joints AMBF does not publish (a closed arm's passive ones).
+    fn measure_unmeasured(&self) -> Vec<String> {
+        let names: Vec<&str> = self.model().joint_names().collect();
+        names
+            .iter()
+            .filter(|n| !self.ambf_joints().iter().any(|a| a == *n))
+            .map(|n| n.to_string())
+            .collect()
+    }
+}
+
+#[test]
+fn kuka_gravity_hold_over_ros_lockstep() {
+    gravity_hold_through_serve(
+        "kuka_gravity_hold_over_ros_lockstep",
+        "kuka_gravity_hold.yaml",
+        1e-4,
+    );
+}
+
+/// The closed MTM: AMBF publishes the seven actuated joints in its own order (not the
+/// kinematic one); the two passive parallelogram joints are solved from the closure.
+#[test]
+fn mtm_full_gravity_hold_over_ros_lockstep() {
+    let s = scenario("mtm_full_gravity_hold.yaml", 0.1);
+    let model_order: Vec<&str> = s
+        .model
+        .joint_names()
+        .filter(|n| s.model.ambf_active_joints.iter().any(|a| a == n))
+        .collect();
+    assert_ne!(
+        model_order,
+        s.model
+            .ambf_active_joints
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
+        "AMBF's order differs from the model's, so the test checks the mapping"
+    );
+    gravity_hold_through_serve(
+        "mtm_full_gravity_hold_over_ros_lockstep",
+        "mtm_full_gravity_hold.yaml",
+        1e-4,
+    );
+}
+
+/// The poster's Cartesian impedance line on the KUKA: over ROS in lock-step it tracks as in
+/// the built-in simulator (same latency; float32 states are the only difference).
+#[test]
+fn kuka_impedance_line_over_ros_matches_the_builtin_run() {
+    let test = "kuka_impedance_line_over_ros_matches_the_builtin_run";
+    let Some((_master, uri, _home)) = common::master_for(test) else {
+        return;
+    };
+    let s = scenario("kuka_impedance_line.yaml", 2.5);
+    let builtin = run_scenario(s.clone(), &RunOptions::default()).expect("built-in run");
+    let served = Served::start(&uri, &s);
+    let result = Prepared::with_plant(s.clone(), plant(&uri, &s, true), &RunOptions::default())
+        .expect("prepare")
+        .run(&RunOptions::default())
+        .expect("run over ROS");
+    served.stop();
+    let (ros, reference) = (result.summary.cartesian_rms, builtin.summary.cartesian_rms);
+    println!("{test}: tool RMS over ROS {ros:.4e} m, built-in {reference:.4e} m");
+    println!("{}", result.summary);
+    assert!(
+        (ros - reference).abs() <= 0.02 * reference,
+        "tool tracking RMS over ROS {ros:.4e} m vs built-in {reference:.4e} m (2 %)"
+    );
+}
+
+/// Free-running: the served robot steps on its own 1 kHz clock and the loop commands at
+/// 1 kHz of its own; when the served robot disappears, the loop's measurement goes missing
+/// within the state timeout (0.1 s) and every later period gets the safe output.
+#[test]
+fn free_running_loop_goes_safe_when_the_peer_stops() {
+    let test = "free_running_loop_goes_safe_when_the_peer_stops";
+    let Some((_master, uri, _home)) = common::master_for(test) else {
+        return;
+    };
+    let s = scenario("kuka_gravity_hold.yaml", 1.2);
+    let served = Served::start(&uri, &s);
+    let p = plant(&uri, &s, false);
+    let stopper = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(600));
+        let stopped_at = Instant::now();
+        (served.stop(), stopped_at)
+    });
+    let result = Prepared::with_plant(s.clone(), p, &RunOptions::default())
+        .expect("prepare")
+        .run(&RunOptions::default())
+        .expect("run over ROS");
+    let (report, _) = stopper.join().unwrap();
+    println!("{}", result.summary);
+    println!("serve: {report}");
+    let log = &result.log;
+    let c = log.cols.clone();
+    let safe: Vec<bool> = (0..log.rows())
+        .map(|r| log.get(r, c.safe()) > 0.5)
+        .collect();
+    let first_safe = safe
+        .iter()
+        .position(|&x| x)
+        .expect("the loop went to the safe output once the peer stopped");
+    assert!(
+        safe[first_safe..].iter().all(|&x| x),
+        "once the peer is gone every period is safe"
+    );
+    // The last period with a new state: t stops advancing there.
+    let t_last = log.get(log.rows() - 1, Columns::T);
+    let last_fresh = (0..log.rows())
+        .position(|r| log.get(r, Columns::T) >= t_last)
+        .unwrap();
+    let waited = first_safe as f64 - last_fresh as f64;
+    println!(
+        "{test}: last new state at row {last_fresh}, first safe row {first_safe} ({waited} periods later)"
+    );
+    // The law acts on a state up to 10 periods old and the plant calls it missing after
+    // 0.1 s. (A debug build under a parallel test load runs far below 1 kHz: periods, not
+    // seconds, are what this checks.)
+    assert!(first_safe > 50, "the loop ran on real states first");
+    assert!(
+        (0.0..=150.0).contains(&waited),
+        "safe output {waited} periods after the last state"
+    );
+    assert!(
+        result
+            .summary
+            .plant_report
+            .as_deref()
+            .unwrap_or("")
+            .contains("missing"),
+        "the report counts the missing periods"
+    );
+}
+
+/// The served robot's command watchdog: efforts sent once, then no more; after 0.5 s they
+/// are zeroed (AMBF's ObjectCommPlugin), and the arm, held until then, falls.
+#[test]
+fn serve_zeroes_efforts_half_a_second_after_the_last_command() {
+    let test = "serve_zeroes_efforts_half_a_second_after_the_last_command";
+    let Some((_master, uri, _home)) = common::master_for(test) else {
+        return;
+    };
+    let s = scenario("kuka_gravity_hold.yaml", 1.0);
+    // No body damping: the free fall after the trip is then fast and unmistakable.
+    let opts = ServeOptions {
+        sim: SimOptions {
+            body_damping: false,
+            ..s.sim
+        },
+        q0: Some(s.q0.clone()),
+        ..ServeOptions::default()
+    };
+    let served = Served::start_with(&uri, (*s.model).clone(), opts);
+    let ros = Ros::connect(&uri, "one_command").unwrap();
+    let ns = topics::DEFAULT_NAMESPACE;
+    let mut state = ros
+        .subscribe::<ambf_msgs::RigidBodyState>(&topics::state(ns, "base"), 2000)
+        .unwrap();
+    let advertised = Instant::now();
+    let command = ros
+        .advertise::<ambf_msgs::RigidBodyCmd>(&topics::command(ns, "base"), 1, false)
+        .unwrap();
+    let reset = ros
+        .advertise::<ambf_force_ros::std_msgs::Empty>(
+            &format!("{}/Reset", topics::command(ns, "World")),
+            1,
+            false,
+        )
+        .unwrap();
+    ros.settle(advertised);
+    // g(q0) in AMBF's order, from the model (the arm holds while it acts).
+    let mut data = ambf_algorithms::Data::new(&s.model);
+    let g = ambf_algorithms::gravity(&s.model, &mut data, &s.q0)
+        .unwrap()
+        .as_slice()
+        .to_vec();
+    let map = ambf_model::JointMap::ambf(&s.model).unwrap();
+    let efforts: Vec<f32> = map.gather(&g).map(|v| v.unwrap() as f32).collect();
+    let cmd = ambf_msgs::RigidBodyCmd {
+        joint_cmds_types: vec![ambf_msgs::RigidBodyCmd::TYPE_FORCE; efforts.len()],
+        joint_cmds: efforts,
+        publish_joint_positions: true,
+        ..Default::default()
+    };
+    // The served robot has been falling since it started: the command, then a reset to q0
+    // at rest (the command persists through it, as in AMBF); recorded from then on.
+    // Commands until the served robot publishes positions (a message sent before the
+    // subscriber has connected is lost), then resets until it is back at q0.
+    let mut q = vec![0.0; s.model.nv];
+    let start = Instant::now();
+    let mut at_q0 = false;
+    while !at_q0 {
+        assert!(
+            start.elapsed() < common::DEADLINE,
+            "the served robot never reset to q0"
+        );
+        ros.publish(&command, &cmd).unwrap();
+        if let Some(m) = ros
+            .next_within(&mut state, Duration::from_millis(20))
+            .unwrap()
+        {
+            if m.joint_positions.len() == map.len() {
+                map.to_model(&m.joint_positions, &mut q);
+                at_q0 = q.iter().zip(&s.q0).all(|(a, b)| (a - b).abs() < 1e-5);
+                if !at_q0 {
+                    ros.publish(&reset, &ambf_force_ros::std_msgs::Empty {})
+                        .unwrap();
+                }
+            }
+        }
+    }
+    let sent = Instant::now();
+    let mut samples: Vec<(f64, Vec<f32>)> = Vec::new();
+    while sent.elapsed() < Duration::from_millis(1200) {
+        if let Some(m) = ros
+            .next_within(&mut state, Duration::from_millis(50))
+            .unwrap()
+        {
+            if !m.joint_positions.is_empty() {
+                samples.push((sent.elapsed().as_secs_f64(), m.joint_positions));
+            }
+        }
+    }
+    let report = served.stop();
+    println!("serve: {report}");
+    assert_eq!(report.watchdog_trips, 1, "the watchdog tripped once");
+    assert!(report.resets >= 1);
+    let at = |t: f64| {
+        &samples
+            .iter()
+            .find(|(ts, _)| *ts >= t)
+            .unwrap_or_else(|| panic!("a state after {t} s"))
+            .1
+    };
+    let moved = |a: &[f32], b: &[f32]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| f64::from((x - y).abs()))
+            .fold(0.0, f64::max)
+    };
+    let held = moved(at(0.05), at(0.40));
+    let fell = moved(at(0.70), at(1.10));
+    println!("{test}: moved {held:.3e} rad in 0.05-0.40 s (commanded), {fell:.3e} rad in 0.70-1.10 s (after the trip)");
+    assert!(held < 1e-3, "held while the command acted ({held:.3e})");
+    assert!(
+        fell > 5e-2,
+        "fell once the efforts were zeroed ({fell:.3e})"
+    );
+}

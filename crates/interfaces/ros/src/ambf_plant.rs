@@ -211,16 +211,38 @@ impl AmbfPlant {
         let world = ros.advertise::<ambf_msgs::WorldCmd>(&world_topic, 10, false)?;
         let reset = ros.advertise::<std_msgs::Empty>(&reset_topic, 1, false)?;
 
-        let first = ros
-            .next_within(&mut state_sub, opts.connect_timeout)?
-            .ok_or_else(|| {
-                BridgeError::Timeout(format!(
-                    "no message on {state_topic} within {:.0} s: is AMBF (or `ambf-force \
+        let no_state = || {
+            BridgeError::Timeout(format!(
+                "no message on {state_topic} within {:.0} s: is AMBF (or `ambf-force \
                      serve`) running {} under the namespace {namespace}?",
-                    opts.connect_timeout.as_secs_f64(),
-                    model.source.display()
-                ))
-            })?;
+                opts.connect_timeout.as_secs_f64(),
+                model.source.display()
+            ))
+        };
+        let mut first = ros
+            .next_within(&mut state_sub, opts.connect_timeout)?
+            .ok_or_else(no_state)?;
+        // AMBF fills in the joint names only every so many writes, or once a command asks
+        // for them: ask (with no joint command) until they come.
+        let asked = Instant::now();
+        let ask = ambf_msgs::RigidBodyCmd {
+            publish_joint_names: true,
+            publish_joint_positions: true,
+            ..Default::default()
+        };
+        while first.joint_names.is_empty() {
+            if asked.elapsed() > opts.connect_timeout {
+                return Err(BridgeError::Timeout(format!(
+                    "{state_topic} publishes no joint names (asked for them on \
+                     {command_topic} for {:.0} s)",
+                    opts.connect_timeout.as_secs_f64()
+                )));
+            }
+            ros.publish(&command, &ask)?;
+            if let Some(m) = ros.next_within(&mut state_sub, Duration::from_millis(50))? {
+                first = m;
+            }
+        }
         let passive = if model.loops.is_empty() {
             Vec::new()
         } else {

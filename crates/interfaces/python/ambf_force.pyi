@@ -546,6 +546,29 @@ class ClosedLoops:
 
 # --- simulation ----------------------------------------------------------------------------
 
+class AmbfPlant:
+    """The robot of a model in a running AMBF 2.0 (or `ambf-force serve`) over ROS 1: the
+    root body's State in, its Command out, joints matched by name; arrays in model order
+    (docs/ros_bridge.md). Ctrl-C during `step` sends zero efforts and raises
+    KeyboardInterrupt; `close()` sends zero efforts and releases AMBF's step throttle."""
+    def __init__(self, model: Model, *, master: Optional[str] = None, ns: Optional[str] = None,
+                 lockstep: bool = False, reset: bool = False, period: float = 0.001,
+                 velocity_filter: str = "raw", connect_timeout: float = 10.0) -> None:
+        """Connects (ConnectionError with the reason when AMBF or the master is not there)."""
+    def measure(self) -> dict:
+        """{"t", "q", "qd", "unmeasured", "freshness": "fresh"|"stale"|"missing", "age"}."""
+    def step(self, tau: ArrayLike) -> None:
+        """Sends the efforts (model order) and advances (lock-step) or waits one period."""
+    def hold(self, tau: ArrayLike) -> None:
+        """The command the robot receives until the first step."""
+    @property
+    def ambf_joints(self) -> list[str]: ...
+    @property
+    def nv(self) -> int: ...
+    def report(self) -> str:
+        """Periods, missed states, latencies, faults."""
+    def close(self) -> None: ...
+
 class Simulator:
     """Fixed-step reduced-coordinate simulation with AMBF/Bullet semantics: body damping,
     semi-implicit Euler (or RK4), ``latency_steps`` of command latency, inelastic joint

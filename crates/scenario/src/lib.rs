@@ -26,7 +26,8 @@ pub mod tree;
 pub use error::{LibraryError, ScenarioError};
 pub use log::{Columns, Log};
 pub use runner::{
-    build_controller, run_scenario, simulated_plant, Prepared, RunOptions, RunResult, MAX_LOG_BYTES,
+    build_controller, run_scenario, simulated_plant, Approach, Prepared, RunOptions, RunResult,
+    APPROACH_BANDWIDTH_HZ, MAX_LOG_BYTES,
 };
 pub use spec::{Scenario, PLOTS, STIFFNESS_REFERENCE, TOP_KEYS};
 pub use summary::{SteadyState, Summary};

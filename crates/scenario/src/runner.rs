@@ -12,8 +12,11 @@ use ambf_algorithms::{
     close_state, forward_kinematics, frame_jacobian_from_kinematics, Data, DynamicsError, LoopData,
     ReferenceFrame,
 };
-use ambf_control::trajectory::{CartesianTrajectory, JointTrajectory};
-use ambf_control::{pose_error, ControlStatus, Controller, RobotState, SafeReason, ToolFrame};
+use ambf_control::trajectory::{CartesianTrajectory, JointQuintic, JointTrajectory, Reference};
+use ambf_control::{
+    pose_error, ControlStatus, Controller, ControllerSpec, JointLawKind, RobotState, SafeReason,
+    ToolFrame,
+};
 use ambf_simulation::{Freshness, Paced, Plant, PlantError, Seconds, Simulator, Vec3};
 use ambf_spatial::{Force, Vec6};
 use std::sync::Arc;
@@ -105,6 +108,21 @@ pub struct Prepared<P: Plant = Simulator> {
     q: Vec<f64>,
     qd: Vec<f64>,
     unmeasured: Vec<usize>,
+}
+
+/// The bandwidth (Hz) of the computed-torque law of [`Prepared::approach`]: K_p = ω²,
+/// K_d = 2ω (critically damped), ω = 2π · 4 Hz.
+pub const APPROACH_BANDWIDTH_HZ: f64 = 4.0;
+
+/// How an approach ended.
+#[derive(Clone, Copy, Debug)]
+pub struct Approach {
+    /// The largest |q − q0| over the measured joints where the approach began (rad or m).
+    pub start_error: f64,
+    /// The same at its end.
+    pub end_error: f64,
+    /// Control periods it took.
+    pub steps: usize,
 }
 
 /// What a run produced.
@@ -242,6 +260,102 @@ impl<P: Plant> Prepared<P> {
         Ok((t, usable && completed))
     }
 
+    /// Brings the plant to the scenario's initial state before the run (a real robot starts
+    /// wherever it is): a computed-torque law (K_p = ω², K_d = 2ω at
+    /// [`APPROACH_BANDWIDTH_HZ`]) along a rest-to-rest quintic from the measured q to the
+    /// scenario's q0 over `seconds`, then half a second holding q0; not logged. The built-in
+    /// simulator already starts at q0 (the approach then holds it).
+    pub fn approach(&mut self, seconds: f64) -> Result<Approach, ScenarioError> {
+        let path = self.scenario.path.clone();
+        let fail = |m: String| ScenarioError::file(&path, m);
+        if !(seconds.is_finite() && seconds > 0.0) {
+            return Err(fail(format!(
+                "the approach takes {seconds} s: give a positive time"
+            )));
+        }
+        let (_, usable) = self
+            .measure(self.plant.max_state_age())
+            .map_err(|e| fail(format!("the plant's measurement failed: {e}")))?;
+        if !usable {
+            return Err(fail(
+                "no usable measurement to approach the initial state from".into(),
+            ));
+        }
+        let target = self.scenario.q0.clone();
+        let error = |q: &[f64], unmeasured: &[usize]| {
+            (0..q.len())
+                .filter(|k| !unmeasured.contains(k))
+                .map(|k| (q[k] - target[k]).abs())
+                .fold(0.0, f64::max)
+        };
+        let start_error = error(&self.q, &self.unmeasured);
+        let omega = 2.0 * std::f64::consts::PI * APPROACH_BANDWIDTH_HZ;
+        let n = self.scenario.model.nv;
+        let reference = Reference::JointQuintic(JointQuintic {
+            q0: self.q.clone(),
+            q1: target.clone(),
+            t0: 0.0,
+            duration: seconds,
+        });
+        let spec = ControllerSpec::Joint {
+            law: JointLawKind::ComputedTorque,
+            kp: vec![omega * omega; n],
+            kd: vec![2.0 * omega; n],
+        };
+        let mut law = spec
+            .build(
+                Arc::clone(&self.scenario.model),
+                self.scenario.controller_loops,
+                &reference,
+                Some(&self.scenario.safety),
+            )
+            .map_err(|e| fail(format!("the approach law: {e}")))?;
+        let period = self.plant.period();
+        let steps = ((seconds + 0.5) / period).round().max(1.0) as usize;
+        let max_age = self.plant.max_state_age();
+        let mut t0 = None;
+        for k in 0..steps {
+            let (t, usable) = self.measure(max_age).map_err(|e| {
+                fail(format!(
+                    "the plant's measurement failed during the approach: {e}"
+                ))
+            })?;
+            let t_rel = t - *t0.get_or_insert(t);
+            if usable {
+                let state = RobotState {
+                    t: t_rel,
+                    q: &self.q,
+                    qd: &self.qd,
+                    wrench_ext: None,
+                };
+                law.update(&state, &mut self.tau).map_err(|e| {
+                    fail(format!("the approach law at t = {} s: {e}", Seconds(t_rel)))
+                })?;
+            } else {
+                law.safe_output(&self.q, &mut self.tau, SafeReason::StaleState);
+            }
+            for &j in &self.idle {
+                self.tau[j] = 0.0;
+            }
+            if k == 0 {
+                self.plant
+                    .hold(&self.tau)
+                    .map_err(|e| fail(e.to_string()))?;
+            }
+            self.plant.step(&self.tau).map_err(|e| match e {
+                PlantError::Interrupted(why) => fail(format!("the approach was {why}")),
+                e => fail(format!("the plant failed during the approach: {e}")),
+            })?;
+        }
+        self.measure(max_age)
+            .map_err(|e| fail(format!("the plant's measurement failed: {e}")))?;
+        Ok(Approach {
+            start_error,
+            end_error: error(&self.q, &self.unmeasured),
+            steps,
+        })
+    }
+
     /// Runs the closed loop to the end and summarises it.
     pub fn run(mut self, opts: &RunOptions) -> Result<RunResult, ScenarioError> {
         let n = self.scenario.model.nv;
@@ -271,9 +385,12 @@ impl<P: Plant> Prepared<P> {
             ScenarioError::file(&path, message).with_source(source)
         };
         let mut stopped_early = None;
+        // The run's time starts at its first measurement (a real plant's clock has run
+        // before, e.g. through an approach).
+        let mut t_start = None;
         for k in 0..self.steps {
             let (t, usable) = match self.measure(max_age) {
-                Ok(m) => m,
+                Ok((t, usable)) => (t - *t_start.get_or_insert(t), usable),
                 Err(PlantError::Interrupted(why)) => {
                     stopped_early = Some(why);
                     break;

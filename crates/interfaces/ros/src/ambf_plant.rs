@@ -124,6 +124,9 @@ pub struct LinkReport {
     pub state_to_command: LatencyHistogram,
     /// Lock-step: clock toggled → the new state received (AMBF's share).
     pub round_trip: LatencyHistogram,
+    /// The bridge's own share of a period: the command filled in, serialised and queued,
+    /// and the new state decoded and copied into model order.
+    pub bridge: LatencyHistogram,
     /// The first message of each kind of fault, with how often it occurred.
     pub faults: Vec<(String, u64)>,
 }
@@ -169,6 +172,11 @@ pub struct AmbfPlant {
     deadline: Option<Instant>,
     report: LinkReport,
     stopped: bool,
+    /// Whether a period has been stepped since the start (a hold before the first step may
+    /// still restart the robot at its reset pose).
+    stepped: bool,
+    /// How long the last lock-step state took to decode into model order.
+    last_take: Duration,
 }
 
 impl AmbfPlant {
@@ -310,6 +318,8 @@ impl AmbfPlant {
             deadline: None,
             report: LinkReport::default(),
             stopped: false,
+            stepped: false,
+            last_take: Duration::ZERO,
             opts,
         };
         plant.start()?;
@@ -441,8 +451,10 @@ impl AmbfPlant {
                 Some(b) => m.sim_step != b,
             };
             if newer {
+                let arrived = Instant::now();
                 self.take(&m);
-                self.report.round_trip.record(sent.elapsed());
+                self.report.round_trip.record(arrived - sent);
+                self.last_take = arrived.elapsed();
                 return Ok(true);
             }
         }
@@ -587,10 +599,11 @@ impl Plant for AmbfPlant {
     fn hold(&mut self, tau: &[f64]) -> Result<(), PlantError> {
         self.fill_command(tau);
         self.ros.publish(&self.command, &self.cmd)?;
-        if self.opts.lockstep && self.opts.reset {
+        if self.opts.lockstep && self.opts.reset && !self.stepped {
             // AMBF acts on a command from the step after it read it: one step to read `tau`,
             // then a reset, so that the robot starts from its ADF pose at rest with `tau`
-            // acting from the first step, as a robot that has been receiving it.
+            // acting from the first step, as a robot that has been receiving it. (Not once
+            // the robot has been driven, e.g. to the scenario's initial state.)
             let timeout = self.opts.connect_timeout;
             self.clock_and_wait(timeout)?;
             self.ros.publish(&self.reset, &std_msgs::Empty {})?;
@@ -613,15 +626,20 @@ impl Plant for AmbfPlant {
                 }
             )));
         }
+        let entered = Instant::now();
         self.fill_command(tau);
         self.ros.publish(&self.command, &self.cmd)?;
+        let mut bridge = entered.elapsed();
+        self.stepped = true;
         if let (true, Some(at)) = (self.fresh, self.received_at) {
             self.report.state_to_command.record(at.elapsed());
         }
         self.fresh = false;
         self.report.cycles += 1;
         if self.opts.lockstep {
-            if !self.clock_and_wait(self.opts.state_timeout)? {
+            if self.clock_and_wait(self.opts.state_timeout)? {
+                bridge += self.last_take;
+            } else {
                 self.report.missed += 1;
             }
         } else {
@@ -637,14 +655,17 @@ impl Plant for AmbfPlant {
             self.deadline = Some(deadline);
             std::thread::sleep(deadline.saturating_duration_since(Instant::now()));
             let mut got = false;
+            let draining = Instant::now();
             while let Some(m) = self.ros.next_within(&mut self.state_sub, Duration::ZERO)? {
                 self.take(&m);
                 got = true;
             }
+            bridge += draining.elapsed();
             if !got {
                 self.report.missed += 1;
             }
         }
+        self.report.bridge.record(bridge);
         Ok(())
     }
     fn report(&self) -> Option<String> {
@@ -663,6 +684,7 @@ impl Plant for AmbfPlant {
         if self.opts.lockstep {
             let _ = write!(s, "\nclock toggled -> new state: {}", r.round_trip);
         }
+        let _ = write!(s, "\nthe bridge's own share: {}", r.bridge);
         if r.restarts > 0 {
             let _ = write!(s, "\nAMBF restarted or reset {} times", r.restarts);
         }

@@ -191,8 +191,10 @@ fn mtm_full_gravity_hold_over_ros_lockstep() {
     );
 }
 
-/// The poster's Cartesian impedance line on the KUKA: over ROS in lock-step it tracks as in
-/// the built-in simulator (same latency; float32 states are the only difference).
+/// The poster's Cartesian impedance line on the KUKA: the served robot starts at its ADF
+/// pose (q = 0), the approach brings it to the scenario's initial state, and over ROS in
+/// lock-step the line is then tracked as in the built-in simulator (same latency; float32
+/// states and the approach's residual are the differences).
 #[test]
 fn kuka_impedance_line_over_ros_matches_the_builtin_run() {
     let test = "kuka_impedance_line_over_ros_matches_the_builtin_run";
@@ -201,18 +203,30 @@ fn kuka_impedance_line_over_ros_matches_the_builtin_run() {
     };
     let s = scenario("kuka_impedance_line.yaml", 2.5);
     let builtin = run_scenario(s.clone(), &RunOptions::default()).expect("built-in run");
-    let served = Served::start(&uri, &s);
-    let result = Prepared::with_plant(s.clone(), plant(&uri, &s, true), &RunOptions::default())
-        .expect("prepare")
-        .run(&RunOptions::default())
-        .expect("run over ROS");
+    let opts = ServeOptions {
+        sim: s.sim,
+        ..ServeOptions::default()
+    };
+    let served = Served::start_with(&uri, (*s.model).clone(), opts);
+    let mut prepared =
+        Prepared::with_plant(s.clone(), plant(&uri, &s, true), &RunOptions::default())
+            .expect("prepare");
+    let approach = prepared.approach(1.0).expect("approach");
+    println!("{test}: approach {approach:?}");
+    assert!(approach.start_error > 0.5, "the robot started away from q0");
+    assert!(
+        approach.end_error < 1e-3,
+        "the approach reached q0 ({:.3e})",
+        approach.end_error
+    );
+    let result = prepared.run(&RunOptions::default()).expect("run over ROS");
     served.stop();
     let (ros, reference) = (result.summary.cartesian_rms, builtin.summary.cartesian_rms);
     println!("{test}: tool RMS over ROS {ros:.4e} m, built-in {reference:.4e} m");
     println!("{}", result.summary);
     assert!(
-        (ros - reference).abs() <= 0.02 * reference,
-        "tool tracking RMS over ROS {ros:.4e} m vs built-in {reference:.4e} m (2 %)"
+        (ros - reference).abs() <= 0.05 * reference,
+        "tool tracking RMS over ROS {ros:.4e} m vs built-in {reference:.4e} m (5 %)"
     );
 }
 

@@ -59,6 +59,10 @@ pub struct Args {
     /// robot file's; the run is refused if the controller's model uses another.
     #[arg(long, value_parser = crate::args::parse_gravity, allow_hyphen_values = true)]
     pub plant_gravity: Option<Vec3>,
+    /// AMBF plant: first bring the robot to the scenario's initial state, along a
+    /// computed-torque quintic of this many seconds (not logged).
+    #[arg(long)]
+    pub approach: Option<f64>,
     /// AMBF plant: the ROS master (default: $ROS_MASTER_URI, else http://localhost:11311).
     #[arg(long)]
     pub master: Option<String>,
@@ -98,6 +102,7 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
             (a.reset, "--reset"),
             (a.plant_gravity.is_some(), "--plant-gravity"),
             (a.master.is_some(), "--master"),
+            (a.approach.is_some(), "--approach"),
             (
                 a.velocity_filter != VelocityFilter::Raw,
                 "--velocity-filter",
@@ -119,7 +124,18 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
                 PlantArg::Ambf => execute_with(&a.scenario, &overrides, &out_dir, |s| {
                     let plant = ambf_plant(a, &s)
                         .map_err(|e| ambf_scenario::ScenarioError::file(&s.path, e))?;
-                    Prepared::with_plant(s, plant, &opts)?.run(&opts)
+                    let mut prepared = Prepared::with_plant(s, plant, &opts)?;
+                    if let Some(seconds) = a.approach {
+                        let done = prepared.approach(seconds)?;
+                        errln!(
+                            "approached the initial state in {} periods: max |q - q0| from \
+                             {:.3e} to {:.3e}",
+                            done.steps,
+                            done.start_error,
+                            done.end_error
+                        );
+                    }
+                    prepared.run(&opts)
                 }),
             }
             .map_err(|e| e.to_string())?;

@@ -1,0 +1,85 @@
+#!/usr/bin/env bash
+# Runs the shipped scenarios' controllers on the real AMBF 2.0 over ROS 1, lock-step at 1 ms:
+#   1. the full MTM's closed-loop gravity compensation from its ADF pose (2 s);
+#   2. the KUKA's gravity compensation at the scenario's bent pose (approached first, 2 s);
+#   3. the poster's Cartesian impedance line on the KUKA (approached first);
+# and beside each the same scenario in the built-in simulator. CI does not run this; it needs
+# an AMBF 2.0 build (WPI-AIM/ambf, branch ambf-2.0; see the ROS bridge docs).
+#
+#   scripts/check_real_ambf.sh /path/to/ambf_simulator [OUT_DIR]
+#
+# AMBF runs headless with a fixed 1 ms step (-g false -t true -p 1000) on a copy of each robot
+# file without its `gravity: {0,0,0}` line, so that AMBF's world gravity (-9.81 z) applies as
+# in the scenarios. A rosmaster on a free loopback port, and AMBF, are stopped by their PIDs.
+# Without an executable it says so and exits 0 (nothing to check).
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+AMBF="${1:-}"
+OUT="${2:-$ROOT/out/real_ambf}"
+if [[ -z "$AMBF" ]]; then
+    echo "check_real_ambf.sh: no AMBF executable given; skipped (usage: $0 AMBF_SIMULATOR [OUT_DIR])"
+    exit 0
+fi
+[[ -x "$AMBF" ]] || { echo "check_real_ambf.sh: $AMBF is not an executable" >&2; exit 1; }
+
+"$ROOT/scripts/setup_ros.sh"
+cargo build --release -p ambf-force --manifest-path "$ROOT/Cargo.toml"
+BIN="$ROOT/target/release/ambf-force"
+
+mkdir -p "$OUT"
+WORK="$(mktemp -d)"
+ln -s "$ROOT/models/meshes" "$WORK/meshes"
+for robot in kuka mtm; do
+    sed '/^gravity:/d' "$ROOT/models/blender-$robot.yaml" > "$WORK/$robot.yaml"
+done
+
+PORT="$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')"
+export ROS_MASTER_URI="http://127.0.0.1:$PORT" ROS_IP=127.0.0.1 ROS_HOME="$WORK"
+unset ROS_HOSTNAME
+pids=()
+cleanup() {
+    for pid in "${pids[@]}"; do kill "$pid" 2>/dev/null || true; done
+    wait 2>/dev/null || true
+    rm -rf "$WORK"
+}
+trap cleanup EXIT
+
+rosmaster --core -p "$PORT" > "$OUT/rosmaster.log" 2>&1 &
+pids+=($!)
+sleep 2
+
+start_ambf() {
+    "$AMBF" -g false -t true -p 1000 -a "$WORK/$1.yaml" > "$OUT/ambf_$1.log" 2>&1 &
+    AMBF_PID=$!
+    pids+=("$AMBF_PID")
+    sleep 8 # AMBF loads the meshes and advertises its topics
+}
+stop_ambf() {
+    kill "$AMBF_PID" 2>/dev/null || true
+    wait "$AMBF_PID" 2>/dev/null || true
+}
+
+run_both() { # NAME SCENARIO ARGS...
+    local name=$1 scenario=$2
+    shift 2
+    echo
+    echo "==> $name on the real AMBF"
+    "$BIN" run "$ROOT/scenarios/$scenario" --plant ambf --lockstep --reset \
+        --plant-gravity 0,0,-9.81 --quiet --out "$OUT/$name" "$@"
+    echo "==> $name in the built-in simulator"
+    local dur=()
+    for a in "$@"; do [[ "$a" == --duration ]] && dur=(--duration 2); done
+    "$BIN" run "$ROOT/scenarios/$scenario" --quiet --out "$OUT/${name}_builtin" "${dur[@]}"
+}
+
+start_ambf mtm
+run_both mtm_full_gravity_hold mtm_full_gravity_hold.yaml --duration 2
+stop_ambf
+
+start_ambf kuka
+run_both kuka_gravity_hold kuka_gravity_hold.yaml --approach 2 --duration 2
+run_both kuka_impedance_line kuka_impedance_line.yaml --approach 2
+stop_ambf
+echo
+echo "check_real_ambf.sh: outputs in $OUT"

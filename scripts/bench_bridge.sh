@@ -34,10 +34,14 @@ Q='{"base-link1": 0.3, "link1-link2": 0.6, "link2-link3": -0.4, "link3-link4": -
 pids+=($!)
 sleep 2
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); release build"
+# Lock-step starts from a reset (the served robot's initial state is the scenario's); free-
+# running first approaches the scenario's state (1 s, not logged) from wherever the robot is.
 for mode in --lockstep ""; do
     echo
     echo "==> ${mode:-free-running}: ${SECONDS_RUN} s at 1 kHz"
-    "$BIN" run "$ROOT/scenarios/kuka_gravity_hold.yaml" --plant ambf $mode ${mode:+--reset} \
+    start=(--reset)
+    [[ -z "$mode" ]] && start=(--approach 1)
+    "$BIN" run "$ROOT/scenarios/kuka_gravity_hold.yaml" --plant ambf $mode "${start[@]}" \
         --plant-gravity 0,0,-9.81 --duration "$SECONDS_RUN" --quiet --out "$WORK/out" \
         | sed -n '/plant link/,/drift/p'
 done

@@ -31,6 +31,8 @@ struct Replay {
     qd: Vec<f64>,
     held: Option<Vec<f64>>,
     sent: Vec<Vec<f64>>,
+    /// The step at which the operator stops the plant (Ctrl-C), if any.
+    interrupt_at: Option<usize>,
 }
 
 impl Replay {
@@ -62,6 +64,7 @@ impl Replay {
             qd: vec![0.0; n],
             held: None,
             sent: Vec::new(),
+            interrupt_at: None,
         }
     }
 }
@@ -108,6 +111,9 @@ impl Plant for Replay {
         Ok(())
     }
     fn step(&mut self, tau: &[f64]) -> Result<(), PlantError> {
+        if self.interrupt_at == Some(self.k) {
+            return Err(PlantError::Interrupted(format!("Ctrl-C at row {}", self.k)));
+        }
         self.sent.push(tau.to_vec());
         self.k += 1;
         Ok(())
@@ -266,4 +272,25 @@ fn a_plant_of_another_robot_is_refused() {
         m.contains("replay of a recorded run") && m.contains("link1-link2"),
         "{m}"
     );
+}
+
+/// An operator's stop ends the run where it is: the rows measured so far are kept (the last
+/// one's command was not sent), and the summary says why the run is short.
+#[test]
+fn an_interrupted_plant_ends_the_run_and_keeps_its_rows() {
+    let s = scenario("kuka_gravity_hold", 0.5);
+    let reference = run_scenario(s.clone(), &RunOptions::default()).unwrap();
+    let mut replay = Replay::of(&reference, &s);
+    replay.interrupt_at = Some(100);
+    let r = Prepared::with_plant(s, replay, &RunOptions::default())
+        .unwrap()
+        .run(&RunOptions::default())
+        .unwrap();
+    assert_eq!(r.log.rows(), 101, "rows 0..=100: row 100 was measured, its step refused");
+    assert_eq!(r.summary.steps, 101);
+    let why = r.summary.stopped_early.as_deref().expect("the summary says it stopped");
+    assert!(why.contains("Ctrl-C at row 100"), "{why}");
+    assert!(r.summary.to_string().contains("stopped early"));
+    // Up to the stop, the same commands as the uninterrupted run.
+    assert_eq!(taus(&r)[..100], taus(&reference)[..100]);
 }

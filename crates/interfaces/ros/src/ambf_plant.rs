@@ -702,3 +702,22 @@ impl AmbfPlant {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gravity_check_warns_refuses_and_accepts() {
+        let down = Vec3::new(0.0, 0.0, -9.81);
+        let none = Vec3::zeros();
+        // The shipped file sets zero, the scenario −9.81: AMBF would apply zero.
+        let w = check_gravity(down, none, None).unwrap().expect("a warning");
+        assert!(w.contains("without its `gravity` line"), "{w}");
+        assert_eq!(check_gravity(down, down, None), Ok(None));
+        // Declared: it must agree with the law's model.
+        assert_eq!(check_gravity(down, none, Some(down)), Ok(None));
+        let e = check_gravity(down, none, Some(none)).unwrap_err();
+        assert!(e.contains("(0, 0, 0)") && e.contains("(0, 0, -9.81)"), "{e}");
+    }
+}

@@ -138,7 +138,20 @@ impl Ros {
         self.rt.block_on(async {
             let deadline = tokio::time::Instant::now() + timeout;
             loop {
-                match tokio::time::timeout_at(deadline, sub.next()).await {
+                // A zero timeout polls once: tokio's timer has a 1 ms resolution, so a
+                // timeout of zero could wait up to a millisecond.
+                let next = if timeout.is_zero() {
+                    tokio::select! {
+                        biased;
+                        m = sub.next() => Ok(m),
+                        () = std::future::ready(()) => Err(()),
+                    }
+                } else {
+                    tokio::time::timeout_at(deadline, sub.next())
+                        .await
+                        .map_err(|_| ())
+                };
+                match next {
                     Err(_) => return Ok(None),
                     Ok(Some(Ok(m))) => return Ok(Some(m)),
                     // roslibrust does not export its error type; `Lagged` (older messages

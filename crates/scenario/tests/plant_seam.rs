@@ -286,9 +286,17 @@ fn an_interrupted_plant_ends_the_run_and_keeps_its_rows() {
         .unwrap()
         .run(&RunOptions::default())
         .unwrap();
-    assert_eq!(r.log.rows(), 101, "rows 0..=100: row 100 was measured, its step refused");
+    assert_eq!(
+        r.log.rows(),
+        101,
+        "rows 0..=100: row 100 was measured, its step refused"
+    );
     assert_eq!(r.summary.steps, 101);
-    let why = r.summary.stopped_early.as_deref().expect("the summary says it stopped");
+    let why = r
+        .summary
+        .stopped_early
+        .as_deref()
+        .expect("the summary says it stopped");
     assert!(why.contains("Ctrl-C at row 100"), "{why}");
     assert!(r.summary.to_string().contains("stopped early"));
     // Up to the stop, the same commands as the uninterrupted run.

@@ -34,6 +34,10 @@ use roslibrust::ros1::{Publisher, Subscriber};
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
+/// How long after advertising the reset publisher the first reset is sent (a subscriber
+/// connected up to 0.45 s late in a debug build here; what is sent before is lost).
+const RESET_CONNECT: Duration = Duration::from_secs(1);
+
 /// AMBF's fixed physics step (s) when run with `-t true -p 1000`.
 pub const AMBF_PHYSICS_STEP: f64 = 1e-3;
 
@@ -175,6 +179,8 @@ pub struct AmbfPlant {
     /// Whether a period has been stepped since the start (a hold before the first step may
     /// still restart the robot at its reset pose).
     stepped: bool,
+    /// When the publishers were advertised.
+    advertised: Instant,
     /// How long the last lock-step state took to decode into model order.
     last_take: Duration,
 }
@@ -319,6 +325,7 @@ impl AmbfPlant {
             report: LinkReport::default(),
             stopped: false,
             stepped: false,
+            advertised,
             last_take: Duration::ZERO,
             opts,
         };
@@ -333,9 +340,13 @@ impl AmbfPlant {
         if self.opts.lockstep {
             self.engage_throttle(timeout)?;
             if self.opts.reset {
-                // Two resets one step apart: the second clears the velocity estimate's cache
-                // (ambf_build.md §5).
-                for _ in 0..2 {
+                // A reset's effect cannot be confirmed from the state (the reset pose is
+                // AMBF's to know): give AMBF a second from our advertising to connect to the
+                // reset publisher, then reset three times, one step apart (the second and
+                // third clear the velocity estimate's cache, ambf_build.md §5; the third
+                // also lands if the first was lost).
+                std::thread::sleep(RESET_CONNECT.saturating_sub(self.advertised.elapsed()));
+                for _ in 0..3 {
                     self.ros.publish(&self.reset, &std_msgs::Empty {})?;
                     std::thread::sleep(Duration::from_millis(20));
                     self.clock_and_wait(timeout)?;
@@ -605,6 +616,10 @@ impl Plant for AmbfPlant {
             // acting from the first step, as a robot that has been receiving it. (Not once
             // the robot has been driven, e.g. to the scenario's initial state.)
             let timeout = self.opts.connect_timeout;
+            // The command and the clock travel on two connections: let the command land
+            // first (start-up only; in the loop a command ahead of its toggle by a few µs
+            // is the rule, and AMBF's order within a step decides the rest).
+            std::thread::sleep(Duration::from_millis(10));
             self.clock_and_wait(timeout)?;
             self.ros.publish(&self.reset, &std_msgs::Empty {})?;
             std::thread::sleep(Duration::from_millis(20));
@@ -718,6 +733,9 @@ mod tests {
         // Declared: it must agree with the law's model.
         assert_eq!(check_gravity(down, none, Some(down)), Ok(None));
         let e = check_gravity(down, none, Some(none)).unwrap_err();
-        assert!(e.contains("(0, 0, 0)") && e.contains("(0, 0, -9.81)"), "{e}");
+        assert!(
+            e.contains("(0, 0, 0)") && e.contains("(0, 0, -9.81)"),
+            "{e}"
+        );
     }
 }

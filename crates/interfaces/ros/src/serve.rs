@@ -18,7 +18,10 @@
 //! - `/ambf/env/World/State` (WorldState), `/ambf/env/World/Command` (WorldCmd): with
 //!   `enable_step_throttling` the physics waits; a `step_clock` different from the previous
 //!   message's releases `n_skip_steps` steps (0 never blocks); 0.5 s without a World command
-//!   releases the throttle. `/ambf/env/World/Command/Reset` (Empty) puts the robot back at
+//!   releases the throttle. Unlike AMBF, a toggle from a client that commands every step
+//!   waits up to 5 ms for that step's command when the toggle overtook it (the two travel on
+//!   different connections), so that lock-step is deterministic.
+//!   `/ambf/env/World/Command/Reset` (Empty) puts the robot back at
 //!   its initial state before the next step (the velocity estimate's cache is kept, as AMBF
 //!   keeps it).
 //! - Free-running (no throttle): one step per `dt` of wall-clock time.
@@ -31,6 +34,10 @@ use roslibrust::codegen::Time;
 use std::fmt;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant, SystemTime};
+
+/// How long a lock-step toggle waits for the command of its step from a client that has
+/// been commanding every step.
+const COMMAND_WAIT: Duration = Duration::from_millis(5);
 
 /// How to serve.
 #[derive(Clone, Debug)]
@@ -90,6 +97,9 @@ pub struct ServeReport {
     pub diverged: u64,
     /// Messages that did not decode (or were dropped from a full queue), per topic kind.
     pub malformed: u64,
+    /// Lock-step toggles of a client that commands every step whose command did not come
+    /// within 5 ms of the toggle (its step used the command before).
+    pub late_commands: u64,
 }
 
 impl fmt::Display for ServeReport {
@@ -98,7 +108,7 @@ impl fmt::Display for ServeReport {
             f,
             "{} steps, {} states published, {} commands ({} refused), {} clock toggles, \
              {} resets, {} command-watchdog and {} World-watchdog trips, {} divergences, \
-             {} malformed messages",
+             {} malformed messages, {} lock-step toggles without a new command",
             self.steps,
             self.states,
             self.commands,
@@ -108,7 +118,8 @@ impl fmt::Display for ServeReport {
             self.watchdog_trips,
             self.world_watchdog_trips,
             self.diverged,
-            self.malformed
+            self.malformed,
+            self.late_commands
         )
     }
 }
@@ -133,6 +144,11 @@ struct Served {
     prev_clock: bool,
     last_world: Instant,
     reset_pending: bool,
+    /// Commands received since the last released lock-step batch.
+    fresh_commands: u64,
+    /// Whether the client sent a command before each of the last toggles (then a toggle
+    /// waits briefly for its command).
+    per_step_client: bool,
     sim_step: u32,
     state: ambf_msgs::RigidBodyState,
     world_state: ambf_msgs::WorldState,
@@ -195,6 +211,8 @@ impl Served {
             prev_clock: false,
             last_world: now,
             reset_pending: false,
+            fresh_commands: 0,
+            per_step_client: false,
             sim_step: 0,
             started: now,
             report: ServeReport::default(),
@@ -219,6 +237,7 @@ impl Served {
         self.commanded = true;
         self.last_command = Instant::now();
         self.report.commands += 1;
+        self.fresh_commands += 1;
     }
 
     /// A World command (AMBF's `WorldRosCom::sub_cb`).
@@ -377,7 +396,11 @@ pub fn serve(
                 break;
             }
             let mut batch = false;
+            // Biased, commands first: a client publishes its command before it toggles the
+            // clock, and a command and a toggle that are both waiting are taken in that order
+            // (an unbiased select would pick at random and delay the command by a step).
             tokio::select! {
+                biased;
                 m = command_sub.next() => match m {
                     Some(Ok(c)) => served.on_command(&c),
                     Some(Err(_)) => served.report.malformed += 1,
@@ -386,6 +409,24 @@ pub fn serve(
                 m = world_sub.next() => match m {
                     Some(Ok(w)) => {
                         served.on_world(&w);
+                        if served.throttle && served.step_sim {
+                            // A client that commands every step publishes the command, then
+                            // toggles; on two connections the toggle may come first. Wait
+                            // for the command briefly, so that lock-step is deterministic
+                            // (AMBF does not wait: there it would act a step later).
+                            let mut had = served.fresh_commands > 0;
+                            if !had && served.commanded && served.per_step_client {
+                                let wait = tokio::time::timeout(COMMAND_WAIT, command_sub.next());
+                                if let Ok(Some(Ok(c))) = wait.await {
+                                    served.on_command(&c);
+                                    had = true;
+                                } else {
+                                    served.report.late_commands += 1;
+                                }
+                            }
+                            served.per_step_client = had;
+                            served.fresh_commands = 0;
+                        }
                         // A released lock-step batch runs at once.
                         while served.throttle && served.step_sim {
                             served.physics_step();

@@ -138,6 +138,13 @@ fn gravity_hold_through_serve(test: &str, file: &str, bound: f64) {
     );
     assert!(report.steps >= 2000, "serve stepped {}", report.steps);
     assert_eq!(report.refused, 0);
+    // A command overtaken by its clock toggle acts a step late; rare on loopback.
+    assert!(
+        report.late_commands * 100 <= report.toggles,
+        "{} of {} toggles found no new command",
+        report.late_commands,
+        report.toggles
+    );
 }
 
 trait Unmeasured {

@@ -417,3 +417,52 @@ fn serve_zeroes_efforts_half_a_second_after_the_last_command() {
         "fell once the efforts were zeroed ({fell:.3e})"
     );
 }
+
+/// The served robot goes away and comes back (a restarted AMBF): the loop gives the safe
+/// output while it is gone, notes that AMBF's step counter went back, and acts on the new
+/// peer's states again.
+#[test]
+fn the_loop_recovers_when_the_peer_restarts() {
+    let test = "the_loop_recovers_when_the_peer_restarts";
+    let Some((_master, uri, _home)) = common::master_for(test) else {
+        return;
+    };
+    let s = scenario("kuka_gravity_hold.yaml", 4.0);
+    let first = Served::start(&uri, &s);
+    let p = plant(&uri, &s, false);
+    let (s2, uri2) = (s.clone(), uri.clone());
+    let restarter = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(600));
+        first.stop();
+        std::thread::sleep(Duration::from_millis(300));
+        let second = Served::start(&uri2, &s2);
+        std::thread::sleep(Duration::from_secs(8));
+        second.stop()
+    });
+    let result = Prepared::with_plant(s.clone(), p, &RunOptions::default())
+        .expect("prepare")
+        .run(&RunOptions::default())
+        .expect("run over ROS");
+    println!("{}", result.summary);
+    let log = &result.log;
+    let c = log.cols.clone();
+    let safe: Vec<bool> = (0..log.rows())
+        .map(|r| log.get(r, c.safe()) > 0.5)
+        .collect();
+    let first_safe = safe
+        .iter()
+        .position(|&x| x)
+        .expect("safe while the peer was gone");
+    let last_safe = safe.iter().rposition(|&x| x).unwrap();
+    println!(
+        "{test}: safe rows {first_safe}..={last_safe} of {}",
+        log.rows()
+    );
+    assert!(
+        last_safe + 100 < log.rows(),
+        "the loop acted on the restarted peer's states again"
+    );
+    let report = result.summary.plant_report.unwrap_or_default();
+    assert!(report.contains("restarted or reset"), "{report}");
+    restarter.join().unwrap();
+}

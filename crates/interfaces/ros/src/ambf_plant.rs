@@ -632,8 +632,8 @@ impl Plant for AmbfPlant {
         if self.ros.interrupted() {
             self.stop_safely();
             return Err(PlantError::Interrupted(format!(
-                "Ctrl-C at t = {:.3} s: zero efforts sent to AMBF{}",
-                self.t,
+                "Ctrl-C or SIGTERM after {} periods: zero efforts sent to AMBF{}",
+                self.report.cycles,
                 if self.opts.lockstep {
                     ", step throttling released"
                 } else {

@@ -31,8 +31,8 @@ pub struct Ros {
 
 impl Ros {
     /// Registers node `name` with the master at `master` (a URI such as
-    /// `http://127.0.0.1:11311`). Ctrl-C from then on sets [`Ros::interrupted`] instead of
-    /// killing the process, so that the loop can leave the robot safe.
+    /// `http://127.0.0.1:11311`). Ctrl-C or SIGTERM from then on sets [`Ros::interrupted`]
+    /// instead of killing the process, so that the loop can leave the robot safe.
     pub fn connect(master: &str, name: &str) -> Result<Ros, BridgeError> {
         let master_err = |message: String| BridgeError::Master {
             uri: master.to_string(),
@@ -53,9 +53,20 @@ impl Ros {
         let interrupted = Arc::new(AtomicBool::new(false));
         let flag = Arc::clone(&interrupted);
         rt.spawn(async move {
-            if tokio::signal::ctrl_c().await.is_ok() {
-                flag.store(true, Ordering::SeqCst);
+            // Ctrl-C (SIGINT) or SIGTERM (`kill`, `timeout`): the loop leaves the robot safe.
+            let term = async {
+                match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+                    Ok(mut s) => {
+                        s.recv().await;
+                    }
+                    Err(_) => std::future::pending::<()>().await,
+                }
+            };
+            tokio::select! {
+                r = tokio::signal::ctrl_c() => if r.is_err() { return },
+                () = term => {}
             }
+            flag.store(true, Ordering::SeqCst);
         });
         Ok(Ros {
             rt,
@@ -70,7 +81,8 @@ impl Ros {
         &self.master
     }
 
-    /// `true` once Ctrl-C was pressed (or [`Ros::interrupt`] called).
+    /// `true` once Ctrl-C was pressed or SIGTERM received (or the flag of
+    /// [`Ros::interrupt_flag`] set).
     pub fn interrupted(&self) -> bool {
         self.interrupted.load(Ordering::SeqCst)
     }

@@ -549,8 +549,8 @@ class ClosedLoops:
 class AmbfPlant:
     """The robot of a model in a running AMBF 2.0 (or `ambf-force serve`) over ROS 1: the
     root body's State in, its Command out, joints matched by name; arrays in model order
-    (docs/ros_bridge.md). Ctrl-C during `step` sends zero efforts and raises
-    KeyboardInterrupt; `close()` sends zero efforts and releases AMBF's step throttle."""
+    (docs/ros_bridge.md). `close()` (or deletion) sends zero efforts and releases AMBF's
+    step throttle: close it in a `finally` so that Ctrl-C leaves the robot safe."""
     def __init__(self, model: Model, *, master: Optional[str] = None, ns: Optional[str] = None,
                  lockstep: bool = False, reset: bool = False, period: float = 0.001,
                  velocity_filter: str = "raw", connect_timeout: float = 10.0) -> None:

@@ -23,8 +23,9 @@ fn plant_err(e: PlantError) -> PyErr {
 /// `$ROS_MASTER_URI`, else http://localhost:11311); `ns`: the robot's namespace (default
 /// the file's); `lockstep`: one AMBF step per `step()` (deterministic), else free-running at
 /// `period`; `reset`: lock-step, reset AMBF's world first; `velocity_filter`: "raw" or
-/// "lowpass:HZ". Ctrl-C during `step` sends zero efforts and raises KeyboardInterrupt;
-/// `close()` (or deleting the object) sends zero efforts and releases the throttle.
+/// "lowpass:HZ". Python keeps its own Ctrl-C: the KeyboardInterrupt it raises unwinds the
+/// loop, and `close()` (or the object's deletion) sends zero efforts and releases the
+/// throttle — use `try/finally`, as examples/python/ros_gravity_hold.py does.
 #[pyclass(name = "AmbfPlant", module = "ambf_force", unsendable)]
 pub struct PyAmbfPlant {
     plant: Option<AmbfPlant>,

@@ -31,8 +31,7 @@ pub struct Ros {
 
 impl Ros {
     /// Registers node `name` with the master at `master` (a URI such as
-    /// `http://127.0.0.1:11311`). Ctrl-C or SIGTERM from then on sets [`Ros::interrupted`]
-    /// instead of killing the process, so that the loop can leave the robot safe.
+    /// `http://127.0.0.1:11311`). Signals are left alone: see [`Ros::handle_signals`].
     pub fn connect(master: &str, name: &str) -> Result<Ros, BridgeError> {
         let master_err = |message: String| BridgeError::Master {
             uri: master.to_string(),
@@ -51,8 +50,20 @@ impl Ros {
             .map_err(|_| master_err("no answer within 10 s (is a roscore running?)".into()))?
             .map_err(|e| master_err(format!("{e} (is a roscore running there?)")))?;
         let interrupted = Arc::new(AtomicBool::new(false));
-        let flag = Arc::clone(&interrupted);
-        rt.spawn(async move {
+        Ok(Ros {
+            rt,
+            nh,
+            master: master.to_string(),
+            interrupted,
+        })
+    }
+
+    /// From now on, Ctrl-C (SIGINT) and SIGTERM set [`Ros::interrupted`] instead of ending
+    /// the process, so that the loop can leave the robot safe (for a command-line program;
+    /// an embedding interpreter such as Python keeps its own handlers).
+    pub fn handle_signals(&self) {
+        let flag = Arc::clone(&self.interrupted);
+        self.rt.spawn(async move {
             // Ctrl-C (SIGINT) or SIGTERM (`kill`, `timeout`): the loop leaves the robot safe.
             let term = async {
                 match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
@@ -68,12 +79,6 @@ impl Ros {
             }
             flag.store(true, Ordering::SeqCst);
         });
-        Ok(Ros {
-            rt,
-            nh,
-            master: master.to_string(),
-            interrupted,
-        })
     }
 
     /// The master's URI.

@@ -179,6 +179,7 @@ fn ambf_plant(a: &Args, s: &ambf_scenario::Scenario) -> Result<AmbfPlant, String
         .clone()
         .unwrap_or_else(ambf_force_ros::master_uri_from_env);
     let ros = Ros::connect(&master, "ambf_force_run").map_err(|e| e.to_string())?;
+    ros.handle_signals();
     let opts = AmbfOptions {
         namespace: a.ns.clone(),
         lockstep: a.lockstep,

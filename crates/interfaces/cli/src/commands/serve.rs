@@ -66,6 +66,7 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
         .clone()
         .unwrap_or_else(ambf_force_ros::master_uri_from_env);
     let ros = Ros::connect(&master, "ambf_force_serve").map_err(|e| e.to_string())?;
+    ros.handle_signals();
     let source = model.source.display().to_string();
     let joints = model.ambf_active_joints.join(", ");
     let report = serve(&ros, model, &opts, |topic| {

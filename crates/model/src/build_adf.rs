@@ -264,6 +264,7 @@ pub fn build_model(adf: &AdfModel, _opts: &BuildOptions) -> Result<Model, ModelE
             com_source: b.com_source,
             damping_linear: b.damping_linear,
             damping_angular: b.damping_angular,
+            passive: b.passive,
         });
     }
 

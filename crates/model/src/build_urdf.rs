@@ -185,6 +185,7 @@ pub fn build_from_urdf(robot: &UrdfRobot, opts: &UrdfOptions) -> Result<Model, M
             com_source,
             damping_linear: 0.0,
             damping_angular: 0.0,
+            passive: false,
         });
     }
 

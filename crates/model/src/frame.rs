@@ -35,4 +35,6 @@ pub struct BodyFrame {
     /// Bullet's angular damping factor (per second, clamped to [0, 1]), as `damping_linear`
     /// for the angular velocity.
     pub damping_angular: f64,
+    /// ADF `passive: true`: AMBF gives the body no ROS topics (physics unchanged).
+    pub passive: bool,
 }

@@ -257,6 +257,7 @@ impl Model {
                 com_source: ambf_description::ComSource::Given,
                 damping_linear: 0.0,
                 damping_angular: 0.0,
+                passive: false,
             });
         }
         let offsets = CoordinateOffsets::of(&m.kinds);

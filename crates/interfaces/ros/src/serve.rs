@@ -15,6 +15,9 @@
 //!   Extra entries are ignored, missing ones are zero; other command types and non-finite
 //!   efforts are refused (counted). The watchdog: 0.5 s after the last command, the efforts
 //!   go to zero and the rate back to idle.
+//! - `NS BODY /State` for every other non-passive body: its pose (the body frame), Bullet's
+//!   twist (COM linear velocity, angular velocity, world axes), mass and `pInertia` (no
+//!   joints: the root reports them); the root's State carries its pose too.
 //! - `/ambf/env/World/State` (WorldState), `/ambf/env/World/Command` (WorldCmd): with
 //!   `enable_step_throttling` the physics waits; a `step_clock` different from the previous
 //!   message's releases `n_skip_steps` steps (0 never blocks); 0.5 s without a World command
@@ -27,7 +30,7 @@
 //! - Free-running (no throttle): one step per `dt` of wall-clock time.
 use crate::error::BridgeError;
 use crate::node::Ros;
-use crate::{ambf_msgs, std_msgs, topics};
+use crate::{ambf_msgs, geometry_msgs, std_msgs, topics};
 use ambf_model::{JointMap, Model};
 use ambf_simulation::{SimOptions, Simulator};
 use roslibrust::codegen::Time;
@@ -124,6 +127,14 @@ impl fmt::Display for ServeReport {
     }
 }
 
+/// A non-root body's State: its pose, COM twist, mass and principal inertia (AMBF publishes
+/// one per non-passive body; the joints are the root's).
+struct BodyState {
+    /// Index into the model's bodies.
+    frame: usize,
+    msg: ambf_msgs::RigidBodyState,
+}
+
 /// The served robot: the simulator and the protocol state around it.
 struct Served {
     sim: Simulator,
@@ -151,6 +162,10 @@ struct Served {
     per_step_client: bool,
     sim_step: u32,
     state: ambf_msgs::RigidBodyState,
+    /// The root body's index into the model's bodies.
+    root_frame: Option<usize>,
+    bodies: Vec<BodyState>,
+    data: ambf_algorithms::Data,
     world_state: ambf_msgs::WorldState,
     started: Instant,
     report: ServeReport,
@@ -179,6 +194,25 @@ impl Served {
         sim_opts.latency_steps = 0;
         sim_opts.check()?;
         let root = model.ambf_root.clone();
+        let root_frame = model.bodies.iter().position(|b| b.name == root);
+        let bodies = model
+            .bodies
+            .iter()
+            .enumerate()
+            .filter(|(k, b)| !b.passive && Some(*k) != root_frame)
+            .map(|(k, b)| BodyState {
+                frame: k,
+                msg: ambf_msgs::RigidBodyState {
+                    name: std_msgs::String {
+                        data: b.name.clone(),
+                    },
+                    mass: b.mass as f32,
+                    pInertia: principal_inertia(&b.inertia),
+                    ..Default::default()
+                },
+            })
+            .collect();
+        let data = ambf_algorithms::Data::new(&model);
         let mut sim = Simulator::new(model, sim_opts);
         sim.reset(&q0, &vec![0.0; n])?;
         // The reset closes the loops: serve the closed configuration.
@@ -195,6 +229,9 @@ impl Served {
                 ..Default::default()
             },
             world_state: ambf_msgs::WorldState::default(),
+            root_frame,
+            bodies,
+            data,
             map,
             q_prev: q0.clone(),
             q0,
@@ -334,6 +371,7 @@ impl Served {
                 s.joint_efforts.push(0.0);
             }
         }
+        self.fill_bodies(t as f32, wall as f32, &stamp);
         let w = &mut self.world_state;
         w.header.seq = w.header.seq.wrapping_add(1);
         w.header.stamp = stamp;
@@ -341,6 +379,77 @@ impl Served {
         w.sim_time = t as f32;
         w.wall_time = wall as f32;
         w.dynamic_loop_freq = (1.0 / dt) as u64;
+    }
+}
+
+impl Served {
+    /// Every body's pose (the body (mesh) frame in the world) and Bullet's twist (the COM's
+    /// linear velocity and the angular velocity, world axes), the root's included.
+    fn fill_bodies(&mut self, t: f32, wall: f32, stamp: &Time) {
+        let model = self.sim.model();
+        if ambf_algorithms::forward_kinematics_velocity(
+            model,
+            &mut self.data,
+            self.sim.q(),
+            self.sim.qd(),
+        )
+        .is_err()
+        {
+            return;
+        }
+        let (data, sim_step) = (&self.data, self.sim_step);
+        let fill = |frame: usize, m: &mut ambf_msgs::RigidBodyState| {
+            let b = &model.bodies[frame];
+            let o = data.o_m_i[b.link];
+            let pose = o * b.body_placement;
+            let q = nalgebra::UnitQuaternion::from_matrix(&pose.rot);
+            m.pose.position = geometry_msgs::Point {
+                x: pose.trans.x,
+                y: pose.trans.y,
+                z: pose.trans.z,
+            };
+            m.pose.orientation = geometry_msgs::Quaternion {
+                x: q.i,
+                y: q.j,
+                z: q.k,
+                w: q.w,
+            };
+            let v = data.v[b.link];
+            let com = b.com_placement.trans;
+            let lin = o.rot * (v.lin + v.ang.cross(&com));
+            let ang = o.rot * v.ang;
+            m.twist.linear = geometry_msgs::Vector3 {
+                x: lin.x,
+                y: lin.y,
+                z: lin.z,
+            };
+            m.twist.angular = geometry_msgs::Vector3 {
+                x: ang.x,
+                y: ang.y,
+                z: ang.z,
+            };
+            m.header.seq = m.header.seq.wrapping_add(1);
+            m.header.stamp = stamp.clone();
+            m.sim_step = sim_step;
+            m.sim_time = t;
+            m.wall_time = wall;
+        };
+        if let Some(r) = self.root_frame {
+            fill(r, &mut self.state);
+        }
+        for b in &mut self.bodies {
+            fill(b.frame, &mut b.msg);
+        }
+    }
+}
+
+/// AMBF's `pInertia`: the diagonal of the body's inertia in its COM (inertial-offset) frame,
+/// the diagonal local inertia Bullet is given (an ADF body's inertia is diagonal there).
+fn principal_inertia(i: &ambf_spatial::Mat3) -> geometry_msgs::Point {
+    geometry_msgs::Point {
+        x: i[(0, 0)],
+        y: i[(1, 1)],
+        z: i[(2, 2)],
     }
 }
 
@@ -376,6 +485,17 @@ pub fn serve(
     let world_command_topic = topics::command(&opts.world_namespace, "World");
     let state_pub = ros.advertise::<ambf_msgs::RigidBodyState>(&state_topic, 10, false)?;
     let world_pub = ros.advertise::<ambf_msgs::WorldState>(&world_state_topic, 10, false)?;
+    let body_pubs = served
+        .bodies
+        .iter()
+        .map(|b| {
+            ros.advertise::<ambf_msgs::RigidBodyState>(
+                &topics::state(&namespace, &b.msg.name.data),
+                10,
+                false,
+            )
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let mut command_sub =
         ros.subscribe::<ambf_msgs::RigidBodyCmd>(&topics::command(&namespace, &root), 10)?;
     let mut world_sub = ros.subscribe::<ambf_msgs::WorldCmd>(&world_command_topic, 10)?;
@@ -457,6 +577,9 @@ pub fn serve(
                 served.fill_state();
                 let _ = state_pub.publish(&served.state).await;
                 let _ = world_pub.publish(&served.world_state).await;
+                for (p, b) in body_pubs.iter().zip(&served.bodies) {
+                    let _ = p.publish(&b.msg).await;
+                }
                 served.report.states += 1;
                 last_publish = Instant::now();
             }

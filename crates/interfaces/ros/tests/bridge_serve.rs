@@ -266,27 +266,28 @@ fn free_running_loop_goes_safe_when_the_peer_stops() {
     let safe: Vec<bool> = (0..log.rows())
         .map(|r| log.get(r, c.safe()) > 0.5)
         .collect();
-    let first_safe = safe
-        .iter()
-        .position(|&x| x)
-        .expect("the loop went to the safe output once the peer stopped");
-    assert!(
-        safe[first_safe..].iter().all(|&x| x),
-        "once the peer is gone every period is safe"
-    );
     // The last period with a new state: t stops advancing there.
     let t_last = log.get(log.rows() - 1, Columns::T);
     let last_fresh = (0..log.rows())
         .position(|r| log.get(r, Columns::T) >= t_last)
         .unwrap();
-    let waited = first_safe as f64 - last_fresh as f64;
+    // (A loaded machine may also miss a state or two while the peer is alive: those periods
+    // are safe too, and are not what this checks.)
+    let first_safe = (last_fresh..log.rows())
+        .find(|&r| safe[r])
+        .expect("the loop went to the safe output once the peer stopped");
+    let waited = (first_safe - last_fresh) as f64;
     println!(
-        "{test}: last new state at row {last_fresh}, first safe row {first_safe} ({waited} periods later)"
+        "{test}: last new state at row {last_fresh}, safe from row {first_safe} ({waited} periods later)"
+    );
+    assert!(
+        safe[first_safe..].iter().all(|&x| x),
+        "once the peer is gone every period is safe"
     );
     // The law acts on a state up to 10 periods old and the plant calls it missing after
     // 0.1 s. (A debug build under a parallel test load runs far below 1 kHz: periods, not
     // seconds, are what this checks.)
-    assert!(first_safe > 50, "the loop ran on real states first");
+    assert!(last_fresh > 50, "the loop ran on real states first");
     assert!(
         (0.0..=150.0).contains(&waited),
         "safe output {waited} periods after the last state"
@@ -465,4 +466,57 @@ fn the_loop_recovers_when_the_peer_restarts() {
     let report = result.summary.plant_report.unwrap_or_default();
     assert!(report.contains("restarted or reset"), "{report}");
     restarter.join().unwrap();
+}
+
+/// Every non-passive body has its own State, as in AMBF: at the ADF pose (q = 0, no gravity,
+/// at rest) link7's pose is the file's `location` of BODY link7 (position (−0.003, 0,
+/// −0.136), no rotation: the numbers of models/blender-kuka.yaml), its twist is zero, and its
+/// mass is the file's 1 kg.
+#[test]
+fn serve_publishes_each_bodys_pose_at_its_adf_location() {
+    let test = "serve_publishes_each_bodys_pose_at_its_adf_location";
+    let Some((_master, uri, _home)) = common::master_for(test) else {
+        return;
+    };
+    let path = common::crate_dir().join("../../../models/blender-kuka.yaml");
+    let model = ambf_model::Model::from_file(&path, &Default::default()).unwrap();
+    let served = Served::start_with(&uri, model, ServeOptions::default());
+    let ros = Ros::connect(&uri, "body_reader").unwrap();
+    let mut sub = ros
+        .subscribe::<ambf_msgs::RigidBodyState>(
+            &topics::state(topics::DEFAULT_NAMESPACE, "link7"),
+            10,
+        )
+        .unwrap();
+    let m = ros
+        .next_within(&mut sub, common::DEADLINE)
+        .unwrap()
+        .expect("a State of link7");
+    served.stop();
+    let p = &m.pose.position;
+    let o = &m.pose.orientation;
+    println!(
+        "{test}: link7 at ({}, {}, {}), q = ({}, {}, {}, {}), mass {}",
+        p.x, p.y, p.z, o.x, o.y, o.z, o.w, m.mass
+    );
+    assert_eq!(m.name.data, "link7");
+    for (got, want) in [(p.x, -0.003), (p.y, 0.0), (p.z, -0.136)] {
+        assert!(
+            (got - want).abs() < 1e-12,
+            "position {got} vs the file's {want}"
+        );
+    }
+    assert!((o.w.abs() - 1.0).abs() < 1e-12 && o.x.abs() + o.y.abs() + o.z.abs() < 1e-12);
+    let t = &m.twist;
+    let speed = [
+        t.linear.x,
+        t.linear.y,
+        t.linear.z,
+        t.angular.x,
+        t.angular.y,
+        t.angular.z,
+    ];
+    assert!(speed.iter().all(|v| v.abs() < 1e-12), "at rest: {speed:?}");
+    assert_eq!(m.mass, 1.0);
+    assert!(m.joint_names.is_empty(), "the root reports the joints");
 }

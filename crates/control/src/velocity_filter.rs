@@ -1,6 +1,6 @@
 //! Joint-velocity estimates from a real link's measurements. AMBF publishes each joint's
 //! velocity as the float32 backward difference (q_k − q_{k−1}) / dt of Bullet's hinge angle
-//! (adf_format §5.5): unbiased, but noisy at float32 resolution (a 6e-8 rad step in q is a
+//! (docs/stepping.md §4, docs/ros_bridge.md §2): unbiased, but noisy at float32 resolution (a 6e-8 rad step in q is a
 //! 6e-5 rad/s step in q̇ at 1 ms). A derivative gain multiplies that noise.
 use std::f64::consts::PI;
 use std::fmt;

@@ -1,7 +1,7 @@
 //! A robot in a running AMBF 2.0 (or in `ambf-force serve`), as a [`Plant`]: the root body's
 //! `State` in, its `Command` out, joints matched by name.
 //!
-//! Protocol (adf_format §5.1, §8; ambf_build.md):
+//! Protocol (docs/stepping.md §2, §7; docs/ros_bridge.md §2):
 //! - the root body (`NS ROOT /State`, a RigidBodyState) lists its active joints in AMBF's
 //!   order; the command (`NS ROOT /Command`, a RigidBodyCmd) carries TYPE_FORCE efforts in
 //!   the same order, with `publish_joint_positions` set (AMBF publishes positions only once a
@@ -343,7 +343,7 @@ impl AmbfPlant {
                 // A reset's effect cannot be confirmed from the state (the reset pose is
                 // AMBF's to know): give AMBF a second from our advertising to connect to the
                 // reset publisher, then reset three times, one step apart (the second and
-                // third clear the velocity estimate's cache, ambf_build.md §5; the third
+                // third clear the velocity estimate's cache, docs/ros_bridge.md §2; the third
                 // also lands if the first was lost).
                 std::thread::sleep(RESET_CONNECT.saturating_sub(self.advertised.elapsed()));
                 for _ in 0..3 {

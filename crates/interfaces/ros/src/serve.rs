@@ -2,7 +2,8 @@
 //! rates, World commands and watchdogs, so that a client written for AMBF (its Python
 //! client, `run --plant ambf`) drives it unchanged.
 //!
-//! What is served (adf_format §5.1, §8; AMBF's `WorldRosCom::sub_cb`, `World::increment_sim_step`):
+//! What is served (docs/stepping.md §2, §7; docs/ros_bridge.md §3; AMBF's `WorldRosCom::sub_cb`,
+//! `World::increment_sim_step`):
 //! - `NS ROOT /State` (RigidBodyState): the root's active joints in AMBF's order, joint
 //!   positions, velocities as AMBF reports them (the float32 backward difference
 //!   (q_k − q_{k−1}) / dt of the positions) and zero efforts (AMBF reports efforts only with

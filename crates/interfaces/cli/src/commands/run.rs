@@ -2,7 +2,7 @@
 //! plots into a folder; optional parameter sweep; `--plant ambf` runs the scenario's
 //! controller on a robot in AMBF over ROS 1 instead of the built-in simulator.
 use ambf_control::VelocityFilter;
-use ambf_force_ros::{check_gravity, AmbfOptions, AmbfPlant, Ros};
+use ambf_force_ros::{check_gravity, AmbfOptions, AmbfPlant};
 use ambf_model::Model;
 use ambf_scenario::{execute, execute_sweep, execute_with, parse_sweep, Prepared, RunOptions};
 use ambf_simulation::Plant as _;
@@ -174,12 +174,7 @@ fn ambf_plant(a: &Args, s: &ambf_scenario::Scenario) -> Result<AmbfPlant, String
     if let Some(warning) = check_gravity(s.model.gravity, file.gravity, a.plant_gravity)? {
         errln!("warning: {warning}");
     }
-    let master = a
-        .master
-        .clone()
-        .unwrap_or_else(ambf_force_ros::master_uri_from_env);
-    let ros = Ros::connect(&master, "ambf_force_run").map_err(|e| e.to_string())?;
-    ros.handle_signals();
+    let (ros, _) = super::ros_node(a.master.as_deref(), "ambf_force_run")?;
     let opts = AmbfOptions {
         namespace: a.ns.clone(),
         lockstep: a.lockstep,

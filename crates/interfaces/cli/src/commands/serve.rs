@@ -1,7 +1,7 @@
 //! `ambf-force serve MODEL`: the built-in simulator under AMBF 2.0's ROS 1 topics, so that
 //! AMBF clients (AMBF's Python client, `run --plant ambf`) drive it as they drive AMBF.
 use crate::args::ModelArgs;
-use ambf_force_ros::{serve, Ros, ServeOptions};
+use ambf_force_ros::{serve, ServeOptions};
 use ambf_simulation::{LoopMode, SimOptions};
 use std::time::Duration;
 
@@ -61,12 +61,7 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
         duration,
         ..ServeOptions::default()
     };
-    let master = a
-        .master
-        .clone()
-        .unwrap_or_else(ambf_force_ros::master_uri_from_env);
-    let ros = Ros::connect(&master, "ambf_force_serve").map_err(|e| e.to_string())?;
-    ros.handle_signals();
+    let (ros, master) = super::ros_node(a.master.as_deref(), "ambf_force_serve")?;
     let source = model.source.display().to_string();
     let joints = model.ambf_active_joints.join(", ");
     let report = serve(&ros, model, &opts, |topic| {

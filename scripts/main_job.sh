@@ -4,6 +4,9 @@
 # 0.3 / 0.5 / 0.7 (× 1000 N/m), with plots (PNG + SVG), the CSV logs and a summary in out/.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
+# The CLI links the ROS 1 layer (`run --plant ambf`, `serve`), whose XML-RPC client needs
+# OpenSSL's headers: the Debian packages come first (idempotent; does nothing when present).
+./scripts/setup_ros.sh
 cargo build --release -p ambf-force
 target/release/ambf-force run scenarios/kuka_impedance_line.yaml \
     --sweep controller.stiffness_scale=0.3,0.5,0.7 --out out/kuka_impedance_line "$@"

@@ -62,3 +62,23 @@ def test_bad_scenarios_raise(tmp_path):
         af.run_scenario(str(SCEN / "mtm_full_gravity_hold.yaml"), duration=-1.0)
     with pytest.raises(ValueError, match="loops"):
         af.run_scenario(str(SCEN / "mtm_full_gravity_hold.yaml"), {"loops": "sideways"})
+
+
+def test_latency_margin_and_compensation_in_the_summary():
+    """The summary carries the latency analysis (the Rust tests check it against simulated
+    growth: at rest the push scenario's law tolerates one step, its light wrist joint fails
+    first) and what wrapped the law."""
+    path = SCEN / "kuka_impedance_push_latency.yaml"
+    r = af.run_scenario(str(path), {"latency_steps": 1, "latency_compensation": "off"}, duration=0.3)
+    s = r["summary"]
+    assert s["latency_steps"] == 1
+    assert s["latency_compensation"] is None
+    m = s["latency_margin"]
+    assert m["max_stable"] == 1 and not m["capped"], m
+    assert m["spectral_radius"][2] > 1.0 >= m["spectral_radius"][1]
+    assert m["critical"]["latency_steps"] == 2
+    assert m["critical"]["dominant_joint"] == "link6-link7"
+    assert "link6-link7" in m["text"]
+    assert abs(s["latency_margin_final"]["t"] - 0.299) < 1e-9
+    on = af.run_scenario(str(path), {"latency_steps": 3}, duration=0.3)
+    assert "predictor" in on["summary"]["latency_compensation"]

@@ -26,6 +26,7 @@ mod closed_gravity;
 mod closed_view;
 mod controller;
 mod error;
+mod feedback_scaling;
 mod gravity_compensation;
 mod ik;
 mod joint_law;
@@ -43,6 +44,7 @@ pub use closed_gravity::ClosedGravityCompensation;
 pub use closed_view::ClosedView;
 pub use controller::{Controller, RobotState};
 pub use error::ControlError;
+pub use feedback_scaling::FeedbackScaled;
 pub use gravity_compensation::{Friction, GravityCompensation};
 pub use ik::{solve_ik, solve_ik_closed, IkMode, IkOptions, IkResult};
 pub use joint_law::{

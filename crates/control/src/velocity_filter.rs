@@ -42,6 +42,16 @@ impl VelocityFilter {
     }
 }
 
+impl VelocityFilter {
+    /// The keyword [`VelocityFilter::parse`] reads back (`raw`, `lowpass:HZ`).
+    pub fn keyword(&self) -> String {
+        match self {
+            VelocityFilter::Raw => "raw".to_string(),
+            VelocityFilter::LowPass { cutoff_hz } => format!("lowpass:{cutoff_hz}"),
+        }
+    }
+}
+
 impl fmt::Display for VelocityFilter {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
@@ -79,6 +89,14 @@ impl VelocityFilterState {
     /// Forgets the past (after a peer reset).
     pub fn reset(&mut self) {
         self.started = false;
+    }
+
+    /// Writes the last output into `qd` (no new sample: a stale measurement); leaves `qd`
+    /// as it is before the first sample or without filtering.
+    pub fn hold(&self, qd: &mut [f64]) {
+        if self.started && matches!(self.filter, VelocityFilter::LowPass { .. }) {
+            qd.copy_from_slice(&self.y);
+        }
     }
 
     /// Filters `qd` in place, `dt` seconds after the previous sample.

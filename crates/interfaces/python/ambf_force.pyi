@@ -22,7 +22,7 @@ Conventions
 """
 
 from os import PathLike
-from typing import Any, Dict, Literal, Optional, Sequence, TypedDict, Union
+from typing import Any, Dict, List, Literal, Optional, Sequence, TypedDict, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -445,7 +445,31 @@ def run_scenario(
     force windows, safe/saturated step counts), ``columns`` (log header), ``log`` (float64
     array, one row per step: t in s, then the columns), ``elapsed_s`` and ``files`` (written
     to ``out`` when given: log.csv, summary.txt, plots). ``overrides`` replaces keys as
-    ``--sweep key=value`` does. ValueError names the file, line and key of a bad file."""
+    ``--sweep key=value`` does. ValueError names the file, line and key of a bad file.
+
+    The summary's latency entries: ``latency_steps`` (the plant's), ``latency_compensation``
+    (what wrapped the law, or None), ``latency_margin`` (the uncompensated law's margin at
+    the initial state) and ``latency_margin_final`` (at the last logged state, with its
+    ``t``), each a :class:`LatencyMarginInfo` or None."""
+
+class CriticalModeInfo(TypedDict):
+    label: str
+    latency_steps: int
+    modulus: float
+    frequency_hz: float
+    translation: float
+    rotation: float
+    null_space: float
+    dominant_joint: str
+    dominant_share: float
+
+class LatencyMarginInfo(TypedDict, total=False):
+    max_stable: Optional[int]
+    capped: bool
+    spectral_radius: List[float]
+    text: str
+    critical: CriticalModeInfo
+    t: float
 
 def solve_ik(
     model: Model,

@@ -116,6 +116,18 @@ impl Model {
     pub fn link_index(&self, name: &str) -> Option<usize> {
         self.link_names.iter().position(|n| n == name)
     }
+    /// The same model with every link's mass, first moment and rotational inertia scaled by
+    /// `scale` (COMs unchanged): a controller's model with a mass error, for robustness
+    /// experiments.
+    pub fn with_mass_scale(&self, scale: f64) -> Model {
+        let mut m = self.clone();
+        for i in m.inertias.iter_mut().skip(1) {
+            i.mass *= scale;
+            i.h *= scale;
+            i.rot *= scale;
+        }
+        m
+    }
     /// Total mass of the moving links.
     pub fn total_mass(&self) -> f64 {
         self.inertias.iter().skip(1).map(|i| i.mass).sum()

@@ -1,8 +1,10 @@
-//! One control step of the Cartesian impedance law on the KUKA (target < 3 µs), and one
-//! simulated second of the KUKA under Cartesian impedance at 1 kHz (target < 5 ms).
+//! One control step of the Cartesian impedance law on the KUKA (target < 3 µs), one
+//! simulated second of the KUKA under Cartesian impedance at 1 kHz (target < 5 ms), and one
+//! step of the latency compensator around the law (KUKA and full MTM, L = 1 and 5; the
+//! 1 kHz budget is 1 ms).
 use ambf_control::RobotState;
 use ambf_scenario::{build_controller, Scenario};
-use ambf_simulation::Simulator;
+use ambf_simulation::{LatencyCompensator, PredictorOptions, Simulator, DEFAULT_OBSERVER_HZ};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 use std::path::Path;
@@ -76,6 +78,64 @@ fn benches(c: &mut Criterion) {
             black_box(r.summary.cartesian_rms);
         })
     });
+    group.finish();
+
+    // The latency compensator around the law (predict L steps, then the law), KUKA and the
+    // full MTM, against the bare law on the same state.
+    let mut group = c.benchmark_group("latency compensator: one control step");
+    for file in [
+        "kuka_impedance_push_latency.yaml",
+        "mtm_full_line_compliant_z.yaml",
+    ] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../scenarios")
+            .join(file);
+        let s = Scenario::load(&path).expect("the shipped scenario loads");
+        let arm = if file.starts_with("kuka") {
+            "kuka"
+        } else {
+            "full mtm"
+        };
+        let n = s.model.nv;
+        let mut sim = Simulator::new((*s.model).clone(), s.sim);
+        sim.reset(&s.q0, &s.qd0).unwrap();
+        let (q, qd) = (sim.q().to_vec(), sim.qd().to_vec());
+        let mut tau = vec![0.0; n];
+        let st = RobotState {
+            t: 0.6,
+            q: &q,
+            qd: &qd,
+            wrench_ext: None,
+        };
+        let mut bare = build_controller(&s).unwrap();
+        group.bench_function(format!("{arm}: the law alone"), |b| {
+            b.iter(|| {
+                bare.update(black_box(&st), &mut tau).unwrap();
+                black_box(&tau);
+            })
+        });
+        for latency in [1, 5] {
+            let mut stepping = s.sim;
+            stepping.latency_steps = latency;
+            let mut comp = LatencyCompensator::new(
+                build_controller(&s).unwrap(),
+                (*s.controller_model).clone(),
+                PredictorOptions {
+                    latency_steps: latency,
+                    stepping,
+                    observer_hz: DEFAULT_OBSERVER_HZ,
+                },
+            )
+            .unwrap();
+            comp.update(&st, &mut tau).unwrap();
+            group.bench_function(format!("{arm}: predictor, L = {latency}"), |b| {
+                b.iter(|| {
+                    comp.update(black_box(&st), &mut tau).unwrap();
+                    black_box(&tau);
+                })
+            });
+        }
+    }
     group.finish();
 }
 

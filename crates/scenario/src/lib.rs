@@ -13,6 +13,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod error;
+mod latency_check;
 pub mod log;
 mod origin;
 pub mod output_file;
@@ -24,11 +25,15 @@ mod sweep;
 pub mod tree;
 
 pub use error::{LibraryError, ScenarioError};
+pub use latency_check::LatencyCheck;
 pub use log::{Columns, Log};
 pub use runner::{
     build_controller, run_scenario, simulated_plant, Approach, Prepared, RunOptions, RunResult,
-    APPROACH_BANDWIDTH_HZ, MAX_LOG_BYTES,
+    APPROACH_BANDWIDTH_HZ, MAX_LOG_BYTES, SUMMARY_MAX_LATENCY,
 };
 pub use spec::{Scenario, PLOTS, STIFFNESS_REFERENCE, TOP_KEYS};
 pub use summary::{SteadyState, Summary};
-pub use sweep::{execute, execute_sweep, execute_with, parse_sweep, Outcome, Sweep};
+pub use sweep::{
+    execute, execute_sweep, execute_variants, execute_with, parse_sweep, parse_variant, Outcome,
+    Sweep, Variant,
+};

@@ -14,10 +14,13 @@ use ambf_algorithms::{
 };
 use ambf_control::trajectory::{CartesianTrajectory, JointQuintic, JointTrajectory, Reference};
 use ambf_control::{
-    pose_error, ControlStatus, Controller, ControllerSpec, JointLawKind, RobotState, SafeReason,
-    ToolFrame,
+    pose_error, ControlStatus, Controller, ControllerSpec, FeedbackScaled, JointLawKind,
+    RobotState, SafeReason, ToolFrame, VelocityFilterState,
 };
-use ambf_simulation::{Freshness, Paced, Plant, PlantError, Seconds, Simulator, Vec3};
+use ambf_simulation::{
+    Freshness, LatencyCompensation, LatencyCompensator, Paced, Plant, PlantError, PredictorOptions,
+    Seconds, Simulator, Vec3, GAIN_SCALING_MARGIN,
+};
 use ambf_spatial::{Force, Vec6};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -41,6 +44,9 @@ pub struct RunOptions {
     /// The oldest measurement (s) the law may act on; an older or missing one gives the
     /// safe output (default: the plant's, two control periods for the built-in simulator).
     pub max_state_age: Option<f64>,
+    /// Refuse to run a law whose latency margin (without compensation, at the initial
+    /// state) is below the plant's latency when compensation is off.
+    pub strict: bool,
 }
 
 /// Builds the controller of a scenario (errors point at the `controller` entry): the tree
@@ -48,7 +54,7 @@ pub struct RunOptions {
 pub fn build_controller(s: &Scenario) -> Result<Box<dyn Controller>, ScenarioError> {
     s.controller
         .build(
-            Arc::clone(&s.model),
+            Arc::clone(&s.controller_model),
             s.controller_loops,
             &s.reference,
             Some(&s.safety),
@@ -103,11 +109,17 @@ pub struct Prepared<P: Plant = Simulator> {
     idle: Vec<usize>,
     /// The log (rows preallocated).
     pub log: Log,
+    /// The plant's command latency (periods).
+    latency: usize,
+    /// The compensation wrapped around the law, as the summary names it.
+    compensation: Option<String>,
     steps: usize,
     tau: Vec<f64>,
     q: Vec<f64>,
     qd: Vec<f64>,
     unmeasured: Vec<usize>,
+    /// The scenario's velocity filter over the measured velocities.
+    filter: VelocityFilterState,
 }
 
 /// The bandwidth (Hz) of the computed-torque law of [`Prepared::approach`]: K_p = ω²,
@@ -134,6 +146,9 @@ pub struct RunResult {
     /// Wall-clock time of the stepping loop.
     pub elapsed: Duration,
 }
+
+/// How far (steps) a run's summary searches the law's latency margin.
+pub const SUMMARY_MAX_LATENCY: usize = 10;
 
 /// The most memory a run's log may take (it is kept whole for the summary and the plots).
 pub const MAX_LOG_BYTES: usize = 4 << 30;
@@ -167,7 +182,50 @@ impl<P: Plant> Prepared<P> {
                 ),
             ));
         }
-        let controller = build_controller(&s)?;
+        let mut controller = build_controller(&s)?;
+        let latency = plant.latency_steps();
+        if opts.strict && latency > 0 && s.latency_compensation == LatencyCompensation::Off {
+            let margin = s.latency_margin(latency)?;
+            if !margin.is_stable(latency) {
+                return Err(ScenarioError::file(
+                    &s.path,
+                    format!(
+                        "the plant's latency of {latency} steps is beyond the law's margin \
+                         without compensation: {margin} (strict: not run)"
+                    ),
+                ));
+            }
+        }
+        let mut compensation = None;
+        if let (LatencyCompensation::Predictor { observer_hz }, true) =
+            (s.latency_compensation, latency > 0)
+        {
+            let mut stepping = s.sim;
+            stepping.dt = plant.period();
+            let opts = PredictorOptions {
+                latency_steps: latency,
+                stepping,
+                observer_hz,
+            };
+            controller = Box::new(
+                LatencyCompensator::new(controller, (*s.controller_model).clone(), opts).map_err(
+                    |e| ScenarioError::file(&s.path, format!("latency compensation: {e}")),
+                )?,
+            );
+            compensation = Some(s.latency_compensation.to_string());
+        }
+        if s.latency_compensation == LatencyCompensation::GainScaling && latency > 0 {
+            let (scale, critical) = s.feedback_scale_for_latency(latency)?;
+            controller = Box::new(
+                FeedbackScaled::new(controller, s.gravity_law()?, scale, s.model.nv).map_err(
+                    |e| ScenarioError::file(&s.path, format!("latency compensation: {e}")),
+                )?,
+            );
+            compensation = Some(format!(
+                "gain scaling: feedback × {scale:.4} (unstable from × {critical:.4} at \
+                 {latency} steps; gain margin {GAIN_SCALING_MARGIN})"
+            ));
+        }
         let n = s.model.nv;
         let desired = match (s.reference.joint(), s.reference.cartesian()) {
             (Some(traj), _) => Desired::Joint {
@@ -199,6 +257,8 @@ impl<P: Plant> Prepared<P> {
         log.reserve(steps);
         let idle = (0..n).filter(|k| !plant.actuated().contains(k)).collect();
         Ok(Prepared {
+            latency,
+            compensation,
             log,
             data: Data::new(&s.model),
             loops: (!s.model.loops.is_empty()).then(|| LoopData::new(&s.model)),
@@ -207,6 +267,7 @@ impl<P: Plant> Prepared<P> {
             q: s.q0.clone(),
             qd: s.qd0.clone(),
             unmeasured: Vec::with_capacity(n),
+            filter: VelocityFilterState::new(s.velocity_filter, n),
             scenario: s,
             plant,
             controller,
@@ -231,6 +292,7 @@ impl<P: Plant> Prepared<P> {
             Freshness::Stale { age } => age <= max_age,
             Freshness::Missing => return Ok((t, false)),
         };
+        let fresh = m.freshness == Freshness::Fresh;
         self.unmeasured.clear();
         self.unmeasured.extend_from_slice(m.unmeasured);
         for k in 0..self.q.len() {
@@ -238,6 +300,14 @@ impl<P: Plant> Prepared<P> {
                 self.q[k] = m.q[k];
                 self.qd[k] = m.qd[k];
             }
+        }
+        // Before the closure: the passive velocities follow from the filtered ones. A stale
+        // sample is not a new one: the filter's last output stands.
+        if fresh {
+            let period = self.plant.period();
+            self.filter.apply(&mut self.qd, period);
+        } else {
+            self.filter.hold(&mut self.qd);
         }
         if self.unmeasured.is_empty() {
             return Ok((t, usable));
@@ -530,6 +600,25 @@ impl<P: Plant> Prepared<P> {
         summary.plant = self.plant.describe();
         summary.stopped_early = stopped_early;
         summary.plant_report = self.plant.report();
+        summary.latency_steps = self.latency;
+        summary.latency_compensation = self.compensation.clone();
+        if self.latency > 0 {
+            // The margin the loop would have without compensation (none if the analysis fails:
+            // the run itself stands).
+            let cap = SUMMARY_MAX_LATENCY.max(self.latency);
+            summary.latency_margin = self.scenario.latency_margin(cap).ok();
+            if let Some(last) = self.log.rows().checked_sub(1) {
+                let c = &self.log.cols;
+                let q: Vec<f64> = (0..n).map(|k| self.log.get(last, c.q(k))).collect();
+                let qd: Vec<f64> = (0..n).map(|k| self.log.get(last, c.qd(k))).collect();
+                let t = self.log.get(last, crate::log::Columns::T);
+                summary.latency_margin_final = self
+                    .scenario
+                    .latency_margin_at(&q, &qd, t, cap)
+                    .ok()
+                    .map(|m| (t, m));
+            }
+        }
         Ok(RunResult {
             log: self.log,
             summary,

@@ -80,6 +80,16 @@ pub struct Summary {
     pub safe_steps: usize,
     /// Steps in which an effort was clamped.
     pub saturated_steps: usize,
+    /// The plant's command latency (control periods).
+    pub latency_steps: usize,
+    /// The latency compensation that acted (`None` without latency or with it off).
+    pub latency_compensation: Option<String>,
+    /// The law's latency margin without compensation at the initial state (with latency
+    /// only).
+    pub latency_margin: Option<ambf_simulation::LatencyMargin>,
+    /// The same at the run's last logged state (time, margin): a disturbance or a contact
+    /// may have moved the operating point.
+    pub latency_margin_final: Option<(f64, ambf_simulation::LatencyMargin)>,
     /// The scenario loader's warnings (e.g. a stiffness too high for the step).
     pub warnings: Vec<String>,
 }
@@ -222,6 +232,20 @@ impl fmt::Display for Summary {
             for (k, line) in report.lines().enumerate() {
                 let label = if k == 0 { "plant link" } else { "" };
                 writeln!(f, "  {label:<26} {line}")?;
+            }
+        }
+        if self.latency_steps > 0 {
+            let comp = self.latency_compensation.as_deref().unwrap_or("off");
+            writeln!(
+                f,
+                "  latency                    {} steps, compensation: {comp}",
+                self.latency_steps
+            )?;
+            if let Some(m) = &self.latency_margin {
+                writeln!(f, "  margin, no compensation    at t = 0: {m}")?;
+            }
+            if let Some((t, m)) = &self.latency_margin_final {
+                writeln!(f, "  {:<26} at t = {t:.3} s (last state): {m}", "")?;
             }
         }
         if self.hold {

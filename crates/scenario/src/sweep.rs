@@ -136,10 +136,55 @@ fn run_outputs(dir: &Path) -> Vec<PathBuf> {
         .collect()
 }
 
+/// One run of a comparison: a label and the keys it replaces.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variant {
+    /// How the overlays and the output folder name it (`key=value`, space-separated).
+    pub label: String,
+    /// The keys it replaces (dotted keys, values parsed as YAML when applied).
+    pub overrides: Vec<(String, String)>,
+}
+
+impl Sweep {
+    /// One variant per value.
+    pub fn variants(&self) -> Vec<Variant> {
+        self.values
+            .iter()
+            .map(|v| Variant {
+                label: format!("{}={v}", self.key),
+                overrides: vec![(self.key.clone(), v.clone())],
+            })
+            .collect()
+    }
+}
+
+/// Parses a variant of `--compare`: `KEY=VALUE` pairs separated by spaces
+/// (`latency_compensation=off velocity_filter=lowpass:50`).
+pub fn parse_variant(s: &str) -> Result<Variant, String> {
+    let mut overrides = Vec::new();
+    for pair in s.split_whitespace() {
+        let (k, v) = pair.split_once('=').ok_or_else(|| {
+            format!("--compare expects KEY=VALUE pairs separated by spaces, got '{pair}'")
+        })?;
+        if k.is_empty() || k.split('.').any(str::is_empty) || v.is_empty() {
+            return Err(format!(
+                "--compare: '{pair}' is not KEY=VALUE with a dotted key such as \
+                 controller.stiffness_scale"
+            ));
+        }
+        overrides.push((k.to_string(), v.to_string()));
+    }
+    if overrides.is_empty() {
+        return Err("--compare: an empty variant".into());
+    }
+    Ok(Variant {
+        label: s.split_whitespace().collect::<Vec<_>>().join(" "),
+        overrides,
+    })
+}
+
 /// Runs the scenario once per sweep value into `out/KEY=VALUE/`, on all cores, then overlays
-/// the runs in `out/sweep_*.png|svg`. Every variant is loaded (checked) before the first one
-/// runs; the outcomes come back in the order of the values, with one progress display for all
-/// of them. An error names the value that failed.
+/// the runs in `out/sweep_*.png|svg` (see [`execute_variants`]).
 pub fn execute_sweep(
     path: &Path,
     base: &[(String, String)],
@@ -147,18 +192,27 @@ pub fn execute_sweep(
     out: &Path,
     opts: &RunOptions,
 ) -> Result<(Vec<Outcome>, Vec<PathBuf>), ScenarioError> {
-    let variants: Vec<Vec<(String, String)>> = sweep
-        .values
+    execute_variants(path, base, &sweep.variants(), out, opts)
+}
+
+/// Runs the scenario once per variant (its overrides after `base`) into `out/LABEL/`, on all
+/// cores, then overlays the runs in `out/sweep_*.png|svg`. Every variant is loaded (checked)
+/// before the first one runs; the outcomes come back in the order of the variants, with one
+/// progress display for all of them. An error names the variant that failed.
+pub fn execute_variants(
+    path: &Path,
+    base: &[(String, String)],
+    variants: &[Variant],
+    out: &Path,
+    opts: &RunOptions,
+) -> Result<(Vec<Outcome>, Vec<PathBuf>), ScenarioError> {
+    let all: Vec<Vec<(String, String)>> = variants
         .iter()
-        .map(|v| {
-            let mut o = base.to_vec();
-            o.push((sweep.key.clone(), v.clone()));
-            o
-        })
+        .map(|v| base.iter().chain(&v.overrides).cloned().collect())
         .collect();
     let mut total_steps = 0u64;
-    for (v, value) in variants.iter().zip(&sweep.values) {
-        let s = Scenario::load_with(path, v).map_err(|e| for_value(e, &sweep.key, value))?;
+    for (o, v) in all.iter().zip(variants) {
+        let s = Scenario::load_with(path, o).map_err(|e| for_variant(e, v))?;
         let duration = opts.duration.unwrap_or(s.duration);
         total_steps += (duration / s.sim.dt).round().max(1.0) as u64;
     }
@@ -176,12 +230,11 @@ pub fn execute_sweep(
     if let Some(b) = &bar {
         opts.shared_progress = Some(b.clone());
     }
-    let outcomes: Vec<Outcome> = variants
+    let outcomes: Vec<Outcome> = all
         .par_iter()
-        .zip(&sweep.values)
-        .map(|(v, value)| {
-            execute(path, v, &out.join(folder_name(&sweep.key, value)), &opts)
-                .map_err(|e| for_value(e, &sweep.key, value))
+        .zip(variants)
+        .map(|(o, v)| {
+            execute(path, o, &out.join(folder_name(&v.label)), &opts).map_err(|e| for_variant(e, v))
         })
         .collect::<Result<_, _>>()?;
     if let Some(b) = bar {
@@ -189,8 +242,8 @@ pub fn execute_sweep(
     }
     let runs: Vec<(String, &crate::Log)> = outcomes
         .iter()
-        .zip(&sweep.values)
-        .map(|(o, v)| (format!("{}={v}", sweep.key), &o.result.log))
+        .zip(variants)
+        .map(|(o, v)| (v.label.clone(), &o.result.log))
         .collect();
     let name = outcomes
         .first()
@@ -201,9 +254,9 @@ pub fn execute_sweep(
     Ok((outcomes, files))
 }
 
-/// The folder of one sweep value: `KEY=VALUE` with unsafe characters replaced.
-fn folder_name(key: &str, value: &str) -> String {
-    format!("{key}={value}")
+/// The folder of one variant: its label with unsafe characters replaced.
+fn folder_name(label: &str) -> String {
+    label
         .chars()
         .map(|c| {
             if c.is_ascii_alphanumeric() || "._=-".contains(c) {
@@ -215,8 +268,8 @@ fn folder_name(key: &str, value: &str) -> String {
         .collect()
 }
 
-/// An error of one sweep value, saying which.
-fn for_value(mut e: ScenarioError, key: &str, value: &str) -> ScenarioError {
-    e.message = format!("{} (sweep value {key}={value})", e.message);
+/// An error of one variant, saying which.
+fn for_variant(mut e: ScenarioError, v: &Variant) -> ScenarioError {
+    e.message = format!("{} (sweep value {})", e.message, v.label);
     e
 }

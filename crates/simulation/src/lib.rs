@@ -35,6 +35,8 @@ mod dynamics;
 mod error;
 mod external;
 mod latency;
+mod latency_compensator;
+mod latency_margin;
 mod limits;
 mod options;
 mod plant;
@@ -47,6 +49,13 @@ pub use contact::{ContactReport, Obstacle, Probe};
 pub use damping::BodyDamping;
 pub use disturbance::Disturbance;
 pub use error::SimError;
+pub use latency_compensator::{
+    LatencyCompensation, LatencyCompensator, PredictorOptions, DEFAULT_OBSERVER_HZ,
+    GAIN_SCALING_MARGIN,
+};
+pub use latency_margin::{
+    linearise, CriticalMode, LatencyMargin, LinearLoop, DEFAULT_MAX_LATENCY, NEUTRAL_TOLERANCE,
+};
 pub use options::{Integrator, LoopMode, SimOptions, MAX_DT, MAX_LATENCY_STEPS};
 pub use plant::{Freshness, Measurement, Paced, Plant, PlantError, PlantForces};
 pub use report::{Seconds, StepReport};

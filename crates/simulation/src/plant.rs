@@ -82,6 +82,11 @@ pub trait Plant {
     fn max_state_age(&self) -> f64 {
         2.0 * self.period()
     }
+    /// The command latency (control periods): a command sent at step k acts from step k + L
+    /// (0 for an ideal actuator; the loop's [`crate::LatencyCompensator`] predicts over it).
+    fn latency_steps(&self) -> usize {
+        0
+    }
     /// The joints whose efforts act (model indices); the others have no motor (a closed
     /// arm's passive joints) and the loop sends them zero.
     fn actuated(&self) -> &[usize];
@@ -119,6 +124,9 @@ impl Plant for Simulator {
     }
     fn period(&self) -> f64 {
         self.options().dt
+    }
+    fn latency_steps(&self) -> usize {
+        self.options().latency_steps
     }
     fn actuated(&self) -> &[usize] {
         Simulator::actuated(self)
@@ -188,6 +196,9 @@ impl<P: Plant> Plant for Paced<P> {
     }
     fn max_state_age(&self) -> f64 {
         self.plant.max_state_age()
+    }
+    fn latency_steps(&self) -> usize {
+        self.plant.latency_steps()
     }
     fn actuated(&self) -> &[usize] {
         self.plant.actuated()

@@ -61,6 +61,9 @@ pub struct Simulator {
     acc_u: Vec<f64>,
     acc_ud: Vec<f64>,
     qdd: Vec<f64>,
+    /// An unmodelled generalized acceleration added to every evaluation of ü (independent
+    /// coordinates; zero unless set): a predictor's estimate of what its model misses.
+    accel_bias: Vec<f64>,
 }
 
 impl Simulator {
@@ -115,6 +118,7 @@ impl Simulator {
             acc_u: vec![0.0; ni],
             acc_ud: vec![0.0; ni],
             qdd: vec![0.0; n],
+            accel_bias: vec![0.0; ni],
             dynamics: Dynamics::new(model),
         };
         if let Some(c) = s.closure.as_mut().filter(|c| c.exact()) {
@@ -251,6 +255,20 @@ impl Simulator {
                 )?;
             }
         }
+        for (a, b) in self.udd.iter_mut().zip(&self.accel_bias) {
+            *a += b;
+        }
+        Ok(())
+    }
+
+    /// Sets the generalized acceleration `b` (independent coordinates, see
+    /// [`Simulator::independent`]) added to every evaluation of the accelerations,
+    /// `ü = ü_model + b`: what a model-based predictor estimates its model misses (an
+    /// unmeasured external force, a mass error). Zero by default; kept by [`Simulator::reset`].
+    pub fn set_acceleration_bias(&mut self, b: &[f64]) -> Result<(), SimError> {
+        check_len("acceleration bias", b, self.ind.len())?;
+        check_finite("acceleration bias", b)?;
+        self.accel_bias.copy_from_slice(b);
         Ok(())
     }
 

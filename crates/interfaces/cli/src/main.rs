@@ -59,6 +59,9 @@ enum Command {
     /// Closed-loop simulation of a scenario file (controller + built-in simulator): log.csv,
     /// summary and plots; `--sweep KEY=V1,V2` overlays several runs.
     Run(commands::run::Args),
+    /// The latency margin of a scenario's law along its run: the largest command latency it
+    /// tolerates without compensation, and the mode that fails first.
+    Check(commands::check::Args),
     /// The built-in simulator under AMBF 2.0's ROS 1 topics (State/Command of the root body,
     /// World lock-step, watchdogs), for AMBF clients and `run --plant ambf`.
     Serve(commands::serve::Args),
@@ -76,6 +79,7 @@ fn main() -> ExitCode {
         Command::ExportUrdf(a) => commands::export::run(&a, &mut out),
         Command::Bench(a) => commands::bench::run(&a, &mut out),
         Command::Run(a) => commands::run::run(&a, &mut out),
+        Command::Check(a) => commands::check::run(&a, &mut out),
         Command::Ik(a) => commands::ik::run(&a, &mut out),
         Command::Serve(a) => commands::serve::run(&a, &mut out),
     };

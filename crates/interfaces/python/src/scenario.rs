@@ -93,6 +93,41 @@ pub fn run_scenario<'py>(
         steady.append(d)?;
     }
     summary.set_item("steady", steady)?;
+    summary.set_item("latency_steps", s.latency_steps)?;
+    summary.set_item("latency_compensation", s.latency_compensation.clone())?;
+    let margin = |m: &ambf_simulation::LatencyMargin| -> PyResult<Bound<'_, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("max_stable", m.max_stable)?;
+        d.set_item("capped", m.capped)?;
+        d.set_item("spectral_radius", m.spectral_radius.clone())?;
+        d.set_item("text", m.to_string())?;
+        if let Some(c) = &m.critical {
+            let cm = PyDict::new(py);
+            cm.set_item("label", c.label())?;
+            cm.set_item("latency_steps", c.latency_steps)?;
+            cm.set_item("modulus", c.modulus)?;
+            cm.set_item("frequency_hz", c.frequency_hz)?;
+            cm.set_item("translation", c.translation)?;
+            cm.set_item("rotation", c.rotation)?;
+            cm.set_item("null_space", c.null_space)?;
+            cm.set_item("dominant_joint", c.dominant_joint.0.clone())?;
+            cm.set_item("dominant_share", c.dominant_joint.1)?;
+            d.set_item("critical", cm)?;
+        }
+        Ok(d)
+    };
+    match &s.latency_margin {
+        Some(m) => summary.set_item("latency_margin", margin(m)?)?,
+        None => summary.set_item("latency_margin", py.None())?,
+    }
+    match &s.latency_margin_final {
+        Some((t, m)) => {
+            let d = margin(m)?;
+            d.set_item("t", *t)?;
+            summary.set_item("latency_margin_final", d)?
+        }
+        None => summary.set_item("latency_margin_final", py.None())?,
+    }
     let log = &result.log;
     let (rows, width) = (log.rows(), log.header.len());
     let mut flat = Vec::with_capacity(rows * width);

@@ -577,6 +577,11 @@ impl Plant for AmbfPlant {
     fn period(&self) -> f64 {
         self.opts.period
     }
+    /// AMBF applies a command from the physics step after the state it was computed from
+    /// (docs/ros_bridge.md, "Time and latency": one period in lock-step; free-running, at least one).
+    fn latency_steps(&self) -> usize {
+        1
+    }
     fn max_state_age(&self) -> f64 {
         self.opts
             .max_state_age

@@ -19,9 +19,11 @@ use crate::error::ScenarioError;
 use crate::tree::{self, Ctx, Node, Origin};
 use ambf_algorithms::{forward_kinematics, Data};
 use ambf_control::trajectory::Reference;
-use ambf_control::{ControllerSpec, Loops, Safety, ToolFrame};
+use ambf_control::{ControllerSpec, Loops, Safety, ToolFrame, VelocityFilter};
 use ambf_model::Model;
-use ambf_simulation::{Disturbance, Obstacle, SimOptions};
+use ambf_simulation::{
+    Disturbance, LatencyCompensation, Obstacle, SimOptions, GAIN_SCALING_MARGIN,
+};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -49,6 +51,9 @@ pub const TOP_KEYS: &[&str] = &[
     "loops",
     "closure",
     "controller_model",
+    "controller_mass_scale",
+    "latency_compensation",
+    "velocity_filter",
 ];
 
 /// A fully resolved scenario: an experiment, independent of the plant it runs on.
@@ -62,12 +67,20 @@ pub struct Scenario {
     pub description: String,
     /// The model file.
     pub model_path: PathBuf,
-    /// The model (gravity override applied).
+    /// The model (gravity override applied): the plant's.
     pub model: Arc<Model>,
+    /// The controller's model: `model`, or with `controller_mass_scale` its masses and
+    /// inertias scaled (a model-error experiment).
+    pub controller_model: Arc<Model>,
     /// Simulated time (s).
     pub duration: f64,
     /// The built-in simulator's options (step, integrator, damping, latency, limits, loops).
     pub sim: SimOptions,
+    /// What the loop does about a plant's command latency (`latency_compensation`).
+    pub latency_compensation: LatencyCompensation,
+    /// What the law sees of the measured joint velocities (`velocity_filter: raw |
+    /// lowpass:HZ`; the loop applies it on every plant).
+    pub velocity_filter: VelocityFilter,
     /// Initial joint positions and velocities (model order; loops closed when the plant
     /// closes them).
     pub q0: Vec<f64>,
@@ -167,6 +180,17 @@ fn read(root: &Node, path: &Path) -> Result<Scenario, ScenarioError> {
     let duration = top.positive(top.require(root, "duration", "scenario")?, "duration")?;
     let (sim, controller_loops, mut warnings) =
         stepping::read_stepping(&top, root, &model, duration)?;
+    let latency_compensation = stepping::read_latency_compensation(&top, root, sim.dt)?;
+    let velocity_filter = match root.get("velocity_filter") {
+        None => VelocityFilter::Raw,
+        Some(n) => {
+            VelocityFilter::parse(top.str(n, "velocity_filter")?).map_err(|e| top.err(n, e))?
+        }
+    };
+    let controller_model = match root.get("controller_mass_scale") {
+        None => None,
+        Some(n) => Some(model.with_mass_scale(top.positive(n, "controller_mass_scale")?)),
+    };
     let tool = values::read_tool(&model, root.get("tool"), path)?;
     let (mut controller, controller_origin) =
         controller::read_controller(&model, root, path, &tool)?;
@@ -221,14 +245,18 @@ fn read(root: &Node, path: &Path) -> Result<Scenario, ScenarioError> {
         &q0,
         sim.dt,
     ));
-    Ok(Scenario {
+    let model = Arc::new(model);
+    let mut scenario = Scenario {
         path: path.to_path_buf(),
         name,
         description,
         model_path,
-        model: Arc::new(model),
+        controller_model: controller_model.map_or_else(|| Arc::clone(&model), Arc::new),
+        model,
         duration,
         sim,
+        latency_compensation,
+        velocity_filter,
         q0,
         qd0: init.qd0,
         tool: tool.frame,
@@ -245,5 +273,103 @@ fn read(root: &Node, path: &Path) -> Result<Scenario, ScenarioError> {
         plots,
         ik_residual: init.ik_residual,
         warnings,
-    })
+    };
+    if let Some(w) = scenario.latency_warning()? {
+        scenario.warnings.push(w);
+    }
+    Ok(scenario)
+}
+
+impl Scenario {
+    /// The latency margin of the scenario's law (without compensation) at its initial state,
+    /// on the built-in simulator's stepping, searching up to `max_latency` steps.
+    pub fn latency_margin(
+        &self,
+        max_latency: usize,
+    ) -> Result<ambf_simulation::LatencyMargin, ScenarioError> {
+        self.latency_margin_at(&self.q0, &self.qd0, 0.0, max_latency)
+    }
+
+    /// The same at the state (q, q̇) and time t: the reference frozen at t, the disturbances
+    /// active at t held.
+    pub fn latency_margin_at(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        t: f64,
+        max_latency: usize,
+    ) -> Result<ambf_simulation::LatencyMargin, ScenarioError> {
+        let mut law = crate::runner::build_controller(self)?;
+        let lin = self.linear_loop(law.as_mut(), q, qd, t)?;
+        Ok(lin.margin(&self.model, Some(self.tool), max_latency))
+    }
+
+    /// The feedback scale of `latency_compensation: gain_scaling` for `latency` steps, at the
+    /// initial state: the critical scale s_c (searched up to [`GAIN_SCALING_MARGIN`]) divided
+    /// by that margin, at most 1. Returns (s, s_c); refuses a law no scale keeps stable.
+    pub fn feedback_scale_for_latency(&self, latency: usize) -> Result<(f64, f64), ScenarioError> {
+        let mut law = crate::runner::build_controller(self)?;
+        let lin = self.linear_loop(law.as_mut(), &self.q0, &self.qd0, 0.0)?;
+        let mut gravity = self.gravity_law()?;
+        let glin = self.linear_loop(gravity.as_mut(), &self.q0, &self.qd0, 0.0)?;
+        let critical = lin.critical_feedback_scale(&glin, latency, GAIN_SCALING_MARGIN);
+        if critical <= 0.0 {
+            return Err(ScenarioError::file(
+                &self.path,
+                format!(
+                    "gain scaling: no feedback scale keeps the law stable with {latency} steps \
+                     of latency (use `latency_compensation: predictor`)"
+                ),
+            ));
+        }
+        Ok(((critical / GAIN_SCALING_MARGIN).min(1.0), critical))
+    }
+
+    /// Gravity compensation on the controller's model and coordinates (the point gain
+    /// scaling scales the feedback about).
+    pub fn gravity_law(&self) -> Result<Box<dyn ambf_control::Controller>, ScenarioError> {
+        ControllerSpec::GravityCompensation { friction: None }
+            .build(
+                Arc::clone(&self.controller_model),
+                self.controller_loops,
+                &self.reference,
+                Some(&self.safety),
+            )
+            .map_err(|e| {
+                ScenarioError::at(
+                    &self.path,
+                    &self.controller_origin,
+                    "controller",
+                    format!("gain scaling's gravity compensation: {e}"),
+                )
+            })
+    }
+
+    fn linear_loop(
+        &self,
+        law: &mut dyn ambf_control::Controller,
+        q: &[f64],
+        qd: &[f64],
+        t: f64,
+    ) -> Result<ambf_simulation::LinearLoop, ScenarioError> {
+        ambf_simulation::linearise(law, &self.model, self.sim, &self.disturbances, q, qd, t)
+            .map_err(|e| {
+                ScenarioError::file(&self.path, format!("the latency analysis: {e}")).with_source(e)
+            })
+    }
+
+    /// The warning for a configured latency the uncompensated law does not survive.
+    fn latency_warning(&self) -> Result<Option<String>, ScenarioError> {
+        let l = self.sim.latency_steps;
+        if l == 0 || self.latency_compensation != LatencyCompensation::Off {
+            return Ok(None);
+        }
+        let margin = self.latency_margin(l)?;
+        Ok((!margin.is_stable(l)).then(|| {
+            format!(
+                "latency_steps: {l} is beyond the law's latency margin without compensation: \
+                 {margin} (remove `latency_compensation: off`, or lower the gains)"
+            )
+        }))
+    }
 }

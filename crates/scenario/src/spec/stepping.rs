@@ -5,7 +5,7 @@ use crate::error::ScenarioError;
 use crate::tree::{Ctx, Node};
 use ambf_control::Loops;
 use ambf_model::Model;
-use ambf_simulation::{Integrator, LoopMode, SimOptions};
+use ambf_simulation::{Integrator, LatencyCompensation, LoopMode, SimOptions};
 
 /// The simulator options, the law's loop treatment, and notes for the user.
 pub(crate) fn read_stepping(
@@ -95,4 +95,62 @@ fn read_loops(top: &Ctx, root: &Node) -> Result<(LoopMode, Loops), ScenarioError
         Loops::Cut
     };
     Ok((plant, law))
+}
+
+/// `latency_compensation: predictor | gain_scaling | off`, or `{type: predictor,
+/// observer_hz: F}` (default:
+/// the predictor with its default observer; it acts only when the plant has latency).
+pub(crate) fn read_latency_compensation(
+    top: &Ctx,
+    root: &Node,
+    dt: f64,
+) -> Result<LatencyCompensation, ScenarioError> {
+    let Some(n) = root.get("latency_compensation") else {
+        return Ok(LatencyCompensation::default());
+    };
+    let c = top.with("latency_compensation");
+    let (kind, observer) = if n.entries().is_some() {
+        c.map(n, "latency_compensation", &["type", "observer_hz"])?;
+        let t = c.require(n, "type", "latency_compensation")?;
+        (
+            c.choice(t, "type", &LatencyCompensation::NAMES)?,
+            n.get("observer_hz"),
+        )
+    } else {
+        (
+            c.choice(n, "latency_compensation", &LatencyCompensation::NAMES)?,
+            None,
+        )
+    };
+    match kind {
+        "off" | "gain_scaling" => {
+            if let Some(o) = observer {
+                return Err(c.err(o, "`observer_hz` belongs to `type: predictor`"));
+            }
+            Ok(if kind == "off" {
+                LatencyCompensation::Off
+            } else {
+                LatencyCompensation::GainScaling
+            })
+        }
+        _ => {
+            let observer_hz = match observer {
+                Some(o) => {
+                    let f = c.nonneg(o, "observer_hz")?;
+                    if f >= 0.5 / dt {
+                        return Err(c.err(
+                            o,
+                            format!(
+                                "`observer_hz` = {f} Hz must be below half the step rate ({} Hz)",
+                                0.5 / dt
+                            ),
+                        ));
+                    }
+                    f
+                }
+                None => ambf_simulation::DEFAULT_OBSERVER_HZ,
+            };
+            Ok(LatencyCompensation::Predictor { observer_hz })
+        }
+    }
 }

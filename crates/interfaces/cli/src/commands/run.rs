@@ -4,7 +4,9 @@
 use ambf_control::VelocityFilter;
 use ambf_force_ros::{check_gravity, AmbfOptions, AmbfPlant};
 use ambf_model::Model;
-use ambf_scenario::{execute, execute_sweep, execute_with, parse_sweep, Prepared, RunOptions};
+use ambf_scenario::{
+    execute, execute_variants, execute_with, parse_sweep, parse_variant, Prepared, RunOptions,
+};
 use ambf_simulation::Plant as _;
 use ambf_spatial::Vec3;
 use std::path::PathBuf;
@@ -27,8 +29,13 @@ pub struct Args {
     /// Parameter sweep KEY=V1,V2,... (a dotted key of the scenario file, e.g.
     /// controller.stiffness_scale=0.3,0.5,0.7): one run per value in OUT/KEY=V, overlay plots
     /// in OUT.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "compare")]
     pub sweep: Option<String>,
+    /// A comparison: one run per variant, each a quoted set of KEY=VALUE pairs separated by
+    /// spaces (repeat the option: --compare "latency_compensation=off" --compare
+    /// "latency_compensation=predictor"), in OUT/LABEL, overlay plots in OUT.
+    #[arg(long)]
+    pub compare: Vec<String>,
     /// Pace the loop to wall-clock time (default: as fast as possible).
     #[arg(long)]
     pub realtime: bool,
@@ -51,10 +58,11 @@ pub struct Args {
     /// AMBF plant, lock-step: reset AMBF's world (the robot to its ADF pose) first.
     #[arg(long)]
     pub reset: bool,
-    /// AMBF plant: what the law sees of AMBF's float32 backward-difference joint
-    /// velocities: `raw` or `lowpass:HZ` (first order).
-    #[arg(long, default_value = "raw", value_parser = VelocityFilter::parse)]
-    pub velocity_filter: VelocityFilter,
+    /// What the law sees of the measured joint velocities (AMBF's are float32 backward
+    /// differences): `raw` or `lowpass:HZ` (first order); replaces the scenario's
+    /// `velocity_filter`.
+    #[arg(long, value_parser = VelocityFilter::parse)]
+    pub velocity_filter: Option<VelocityFilter>,
     /// AMBF plant: the gravity AMBF applies to the robot (GX,GY,GZ), when it is not the
     /// robot file's; the run is refused if the controller's model uses another.
     #[arg(long, value_parser = crate::args::parse_gravity, allow_hyphen_values = true)]
@@ -63,6 +71,10 @@ pub struct Args {
     /// computed-torque quintic of this many seconds (not logged).
     #[arg(long)]
     pub approach: Option<f64>,
+    /// Refuse to run when the scenario's latency is beyond its law's latency margin at the
+    /// initial state and compensation is off (see `ambf-force check`).
+    #[arg(long)]
+    pub strict: bool,
     /// AMBF plant: the ROS master (default: $ROS_MASTER_URI, else http://localhost:11311).
     #[arg(long)]
     pub master: Option<String>,
@@ -80,10 +92,15 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
         .duration
         .map(|d| ("duration".to_string(), d.to_string()))
         .into_iter()
+        .chain(
+            a.velocity_filter
+                .map(|f| ("velocity_filter".to_string(), f.keyword())),
+        )
         .collect();
     let opts = RunOptions {
         realtime: a.realtime,
         progress: !a.quiet,
+        strict: a.strict,
         ..RunOptions::default()
     };
     let stem = a
@@ -103,19 +120,25 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
             (a.plant_gravity.is_some(), "--plant-gravity"),
             (a.master.is_some(), "--master"),
             (a.approach.is_some(), "--approach"),
-            (
-                a.velocity_filter != VelocityFilter::Raw,
-                "--velocity-filter",
-            ),
         ];
         if let Some((_, flag)) = ambf_only.iter().find(|(given, _)| *given) {
             return Err(format!("{flag} is an option of --plant ambf"));
         }
     }
-    match &a.sweep {
+    let variants = match &a.sweep {
+        Some(s) => Some(parse_sweep(s)?.variants()),
+        None if !a.compare.is_empty() => Some(
+            a.compare
+                .iter()
+                .map(|v| parse_variant(v))
+                .collect::<Result<Vec<_>, _>>()?,
+        ),
+        None => None,
+    };
+    match variants {
         Some(_) if a.plant == PlantArg::Ambf => Err(
-            "--sweep runs in the built-in simulator only (one AMBF cannot run several \
-                 variants at once)"
+            "--sweep and --compare run in the built-in simulator only (one AMBF cannot run \
+                 several variants at once)"
                 .to_string(),
         ),
         None => {
@@ -150,10 +173,9 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
             replaced(out, &o);
             Ok(())
         }
-        Some(s) => {
-            let sweep = parse_sweep(s)?;
+        Some(variants) => {
             let (outcomes, overlay) =
-                execute_sweep(&a.scenario, &overrides, &sweep, &out_dir, &opts)
+                execute_variants(&a.scenario, &overrides, &variants, &out_dir, &opts)
                     .map_err(|e| e.to_string())?;
             for o in &outcomes {
                 outln!(out, "[{}]", o.label);
@@ -180,7 +202,8 @@ fn ambf_plant(a: &Args, s: &ambf_scenario::Scenario) -> Result<AmbfPlant, String
         lockstep: a.lockstep,
         reset: a.reset,
         period: s.sim.dt,
-        velocity_filter: a.velocity_filter,
+        // The loop filters (the scenario's `velocity_filter`); the plant passes AMBF's values.
+        velocity_filter: VelocityFilter::Raw,
         ..AmbfOptions::default()
     };
     let plant = AmbfPlant::connect(ros, (*s.model).clone(), opts).map_err(|e| e.to_string())?;

@@ -45,7 +45,9 @@ pkg_hash() {
     (cd "$ROOT" && find crates \( -name '*.rs' -o -name Cargo.toml -o -name pyproject.toml -o -name '*.pyi' \) -not -path '*/target/*' -print0 | sort -z | xargs -0 sha256sum | cat - Cargo.toml Cargo.lock | sha256sum | cut -d' ' -f1)
 }
 if [[ "${SKIP_PYTHON_PACKAGE:-0}" != 1 && -f "$PKG/pyproject.toml" ]]; then
-    pkg_want="$(pkg_hash)"
+    # MATURIN_PEP517_ARGS (e.g. "--profile dev", as scripts/test.sh builds it) is part of
+    # what was built.
+    pkg_want="$(pkg_hash)${MATURIN_PEP517_ARGS:+ $MATURIN_PEP517_ARGS}"
     if [[ "$pkg_want" == "$(cat "$PKG_STAMP" 2>/dev/null || true)" ]] && "$VENV/bin/python" -c 'import ambf_force' 2>/dev/null; then
         log "ambf_force up to date"
     else
@@ -55,6 +57,7 @@ if [[ "${SKIP_PYTHON_PACKAGE:-0}" != 1 && -f "$PKG/pyproject.toml" ]]; then
             "$VENV/bin/python" -m pip install -q --no-build-isolation --no-deps --force-reinstall "$PKG"
         "$VENV/bin/python" -c 'import ambf_force; print("[setup_venv] ambf_force", ambf_force.__version__)' >&2
         log "ambf_force built in $((SECONDS - t0)) s"
-        pkg_hash >"$PKG_STAMP" # after the build: cargo may have updated Cargo.lock
+        # After the build: cargo may have updated Cargo.lock.
+        echo "$(pkg_hash)${MATURIN_PEP517_ARGS:+ $MATURIN_PEP517_ARGS}" >"$PKG_STAMP"
     fi
 fi

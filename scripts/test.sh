@@ -9,14 +9,19 @@
 #      scripts/setup_ros.sh                  Debian's ROS 1 packages (rospy, genmsg, rosmaster)
 #                                            for the ROS layer's tests, which then must run
 #                                            (AMBF_REQUIRE_ROS=1) instead of skipping
-#   2. cargo build --release -p ambf-force   the CLI that tests/python shell out to
+#   2. cargo test --workspace --no-run       the Rust tests and the CLI that tests/python
+#                                            shell out to (target/debug/ambf-force: the CLI's
+#                                            own tests need it built)
 #   3. cargo test --workspace                Rust tests
 #   4. .venv/bin/python -m pytest tests/python -q   (exit 5, "no tests collected", fails)
 #
-# Rust tests run in the debug (test) profile by default: the release profile has fat LTO
-# and one codegen unit, which made `cargo test --workspace --release` take 5m40s from
-# scratch vs 3m10s for the debug build on the 2-core machine, while the tests themselves
-# run in a few seconds either way. TEST_PROFILE=release switches to --release.
+# Everything builds in the debug (test) profile by default, the Python package included
+# (MATURIN_PEP517_ARGS="--profile dev"): the release profile has fat LTO and one codegen
+# unit, which made `cargo test --workspace --release` take 5m40s from scratch vs 3m10s for
+# the debug build on the 2-core machine, and each release build (the CLI, the Python
+# package) cost another 5 to 8 minutes, while the tests run in seconds either way (the dev
+# profile optimises every dependency at -O3 and our crates at -O1). TEST_PROFILE=release
+# switches all of it to release.
 #
 # Extra arguments go to pytest, e.g. scripts/test.sh -k psm
 set -euo pipefail
@@ -27,6 +32,12 @@ cd "$ROOT"
 t0=$SECONDS
 step() { echo; echo "==> [$((SECONDS - t0))s] $*"; }
 failed=()
+
+release=0
+[[ "${TEST_PROFILE:-debug}" == "release" ]] && release=1
+if ((!release)); then
+    export MATURIN_PEP517_ARGS="${MATURIN_PEP517_ARGS---profile dev}"
+fi
 
 step "python venv (scripts/setup_venv.sh)"
 venv_ok=1
@@ -39,21 +50,24 @@ else
     failed+=("setup_ros.sh")
 fi
 
-step "cargo build --release -p ambf-force"
-build_ok=1
-cargo build --release -p ambf-force || { build_ok=0; failed+=("cargo build --release -p ambf-force"); }
-
-if [[ "${TEST_PROFILE:-debug}" == "release" ]]; then
-    step "cargo test --workspace --release"
-    cargo test --workspace --release || failed+=("cargo test --release")
-else
-    step "cargo test --workspace"
-    cargo test --workspace || failed+=("cargo test")
+profile=()
+bin_dir=debug
+if ((release)); then
+    profile=(--release)
+    bin_dir=release
 fi
+
+step "cargo test --workspace ${profile[*]} --no-run (the tests and the CLI)"
+build_ok=1
+cargo test --workspace "${profile[@]}" --no-run || { build_ok=0; failed+=("cargo test --no-run"); }
+[[ -x "target/$bin_dir/ambf-force" ]] || { build_ok=0; failed+=("target/$bin_dir/ambf-force missing"); }
+
+step "cargo test --workspace ${profile[*]}"
+cargo test --workspace "${profile[@]}" || failed+=("cargo test")
 
 step "pytest tests/python"
 if ((venv_ok && build_ok)); then
-    export AMBF_FORCE_BIN="${AMBF_FORCE_BIN:-$ROOT/target/release/ambf-force}"
+    export AMBF_FORCE_BIN="${AMBF_FORCE_BIN:-$ROOT/target/$bin_dir/ambf-force}"
     rc=0
     .venv/bin/python -m pytest tests/python -q "$@" || rc=$?
     if [[ $rc -eq 5 ]]; then

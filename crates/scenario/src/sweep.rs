@@ -158,24 +158,24 @@ impl Sweep {
     }
 }
 
-/// Parses a variant of `--compare`: `KEY=VALUE` pairs separated by spaces
+/// Parses a variant of `--compare` (or a `--set`): `KEY=VALUE` pairs separated by spaces
 /// (`latency_compensation=off velocity_filter=lowpass:50`).
 pub fn parse_variant(s: &str) -> Result<Variant, String> {
     let mut overrides = Vec::new();
     for pair in s.split_whitespace() {
         let (k, v) = pair.split_once('=').ok_or_else(|| {
-            format!("--compare expects KEY=VALUE pairs separated by spaces, got '{pair}'")
+            format!("expected KEY=VALUE pairs separated by spaces, got '{pair}'")
         })?;
         if k.is_empty() || k.split('.').any(str::is_empty) || v.is_empty() {
             return Err(format!(
-                "--compare: '{pair}' is not KEY=VALUE with a dotted key such as \
+                "'{pair}' is not KEY=VALUE with a dotted key such as \
                  controller.stiffness_scale"
             ));
         }
         overrides.push((k.to_string(), v.to_string()));
     }
     if overrides.is_empty() {
-        return Err("--compare: an empty variant".into());
+        return Err("an empty KEY=VALUE list".into());
     }
     Ok(Variant {
         label: s.split_whitespace().collect::<Vec<_>>().join(" "),

@@ -18,6 +18,8 @@ fn scenario(name: &str, duration: f64) -> Scenario {
 struct Replay {
     model: Model,
     dt: f64,
+    /// The command latency of the run it replays (the loop compensates it the same way).
+    latency: usize,
     actuated: Vec<usize>,
     /// Recorded (t, q, q̇) per row.
     rows: Vec<(f64, Vec<f64>, Vec<f64>)>,
@@ -54,6 +56,7 @@ impl Replay {
         Replay {
             model: (*s.model).clone(),
             dt: s.sim.dt,
+            latency: s.sim.latency_steps,
             actuated,
             rows,
             hidden: Vec::new(),
@@ -78,6 +81,9 @@ impl Plant for Replay {
     }
     fn period(&self) -> f64 {
         self.dt
+    }
+    fn latency_steps(&self) -> usize {
+        self.latency
     }
     fn actuated(&self) -> &[usize] {
         &self.actuated

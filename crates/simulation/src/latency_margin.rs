@@ -339,18 +339,17 @@ impl LinearLoop {
         lo
     }
 
-    /// The eigenvalues of [`LinearLoop::closed_loop`].
-    pub fn eigenvalues(&self, latency: usize) -> Vec<Complex<f64>> {
-        let f = self.closed_loop(latency);
-        f.complex_eigenvalues().iter().copied().collect()
+    /// The eigenvalues of [`LinearLoop::closed_loop`]; `None` if the eigenvalue iteration
+    /// did not converge (see [`eigenvalues_of`]).
+    pub fn eigenvalues(&self, latency: usize) -> Option<Vec<Complex<f64>>> {
+        eigenvalues_of(&self.closed_loop(latency))
     }
 
-    /// The largest eigenvalue modulus at `latency`.
+    /// The largest eigenvalue modulus at `latency` (NaN if the eigenvalues could not be
+    /// computed: not stable, for every test of this module).
     pub fn spectral_radius(&self, latency: usize) -> f64 {
         self.eigenvalues(latency)
-            .iter()
-            .map(|l| l.norm())
-            .fold(0.0, f64::max)
+            .map_or(f64::NAN, |e| e.iter().map(|l| l.norm()).fold(0.0, f64::max))
     }
 
     /// Searches latency 0, 1, … up to `max_latency` for the first unstable one and describes
@@ -365,7 +364,11 @@ impl LinearLoop {
         let mut critical = None;
         for l in 0..=max_latency {
             let f = self.closed_loop(l);
-            let eig: Vec<Complex<f64>> = f.complex_eigenvalues().iter().copied().collect();
+            let Some(eig) = eigenvalues_of(&f) else {
+                // Unknown from here on: the search stops, the margin is what it had shown.
+                radii.push(f64::NAN);
+                break;
+            };
             let (top, r) = eig
                 .iter()
                 .map(|e| (*e, e.norm()))
@@ -377,7 +380,8 @@ impl LinearLoop {
                 break;
             }
         }
-        let first_unstable = radii.iter().position(|&r| r > 1.0 + NEUTRAL_TOLERANCE);
+        // NaN (eigenvalues not found) counts as unstable: the margin is what was shown.
+        let first_unstable = radii.iter().position(|&r| !(r <= 1.0 + NEUTRAL_TOLERANCE));
         LatencyMargin {
             max_stable: match first_unstable {
                 Some(0) => None,
@@ -479,5 +483,87 @@ impl LinearLoop {
             null_space,
             dominant_joint: (joint, share),
         })
+    }
+}
+
+/// The eigenvalues of a real square matrix from its real Schur form (nalgebra's implicit
+/// double-shift QR), the iteration capped at 100 sweeps per row. Its deflation test is
+/// relative: a subdiagonal entry below eps (|t_ii| + |t_jj|) is taken as zero. A loop whose
+/// modes cluster at λ = 1 (a gravity-compensated arm's free coordinates, with Jordan blocks
+/// [[1, dt], [0, 1]]: position integrates velocity) and at λ = 0 (the delay chain), with
+/// finite-difference noise between them, can keep that iteration (which has no exceptional
+/// shifts) from ever meeting eps = 1e-13; eps is then raised to 1e-11 and 1e-9, each tried on
+/// F and on the similar matrix Q F Qᵀ (the same eigenvalues; Q a fixed orthogonal matrix
+/// breaks exact structure). Deflating at 1e-9 moves a simple eigenvalue by about 1e-9 and
+/// the Jordan pair of a neutral joint by √(1e-9 · dt) ≈ 1e-6 at 1 ms, inside
+/// [`NEUTRAL_TOLERANCE`]. `None` when every attempt fails.
+pub fn eigenvalues_of(f: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
+    let n = f.nrows();
+    let cap = 100 * n.max(1);
+    let eig = |m: DMatrix<f64>, eps: f64| {
+        nalgebra::Schur::try_new(m, eps, cap)
+            .map(|s| s.complex_eigenvalues().iter().copied().collect::<Vec<_>>())
+    };
+    // A fixed, well-conditioned pseudo-random matrix (an LCG), orthogonalised.
+    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+    let r = DMatrix::from_fn(n, n, |_, _| {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    });
+    let q = r.qr().q();
+    let rotated = &q * f * q.transpose();
+    [1e-13, 1e-11, 1e-9]
+        .iter()
+        .find_map(|&eps| eig(f.clone(), eps).or_else(|| eig(rotated.clone(), eps)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The loop of a gravity-compensated free joint with no damping is a Jordan block
+    /// [[1, dt], [0, 1]] (λ = 1, twice, defective), with damping c it has λ = 1 and 1 − c dt;
+    /// seven of them with a 1e-10 coupling (finite-difference noise) made the unbounded QR
+    /// iteration hang (the shipped KUKA gravity hold at L = 0). Block upper triangular with a
+    /// companion block of known roots below (a delay chain's), the eigenvalues are those of
+    /// the diagonal blocks: the capped iteration finds them.
+    #[test]
+    fn eigenvalues_of_clustered_and_defective_loops() {
+        let (dt, n) = (1e-3, 7);
+        let roots = [0.5, -0.3, 0.2];
+        let dim = 2 * n + roots.len();
+        let mut f = DMatrix::<f64>::zeros(dim, dim);
+        for j in 0..n {
+            f[(j, j)] = 1.0;
+            f[(j, n + j)] = dt;
+            f[(n + j, n + j)] = if j % 2 == 0 { 1.0 } else { 1.0 - 0.5 * dt };
+        }
+        for i in 0..2 * n {
+            for k in 0..dim {
+                f[(i, k)] += 1e-10 * ((i * 7 + k * 3) % 5) as f64;
+            }
+        }
+        // Companion matrix of (x − 0.5)(x + 0.3)(x − 0.2) = x³ − 0.4x² − 0.11x + 0.03.
+        let c = 2 * n;
+        f[(c, c + 1)] = 1.0;
+        f[(c + 1, c + 2)] = 1.0;
+        f[(c + 2, c)] = -0.03;
+        f[(c + 2, c + 1)] = 0.11;
+        f[(c + 2, c + 2)] = 0.4;
+        let eig = eigenvalues_of(&f).expect("converges");
+        assert_eq!(eig.len(), dim);
+        let radius = eig.iter().map(|l| l.norm()).fold(0.0, f64::max);
+        assert!((radius - 1.0).abs() < 1e-5, "{radius}");
+        let near = |x: f64| {
+            eig.iter()
+                .filter(|l| (l.re - x).abs() < 1e-6 && l.im.abs() < 1e-6)
+                .count()
+        };
+        for r in roots {
+            assert_eq!(near(r), 1, "root {r}: {eig:?}");
+        }
+        assert_eq!(near(1.0 - 0.5 * dt), 3, "{eig:?}");
     }
 }

@@ -54,7 +54,8 @@ pub use latency_compensator::{
     GAIN_SCALING_MARGIN,
 };
 pub use latency_margin::{
-    linearise, CriticalMode, LatencyMargin, LinearLoop, DEFAULT_MAX_LATENCY, NEUTRAL_TOLERANCE,
+    eigenvalues_of, linearise, CriticalMode, LatencyMargin, LinearLoop, DEFAULT_MAX_LATENCY,
+    NEUTRAL_TOLERANCE,
 };
 pub use options::{Integrator, LoopMode, SimOptions, MAX_DT, MAX_LATENCY_STEPS};
 pub use plant::{Freshness, Measurement, Paced, Plant, PlantError, PlantForces};

@@ -36,6 +36,11 @@ pub struct Args {
     /// "latency_compensation=predictor"), in OUT/LABEL, overlay plots in OUT.
     #[arg(long)]
     pub compare: Vec<String>,
+    /// Replace a key of the scenario file for this run (and every run of a sweep or a
+    /// comparison): KEY=VALUE, a dotted key, the value parsed as YAML; repeatable
+    /// (--set latency_compensation=off --set controller.stiffness_scale=0.5).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
     /// Pace the loop to wall-clock time (default: as fast as possible).
     #[arg(long)]
     pub realtime: bool,
@@ -88,7 +93,7 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
             ));
         }
     }
-    let overrides: Vec<(String, String)> = a
+    let mut overrides: Vec<(String, String)> = a
         .duration
         .map(|d| ("duration".to_string(), d.to_string()))
         .into_iter()
@@ -97,6 +102,9 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
                 .map(|f| ("velocity_filter".to_string(), f.keyword())),
         )
         .collect();
+    for kv in &a.set {
+        overrides.extend(parse_variant(kv)?.overrides);
+    }
     let opts = RunOptions {
         realtime: a.realtime,
         progress: !a.quiet,

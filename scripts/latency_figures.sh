@@ -12,6 +12,7 @@ OUT="${OUT:-$ROOT/out/latency_figures}"
 FIG="$ROOT/docs/figures"
 mkdir -p "$FIG"
 rm -rf "$OUT"
+mkdir -p "$(dirname "$OUT")"
 
 for comp in off predictor; do
     "$BIN" run "$ROOT/scenarios/kuka_impedance_line.yaml" --quiet \

@@ -15,7 +15,7 @@ use ambf_algorithms::{
 use ambf_control::trajectory::{CartesianTrajectory, JointQuintic, JointTrajectory, Reference};
 use ambf_control::{
     pose_error, ControlStatus, Controller, ControllerSpec, FeedbackScaled, JointLawKind,
-    RobotState, SafeReason, ToolFrame, VelocityFilterState,
+    RobotState, SafeReason, ToolFrame, VelocityFilter, VelocityFilterState,
 };
 use ambf_simulation::{
     Freshness, LatencyCompensation, LatencyCompensator, Paced, Plant, PlantError, PredictorOptions,
@@ -602,6 +602,8 @@ impl<P: Plant> Prepared<P> {
         summary.plant_report = self.plant.report();
         summary.latency_steps = self.latency;
         summary.latency_compensation = self.compensation.clone();
+        summary.velocity_filter = (self.scenario.velocity_filter != VelocityFilter::Raw)
+            .then(|| self.scenario.velocity_filter.to_string());
         if self.latency > 0 {
             // The margin the loop would have without compensation (none if the analysis fails:
             // the run itself stands).

@@ -84,6 +84,8 @@ pub struct Summary {
     pub latency_steps: usize,
     /// The latency compensation that acted (`None` without latency or with it off).
     pub latency_compensation: Option<String>,
+    /// The loop's velocity filter on the measured velocities (`None`: raw).
+    pub velocity_filter: Option<String>,
     /// The law's latency margin without compensation at the initial state (with latency
     /// only).
     pub latency_margin: Option<ambf_simulation::LatencyMargin>,
@@ -233,6 +235,9 @@ impl fmt::Display for Summary {
                 let label = if k == 0 { "plant link" } else { "" };
                 writeln!(f, "  {label:<26} {line}")?;
             }
+        }
+        if let Some(v) = &self.velocity_filter {
+            writeln!(f, "  velocity filter            {v}")?;
         }
         if self.latency_steps > 0 {
             let comp = self.latency_compensation.as_deref().unwrap_or("off");

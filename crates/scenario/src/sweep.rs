@@ -163,9 +163,9 @@ impl Sweep {
 pub fn parse_variant(s: &str) -> Result<Variant, String> {
     let mut overrides = Vec::new();
     for pair in s.split_whitespace() {
-        let (k, v) = pair.split_once('=').ok_or_else(|| {
-            format!("expected KEY=VALUE pairs separated by spaces, got '{pair}'")
-        })?;
+        let (k, v) = pair
+            .split_once('=')
+            .ok_or_else(|| format!("expected KEY=VALUE pairs separated by spaces, got '{pair}'"))?;
         if k.is_empty() || k.split('.').any(str::is_empty) || v.is_empty() {
             return Err(format!(
                 "'{pair}' is not KEY=VALUE with a dotted key such as \

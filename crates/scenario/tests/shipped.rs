@@ -230,3 +230,51 @@ fn a_parallel_sweep_equals_its_runs_one_by_one() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A comparison (`run --compare`): each variant sets several keys, runs into its own folder
+/// named by its label, and is the run those keys give when loaded directly.
+#[test]
+fn compare_runs_each_variant_with_all_its_keys() {
+    use ambf_scenario::{execute_variants, parse_variant, run_scenario};
+    let dir = std::env::temp_dir().join(format!("ambf-scenario-compare-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let path = scenarios_dir().join("kuka_impedance_push_latency.yaml");
+    let variants = vec![
+        parse_variant("latency_compensation=off latency_steps=1").unwrap(),
+        parse_variant("latency_compensation=predictor  latency_steps=2").unwrap(),
+    ];
+    assert_eq!(
+        variants[1].label,
+        "latency_compensation=predictor latency_steps=2"
+    );
+    let base = [("duration".to_string(), "0.7".to_string())];
+    let (runs, _) =
+        execute_variants(&path, &base, &variants, &dir, &RunOptions::default()).unwrap();
+    assert!(dir
+        .join("latency_compensation=off_latency_steps=1/log.csv")
+        .exists());
+    for (run, v) in runs.iter().zip(&variants) {
+        let mut o = base.to_vec();
+        o.extend(v.overrides.iter().cloned());
+        let direct = run_scenario(
+            Scenario::load_with(&path, &o).unwrap(),
+            &RunOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(
+            run.result.summary.latency_steps,
+            direct.summary.latency_steps
+        );
+        assert_eq!(
+            run.result.summary.cartesian_rms,
+            direct.summary.cartesian_rms
+        );
+    }
+    assert_eq!(runs[0].result.summary.latency_steps, 1);
+    assert!(runs[0].result.summary.latency_compensation.is_none());
+    assert_eq!(runs[1].result.summary.latency_steps, 2);
+    for bad in ["", "latency_steps", "=1", "a..b=1", "k="] {
+        assert!(parse_variant(bad).is_err(), "{bad:?}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -2,7 +2,7 @@
 //! simulated second of the KUKA under Cartesian impedance at 1 kHz (target < 5 ms), and one
 //! step of the latency compensator around the law (KUKA and full MTM, L = 1 and 5; the
 //! 1 kHz budget is 1 ms).
-use ambf_control::RobotState;
+use ambf_control::{Controller, RobotState};
 use ambf_scenario::{build_controller, Scenario};
 use ambf_simulation::{LatencyCompensator, PredictorOptions, Simulator, DEFAULT_OBSERVER_HZ};
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -381,7 +381,9 @@ impl LinearLoop {
             }
         }
         // NaN (eigenvalues not found) counts as unstable: the margin is what was shown.
-        let first_unstable = radii.iter().position(|&r| !(r <= 1.0 + NEUTRAL_TOLERANCE));
+        let first_unstable = radii
+            .iter()
+            .position(|&r| r.is_nan() || r > 1.0 + NEUTRAL_TOLERANCE);
         LatencyMargin {
             max_stable: match first_unstable {
                 Some(0) => None,

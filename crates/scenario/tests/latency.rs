@@ -365,3 +365,63 @@ fn velocity_filter_reaches_the_law() {
         "{e}"
     );
 }
+
+/// Every shipped scenario, with the predictor (the default), at 1 and 5 steps of latency
+/// keeps what it shows without latency: tracking RMS and drift within +10 % (and 1e-6),
+/// every steady-state F/K displacement within 1 % of F/K, the final contact force within 1 %.
+#[test]
+fn every_shipped_scenario_keeps_its_zero_latency_result_with_the_predictor() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "yaml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 15);
+    let load = |p: &Path, l: &str| {
+        Scenario::load_with(
+            p,
+            &[
+                ("latency_steps".to_string(), l.to_string()),
+                ("latency_compensation".to_string(), "predictor".to_string()),
+            ],
+        )
+        .unwrap()
+    };
+    for p in &files {
+        let name = p.file_stem().unwrap().to_string_lossy().into_owned();
+        let base = run(load(p, "0")).summary;
+        for l in ["1", "5"] {
+            let r = run(load(p, l)).summary;
+            let within = |a: f64, b: f64| a <= 1.1 * b + 1e-6;
+            assert!(
+                within(r.cartesian_rms, base.cartesian_rms),
+                "{name}, L = {l}: RMS {} vs {}",
+                r.cartesian_rms,
+                base.cartesian_rms
+            );
+            assert!(
+                within(r.drift, base.drift),
+                "{name}, L = {l}: drift {} vs {}",
+                r.drift,
+                base.drift
+            );
+            assert_eq!(r.steady.len(), base.steady.len(), "{name}");
+            for (a, b) in r.steady.iter().zip(&base.steady) {
+                assert!(
+                    (a.measured - b.measured).abs() <= 0.01 * b.predicted.abs(),
+                    "{name}, L = {l}: {a:?} vs {b:?}"
+                );
+            }
+            assert!(
+                (r.final_contact_force - base.final_contact_force).abs()
+                    <= 0.01 * base.final_contact_force.abs() + 1e-9,
+                "{name}, L = {l}: contact {} vs {}",
+                r.final_contact_force,
+                base.final_contact_force
+            );
+            assert_eq!(r.safe_steps, 0, "{name}, L = {l}");
+        }
+    }
+}

@@ -370,6 +370,10 @@ def test_type_stub_matches_the_module():
                 f"in the stub only {sorted(members - actual - {'__init__'})}")
         elif callable(obj):
             assert name in funcs, f"function {name} missing from the stub"
+    # The stub's TypedDicts describe the dicts the module returns; they are not classes of it.
+    typed_dicts = {n for n, node in classes.items()
+                   if any(isinstance(b, ast.Name) and b.id == "TypedDict" for b in node.bases)}
+    assert {"Status", "ScenarioSteady", "LatencyMarginInfo"} <= typed_dicts
     for name in classes:
-        if not name.startswith("_") and name not in ("LoopInfo", "Status", "IkResult", "ClosureReport", "ScenarioSteady"):
+        if not name.startswith("_") and name not in typed_dicts:
             assert name in public, f"the stub names {name}, which the module lacks"

@@ -292,7 +292,9 @@ CLI_CASES = {
 
 def _scenario(tmp_path, key: str, m, gains) -> dict:
     """Runs a `loops: closed` MTM scenario with the CLI (body damping, latency and a tool
-    force on, so the states are those of a realistic run) and returns its log columns."""
+    force on, so the states are those of a realistic run) and returns its log columns. The
+    latency compensation is off: the logged efforts are then the bare law's on the logged
+    states (with the predictor they are the law's on predicted states)."""
     controller, traj, _ = CLI_CASES[key]
     q = ", ".join(f"{j}: {v}" for j, v in MTM_Q.items())
     to = ", ".join(f"{j}: {v}" for j, v in MTM_TO.items())
@@ -304,6 +306,7 @@ def _scenario(tmp_path, key: str, m, gains) -> dict:
         model: {harness.model_path('blender-mtm')}
         gravity: [0, 0, -9.81]
         loops: closed
+        latency_compensation: off
         duration: {DURATION}
         dt: 0.001
         initial:

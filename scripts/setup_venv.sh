@@ -51,7 +51,7 @@ if [[ "${SKIP_PYTHON_PACKAGE:-0}" != 1 && -f "$PKG/pyproject.toml" ]]; then
     if [[ "$pkg_want" == "$(cat "$PKG_STAMP" 2>/dev/null || true)" ]] && "$VENV/bin/python" -c 'import ambf_force' 2>/dev/null; then
         log "ambf_force up to date"
     else
-        log "building and installing ambf_force (crates/interfaces/python; release build)"
+        log "building and installing ambf_force (crates/interfaces/python; ${MATURIN_PEP517_ARGS:-release build})"
         t0=$SECONDS
         PATH="$VENV/bin:$PATH" PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_NO_INPUT=1 \
             "$VENV/bin/python" -m pip install -q --no-build-isolation --no-deps --force-reinstall "$PKG"

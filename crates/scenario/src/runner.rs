@@ -153,6 +153,46 @@ pub const SUMMARY_MAX_LATENCY: usize = 10;
 /// The most memory a run's log may take (it is kept whole for the summary and the plots).
 pub const MAX_LOG_BYTES: usize = 4 << 30;
 
+/// Wraps the law as the scenario's `latency_compensation` says, for a plant with `latency`
+/// periods of `period` s (nothing without latency or with it off): the predictor, or the
+/// gain-scaled law. Returns the law and how the summary names what wrapped it.
+fn compensate_latency(
+    s: &Scenario,
+    law: Box<dyn Controller>,
+    latency: usize,
+    period: f64,
+) -> Result<(Box<dyn Controller>, Option<String>), ScenarioError> {
+    let fail = |e: String| ScenarioError::file(&s.path, format!("latency compensation: {e}"));
+    if latency == 0 {
+        return Ok((law, None));
+    }
+    match s.latency_compensation {
+        LatencyCompensation::Off => Ok((law, None)),
+        LatencyCompensation::Predictor { observer_hz } => {
+            let mut stepping = s.sim;
+            stepping.dt = period;
+            let opts = PredictorOptions {
+                latency_steps: latency,
+                stepping,
+                observer_hz,
+            };
+            let wrapped =
+                LatencyCompensator::new(law, (*s.controller_model).clone(), opts).map_err(fail)?;
+            Ok((Box::new(wrapped), Some(s.latency_compensation.to_string())))
+        }
+        LatencyCompensation::GainScaling => {
+            let (scale, critical) = s.feedback_scale_for_latency(latency)?;
+            let wrapped = FeedbackScaled::new(law, s.gravity_law()?, scale, s.model.nv)
+                .map_err(|e| fail(e.to_string()))?;
+            let name = format!(
+                "gain scaling: feedback × {scale:.4} (unstable from × {critical:.4} at \
+                 {latency} steps; gain margin {GAIN_SCALING_MARGIN})"
+            );
+            Ok((Box::new(wrapped), Some(name)))
+        }
+    }
+}
+
 impl Prepared<Simulator> {
     /// Builds everything a run in the built-in simulator needs; nothing is stepped.
     pub fn new(scenario: Scenario, opts: &RunOptions) -> Result<Self, ScenarioError> {
@@ -182,7 +222,7 @@ impl<P: Plant> Prepared<P> {
                 ),
             ));
         }
-        let mut controller = build_controller(&s)?;
+        let controller = build_controller(&s)?;
         let latency = plant.latency_steps();
         if opts.strict && latency > 0 && s.latency_compensation == LatencyCompensation::Off {
             let margin = s.latency_margin(latency)?;
@@ -196,36 +236,8 @@ impl<P: Plant> Prepared<P> {
                 ));
             }
         }
-        let mut compensation = None;
-        if let (LatencyCompensation::Predictor { observer_hz }, true) =
-            (s.latency_compensation, latency > 0)
-        {
-            let mut stepping = s.sim;
-            stepping.dt = plant.period();
-            let opts = PredictorOptions {
-                latency_steps: latency,
-                stepping,
-                observer_hz,
-            };
-            controller = Box::new(
-                LatencyCompensator::new(controller, (*s.controller_model).clone(), opts).map_err(
-                    |e| ScenarioError::file(&s.path, format!("latency compensation: {e}")),
-                )?,
-            );
-            compensation = Some(s.latency_compensation.to_string());
-        }
-        if s.latency_compensation == LatencyCompensation::GainScaling && latency > 0 {
-            let (scale, critical) = s.feedback_scale_for_latency(latency)?;
-            controller = Box::new(
-                FeedbackScaled::new(controller, s.gravity_law()?, scale, s.model.nv).map_err(
-                    |e| ScenarioError::file(&s.path, format!("latency compensation: {e}")),
-                )?,
-            );
-            compensation = Some(format!(
-                "gain scaling: feedback × {scale:.4} (unstable from × {critical:.4} at \
-                 {latency} steps; gain margin {GAIN_SCALING_MARGIN})"
-            ));
-        }
+        let (controller, compensation) =
+            compensate_latency(&s, controller, latency, plant.period())?;
         let n = s.model.nv;
         let desired = match (s.reference.joint(), s.reference.cartesian()) {
             (Some(traj), _) => Desired::Joint {

@@ -63,6 +63,9 @@ pub struct AmbfOptions {
     pub connect_timeout: Duration,
     /// Reset AMBF's world (every body to its ADF pose) before the run (lock-step only).
     pub reset: bool,
+    /// The command latency the loop compensates (control periods; default 1, lock-step's:
+    /// a free-running link that was measured to be slower says so here).
+    pub latency_steps: usize,
 }
 
 impl Default for AmbfOptions {
@@ -77,6 +80,7 @@ impl Default for AmbfOptions {
             max_state_age: None,
             connect_timeout: Duration::from_secs(10),
             reset: false,
+            latency_steps: 1,
         }
     }
 }
@@ -206,6 +210,14 @@ impl AmbfPlant {
                 "the control period {} s is not a whole number (1 to 255) of AMBF's 1 ms \
                  steps, as lock-step needs",
                 opts.period
+            )));
+        }
+        if !(1..=ambf_simulation::MAX_LATENCY_STEPS).contains(&opts.latency_steps) {
+            return Err(BridgeError::Invalid(format!(
+                "the latency of {} periods must be 1 to {} (AMBF acts on a command one step \
+                 after its state at the earliest)",
+                opts.latency_steps,
+                ambf_simulation::MAX_LATENCY_STEPS
             )));
         }
         let namespace = opts.namespace.clone().unwrap_or_else(|| {
@@ -578,9 +590,10 @@ impl Plant for AmbfPlant {
         self.opts.period
     }
     /// AMBF applies a command from the physics step after the state it was computed from
-    /// (docs/ros_bridge.md, "Time and latency": one period in lock-step; free-running, at least one).
+    /// (docs/ros_bridge.md, "Time and latency": one period in lock-step; free-running, at
+    /// least one): `AmbfOptions::latency_steps`, 1 by default.
     fn latency_steps(&self) -> usize {
-        1
+        self.opts.latency_steps
     }
     fn max_state_age(&self) -> f64 {
         self.opts

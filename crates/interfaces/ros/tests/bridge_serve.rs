@@ -235,6 +235,26 @@ fn kuka_impedance_line_over_ros_matches_the_builtin_run() {
         (ros - reference).abs() <= 0.05 * reference,
         "tool tracking RMS over ROS {ros:.4e} m vs built-in {reference:.4e} m (5 %)"
     );
+    // Over ROS the loop compensates the plant's one period of latency, as built in.
+    assert_eq!(result.summary.latency_steps, 1);
+    assert_eq!(
+        result.summary.latency_compensation,
+        builtin.summary.latency_compensation
+    );
+    assert!(result.summary.latency_compensation.is_some());
+    // A latency the link cannot have is refused before anything is sent.
+    let ros = Ros::connect(&uri, "controller_bad_latency").expect("a node");
+    let bad = AmbfOptions {
+        lockstep: true,
+        period: s.sim.dt,
+        latency_steps: 0,
+        ..AmbfOptions::default()
+    };
+    let e = AmbfPlant::connect(ros, (*s.model).clone(), bad)
+        .err()
+        .expect("latency 0 is refused")
+        .to_string();
+    assert!(e.contains("latency of 0 periods"), "{e}");
 }
 
 /// Free-running: the served robot steps on its own 1 kHz clock and the loop commands at

@@ -60,6 +60,10 @@ pub struct Args {
     /// World; deterministic). Default: free-running at the control rate.
     #[arg(long)]
     pub lockstep: bool,
+    /// AMBF plant: the command latency (periods) the loop's latency compensation assumes:
+    /// 1 in lock-step (the default); give a measured one free-running.
+    #[arg(long, value_name = "STEPS")]
+    pub latency_steps: Option<usize>,
     /// AMBF plant, lock-step: reset AMBF's world (the robot to its ADF pose) first.
     #[arg(long)]
     pub reset: bool,
@@ -125,6 +129,7 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
             (a.ns.is_some(), "--ns"),
             (a.lockstep, "--lockstep"),
             (a.reset, "--reset"),
+            (a.latency_steps.is_some(), "--latency-steps"),
             (a.plant_gravity.is_some(), "--plant-gravity"),
             (a.master.is_some(), "--master"),
             (a.approach.is_some(), "--approach"),
@@ -212,6 +217,7 @@ fn ambf_plant(a: &Args, s: &ambf_scenario::Scenario) -> Result<AmbfPlant, String
         period: s.sim.dt,
         // The loop filters (the scenario's `velocity_filter`); the plant passes AMBF's values.
         velocity_filter: VelocityFilter::Raw,
+        latency_steps: a.latency_steps.unwrap_or(1),
         ..AmbfOptions::default()
     };
     let plant = AmbfPlant::connect(ros, (*s.model).clone(), opts).map_err(|e| e.to_string())?;

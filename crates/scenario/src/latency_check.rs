@@ -29,7 +29,6 @@ impl LatencyCheck {
         ideal.sim.latency_steps = 0;
         let r = run_scenario(ideal, &RunOptions::default())?;
         let log = &r.log;
-        let n = s.model.nv;
         let rows = log.rows();
         let samples = samples.clamp(1, rows.max(1));
         let mut points = Vec::with_capacity(samples);
@@ -38,9 +37,7 @@ impl LatencyCheck {
                 1 => 0,
                 _ => i * (rows - 1) / (samples - 1),
             };
-            let q: Vec<f64> = (0..n).map(|k| log.get(row, log.cols.q(k))).collect();
-            let qd: Vec<f64> = (0..n).map(|k| log.get(row, log.cols.qd(k))).collect();
-            let t = log.get(row, crate::log::Columns::T);
+            let (t, q, qd) = log.state(row);
             points.push((t, s.latency_margin_at(&q, &qd, t, max_latency)?));
         }
         Ok(Self {

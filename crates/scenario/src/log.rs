@@ -227,6 +227,13 @@ impl Log {
     pub fn get(&self, r: usize, c: usize) -> f64 {
         self.data[r * self.width() + c]
     }
+    /// The logged state of row r: (t, q, q̇), model order (panics when r ≥ [`Log::rows`]).
+    pub fn state(&self, r: usize) -> (f64, Vec<f64>, Vec<f64>) {
+        let n = self.cols.n;
+        let q = (0..n).map(|k| self.get(r, self.cols.q(k))).collect();
+        let qd = (0..n).map(|k| self.get(r, self.cols.qd(k))).collect();
+        (self.get(r, Columns::T), q, qd)
+    }
     /// Index of a column by header name.
     pub fn index(&self, name: &str) -> Option<usize> {
         self.header.iter().position(|h| h == name)

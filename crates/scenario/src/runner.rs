@@ -52,17 +52,7 @@ pub struct RunOptions {
 /// Builds the controller of a scenario (errors point at the `controller` entry): the tree
 /// law, or the closed-loop law on the actuated joints, behind the scenario's safety layer.
 pub fn build_controller(s: &Scenario) -> Result<Box<dyn Controller>, ScenarioError> {
-    s.controller
-        .build(
-            Arc::clone(&s.controller_model),
-            s.controller_loops,
-            &s.reference,
-            Some(&s.safety),
-        )
-        .map_err(|e| {
-            ScenarioError::at(&s.path, &s.controller_origin, "controller", e.to_string())
-                .with_source(e)
-        })
+    s.build_law(&s.controller, "")
 }
 
 /// The built-in simulator set up as the scenario says: its options, the initial state, the
@@ -622,10 +612,7 @@ impl<P: Plant> Prepared<P> {
             let cap = SUMMARY_MAX_LATENCY.max(self.latency);
             summary.latency_margin = self.scenario.latency_margin(cap).ok();
             if let Some(last) = self.log.rows().checked_sub(1) {
-                let c = &self.log.cols;
-                let q: Vec<f64> = (0..n).map(|k| self.log.get(last, c.q(k))).collect();
-                let qd: Vec<f64> = (0..n).map(|k| self.log.get(last, c.qd(k))).collect();
-                let t = self.log.get(last, crate::log::Columns::T);
+                let (t, q, qd) = self.log.state(last);
                 summary.latency_margin_final = self
                     .scenario
                     .latency_margin_at(&q, &qd, t, cap)

@@ -20,12 +20,9 @@ fn run(s: Scenario) -> RunResult {
     run_scenario(s, &RunOptions::default()).unwrap()
 }
 
-fn last_state(r: &RunResult, n: usize) -> (Vec<f64>, Vec<f64>, f64) {
-    let log = &r.log;
-    let last = log.rows() - 1;
-    let q = (0..n).map(|k| log.get(last, log.cols.q(k))).collect();
-    let qd = (0..n).map(|k| log.get(last, log.cols.qd(k))).collect();
-    (q, qd, log.get(last, 0))
+fn last_state(r: &RunResult) -> (Vec<f64>, Vec<f64>, f64) {
+    let (t, q, qd) = r.log.state(r.log.rows() - 1);
+    (q, qd, t)
 }
 
 /// The uncompensated law with `latency` steps from (q, q̇) + a 1e-7 rad nudge of the last
@@ -108,7 +105,6 @@ fn margin_matches_where_the_simulated_loop_goes_unstable() {
         "kuka_impedance_push_latency",
         &[("latency_compensation", "off"), ("latency_steps", "0")],
     );
-    let n = s.model.nv;
     // At rest (t = 0, no push yet).
     let m0 = s.latency_margin(4).unwrap();
     assert_eq!(m0.max_stable, Some(1), "{m0}");
@@ -131,7 +127,7 @@ fn margin_matches_where_the_simulated_loop_goes_unstable() {
     );
 
     // At the pushed steady state (the end of a zero-latency run).
-    let (q, qd, t) = last_state(&run(s.clone()), n);
+    let (q, qd, t) = last_state(&run(s.clone()));
     let m1 = s.latency_margin_at(&q, &qd, t, 4).unwrap();
     assert_eq!(m1.max_stable, Some(0), "{m1}");
     let c1 = m1.critical.clone().unwrap();

@@ -270,11 +270,10 @@ impl Controller for LatencyCompensator {
             // the first command sent; the prediction of that first command assumes the law's
             // output at the measured state.
             let status = self.inner.update(state, tau)?;
+            self.record(tau);
             if status.safe.is_some() {
-                self.record(tau);
                 return Ok(status);
             }
-            self.record(tau);
         }
         let status = if self.predict(state) {
             let predicted = RobotState {

@@ -328,21 +328,34 @@ impl Scenario {
     /// Gravity compensation on the controller's model and coordinates (the point gain
     /// scaling scales the feedback about).
     pub fn gravity_law(&self) -> Result<Box<dyn ambf_control::Controller>, ScenarioError> {
-        ControllerSpec::GravityCompensation { friction: None }
-            .build(
-                Arc::clone(&self.controller_model),
-                self.controller_loops,
-                &self.reference,
-                Some(&self.safety),
+        self.build_law(
+            &ControllerSpec::GravityCompensation { friction: None },
+            "gain scaling's gravity compensation: ",
+        )
+    }
+
+    /// `spec` on the controller's model, loop treatment and reference, behind the scenario's
+    /// safety layer; an error points at the `controller` entry, its message after `what`.
+    pub(crate) fn build_law(
+        &self,
+        spec: &ControllerSpec,
+        what: &str,
+    ) -> Result<Box<dyn ambf_control::Controller>, ScenarioError> {
+        spec.build(
+            Arc::clone(&self.controller_model),
+            self.controller_loops,
+            &self.reference,
+            Some(&self.safety),
+        )
+        .map_err(|e| {
+            ScenarioError::at(
+                &self.path,
+                &self.controller_origin,
+                "controller",
+                format!("{what}{e}"),
             )
-            .map_err(|e| {
-                ScenarioError::at(
-                    &self.path,
-                    &self.controller_origin,
-                    "controller",
-                    format!("gain scaling's gravity compensation: {e}"),
-                )
-            })
+            .with_source(e)
+        })
     }
 
     fn linear_loop(

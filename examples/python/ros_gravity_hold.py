@@ -9,7 +9,12 @@ compensation τ = g(q) computed in Python with ambf_force, sent every period thr
     .venv/bin/python examples/python/ros_gravity_hold.py --lockstep
 
 Against the real AMBF, run it on a copy of the robot file without its `gravity` line (AMBF's
-world gravity then applies) and give the same model here. Prints one JSON line: the steps
+world gravity then applies) and give the same model here. With `--crtk NS` the same loop runs
+on any CRTK arm through `ambf_force.CrtkPlant` (a dVRK arm, or the served one):
+
+    target/release/ambf-force serve models/blender-kuka.yaml --gravity 0,0,-9.81 --crtk /KUKA &
+    .venv/bin/python examples/python/ros_gravity_hold.py --crtk /KUKA
+ Prints one JSON line: the steps
 run, the drift max |q − q₁| from the first state after start-up, and the link's report.
 """
 
@@ -34,10 +39,15 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=2000)
     p.add_argument("--lockstep", action="store_true", help="one AMBF step per period")
     p.add_argument("--reset", action="store_true", help="lock-step: reset AMBF's world first")
+    p.add_argument("--crtk", default=None, metavar="NS",
+                   help="drive the CRTK arm under this namespace instead of AMBF's topics")
     a = p.parse_args()
 
     model = af.Model.from_adf(a.model, gravity=[float(g) for g in a.gravity.split(",")])
-    plant = af.AmbfPlant(model, master=a.master, lockstep=a.lockstep, reset=a.reset)
+    if a.crtk:
+        plant = af.CrtkPlant(model, a.crtk, master=a.master)
+    else:
+        plant = af.AmbfPlant(model, master=a.master, lockstep=a.lockstep, reset=a.reset)
     tau = np.zeros(model.nv)
     first = None
     drift = 0.0
@@ -58,7 +68,7 @@ def main() -> None:
                 drift = max(drift, float(np.max(np.abs(np.array(m["q"]) - first))))
     finally:
         report = plant.report()
-        plant.close()  # zero efforts, throttle released
+        plant.close()  # AMBF: zero efforts, throttle released; CRTK: holds its position
     print(json.dumps({"steps": a.steps, "drift": drift, "missing": safe, "report": report}))
 
 

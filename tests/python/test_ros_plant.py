@@ -1,5 +1,6 @@
-"""The Python AmbfPlant against `ambf-force serve` through a real rosmaster on loopback: the
-example examples/python/ros_gravity_hold.py holds the KUKA with τ = g(q) computed in Python.
+"""The Python AmbfPlant and CrtkPlant against `ambf-force serve` (AMBF's topics, and CRTK's
+with --crtk) through a real rosmaster on loopback: the example
+examples/python/ros_gravity_hold.py holds the KUKA with τ = g(q) computed in Python.
 
 Reference: the same robot's zero-effort fall (the built-in simulator), which the hold must
 beat by orders of magnitude; the bound on the drift is the float32 state AMBF publishes and
@@ -39,8 +40,7 @@ def _free_port():
         return s.getsockname()[1]
 
 
-@pytest.fixture
-def served_kuka(tmp_path):
+def _serve(tmp_path, extra):
     _require_ros()
     port = _free_port()
     env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_IP="127.0.0.1",
@@ -60,7 +60,7 @@ def served_kuka(tmp_path):
                 time.sleep(0.1)
         procs.append(subprocess.Popen(
             [str(harness.ambf_bin()), "serve", str(REPO / "models" / "blender-kuka.yaml"),
-             "--gravity", "0,0,-9.81", "--q0", json.dumps(Q0)],
+             "--gravity", "0,0,-9.81", "--q0", json.dumps(Q0)] + extra,
             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True))
         line = procs[-1].stderr.readline()
         assert "serving" in line, line
@@ -71,6 +71,26 @@ def served_kuka(tmp_path):
             p.wait()
 
 
+@pytest.fixture
+def served_kuka(tmp_path):
+    yield from _serve(tmp_path, [])
+
+
+@pytest.fixture
+def served_crtk_kuka(tmp_path):
+    yield from _serve(tmp_path, ["--crtk", "/KUKA"])
+
+
+def _fall():
+    """What the hold prevents: the zero-effort fall of the same robot in 0.2 s."""
+    m = af.Model.from_adf(str(REPO / "models" / "blender-kuka.yaml"), gravity=[0, 0, -9.81])
+    q0 = np.array([Q0[n] for n in m.joint_names])
+    sim = af.Simulator(m, q0=q0)
+    for _ in range(200):
+        sim.step(np.zeros(m.nv))
+    return float(np.max(np.abs(sim.q - q0)))
+
+
 def test_python_loop_holds_the_served_kuka(served_kuka):
     out = subprocess.run(
         [sys.executable, str(REPO / "examples" / "python" / "ros_gravity_hold.py"),
@@ -79,16 +99,26 @@ def test_python_loop_holds_the_served_kuka(served_kuka):
     assert out.returncode == 0, out.stderr
     r = json.loads(out.stdout.strip().splitlines()[-1])
     print(r["report"])
-    # What the hold prevents: the zero-effort fall of the same robot in 0.2 s.
-    m = af.Model.from_adf(str(REPO / "models" / "blender-kuka.yaml"), gravity=[0, 0, -9.81])
-    q0 = np.array([Q0[n] for n in m.joint_names])
-    sim = af.Simulator(m, q0=q0)
-    for _ in range(200):
-        sim.step(np.zeros(m.nv))
-    fall = float(np.max(np.abs(sim.q - q0)))
-    assert fall > 1e-2
+    assert _fall() > 1e-2
     assert r["steps"] == 1500 and r["missing"] == 0
     assert r["drift"] < 1e-4, r
+    assert "1500 periods" in r["report"]
+
+
+def test_python_loop_holds_the_served_kuka_over_crtk(served_crtk_kuka):
+    """The same loop on the CRTK arm `serve --crtk` makes of the KUKA: enabled, homed and
+    at rest first (CrtkPlant), then τ = g(q) from Python on servo_jf, free-running at 1 kHz."""
+    out = subprocess.run(
+        [sys.executable, str(REPO / "examples" / "python" / "ros_gravity_hold.py"),
+         "--crtk", "/KUKA", "--steps", "1500"],
+        env=served_crtk_kuka, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    print(r["report"])
+    assert _fall() > 1e-2
+    assert r["steps"] == 1500 and r["missing"] <= 15, r
+    # Free-running: the state is one to two periods old when its command acts.
+    assert r["drift"] < 1e-3, r
     assert "1500 periods" in r["report"]
 
 

@@ -3,7 +3,7 @@ use crate::error::{check, DynamicsError};
 use crate::trig::sin_cos_all;
 use crate::Data;
 use ambf_model::Model;
-use ambf_spatial::{PaddedSe3, Se3};
+use ambf_spatial::{Motion, PaddedSe3, Se3};
 
 /// sin and cos of every joint angle, into `data.sin_q` and `data.cos_q` (one SIMD pass).
 #[inline(always)]
@@ -81,4 +81,20 @@ pub fn frame_placement(data: &Data, link: usize, placement: &Se3) -> Result<Se3,
         .get(link)
         .ok_or(DynamicsError::UnknownLink(link))?;
     Ok(o * placement)
+}
+
+/// The twist of a frame fixed on `link` at `placement` (after [`forward_kinematics_velocity`]),
+/// local-world-aligned: the linear velocity of the frame's origin and the angular velocity,
+/// both in world axes, `[R (v + ω × p); R ω]` with `(v, ω)` the link's spatial velocity in its
+/// own frame, `R` its world rotation and `p` the frame's origin in link coordinates.
+pub fn frame_velocity(data: &Data, link: usize, placement: &Se3) -> Result<Motion, DynamicsError> {
+    let (o, v) = match (data.o_m_i.get(link), data.v.get(link)) {
+        (Some(o), Some(v)) => (o, v),
+        _ => return Err(DynamicsError::UnknownLink(link)),
+    };
+    let p = placement.trans;
+    Ok(Motion {
+        lin: o.rot * (v.lin + v.ang.cross(&p)),
+        ang: o.rot * v.ang,
+    })
 }

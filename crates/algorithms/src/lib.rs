@@ -76,7 +76,9 @@ pub use gravity::gravity;
 pub use jacobian::{
     frame_acceleration_bias, frame_jacobian, frame_jacobian_from_kinematics, ReferenceFrame,
 };
-pub use kinematics::{forward_kinematics, forward_kinematics_velocity, frame_placement};
+pub use kinematics::{
+    forward_kinematics, forward_kinematics_velocity, frame_placement, frame_velocity,
+};
 pub use loop_impulse::{loop_impulse, LoopImpulse, SoftClosure};
 pub use loops::{
     actuated_gravity, constraint_rank, loop_constraints, solve_closure, velocity_map,

@@ -313,3 +313,40 @@ fn wrong_sizes_are_errors_not_panics() {
         Err(DynamicsError::UnknownLink(9))
     ));
 }
+
+#[test]
+fn frame_velocity_is_the_derivative_of_the_frame_placement() {
+    let mut rng = Rng::new(300);
+    for model in models() {
+        let mut data = Data::new(&model);
+        for _ in 0..5 {
+            let (q, qd) = (rng.vec(model.nv, 2.0), rng.vec(model.nv, 2.0));
+            let link = model.nv;
+            let placement = Se3::from_translation(Vec3::new(0.1, -0.2, 0.3));
+            forward_kinematics_velocity(&model, &mut data, &q, &qd).unwrap();
+            let v = frame_velocity(&data, link, &placement).unwrap();
+            // Central differences along q(t) = q + t q̇.
+            let h = 1e-6;
+            let at = |s: f64, data: &mut Data| {
+                let qs: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + s * b).collect();
+                forward_kinematics(&model, data, &qs).unwrap();
+                frame_placement(data, link, &placement).unwrap()
+            };
+            let (a, b) = (at(h, &mut data), at(-h, &mut data));
+            let lin = (a.trans - b.trans) / (2.0 * h);
+            let r = a.rot * b.rot.transpose();
+            // The axial vector of the rotation over 2h (small-angle).
+            let ang = Vec3::new(
+                r[(2, 1)] - r[(1, 2)],
+                r[(0, 2)] - r[(2, 0)],
+                r[(1, 0)] - r[(0, 1)],
+            ) / (2.0 * 2.0 * h);
+            for i in 0..3 {
+                assert_close(v.lin[i], lin[i], 1e-6, "frame linear velocity");
+                assert_close(v.ang[i], ang[i], 1e-6, "frame angular velocity");
+            }
+        }
+    }
+    let data = Data::new(&models()[0]);
+    assert!(frame_velocity(&data, 99, &Se3::identity()).is_err());
+}

@@ -229,7 +229,7 @@ impl<V: DynamicsView> CartesianImpedance<V> {
 /// The control law at the terms `t` of the current state: generalised efforts into `u`.
 /// Returns the task wrench F and the pose error e.
 #[allow(clippy::too_many_arguments)]
-fn law(
+pub(crate) fn impedance_law(
     t: crate::view::TaskTerms,
     coords: &[usize],
     g: &CartesianImpedanceGains,
@@ -326,7 +326,7 @@ impl<V: DynamicsView> Controller for CartesianImpedance<V> {
                 // The view's coordinates are copied out of the borrow `task` holds.
                 let t = v.task(&tool, g.compensate_coriolis)?;
                 let coords = t.coordinates;
-                out = law(t, coords, g, mode, &target, s.wrench_ext, u, tmp, tau0);
+                out = impedance_law(t, coords, g, mode, &target, s.wrench_ext, u, tmp, tau0);
                 Ok(())
             },
         );

@@ -33,6 +33,8 @@ mod joint_law;
 mod loops;
 mod pose_error;
 mod safety;
+mod servo;
+mod servo_arm;
 mod spec;
 mod status;
 pub mod trajectory;
@@ -54,6 +56,11 @@ pub use joint_law::{
 pub use loops::Loops;
 pub use pose_error::{log_so3, pose_error};
 pub use safety::Safety;
+pub use servo::{Servo, ServoCommands, ServoGains, ServoMode, WrenchFrame};
+pub use servo_arm::{
+    OperatingState, ServoArm, ServoRefused, StateCommand, HOME_TOLERANCE, HOME_VELOCITY_TOLERANCE,
+    HOMING_SPEED, HOMING_TIMEOUT,
+};
 pub use spec::{ControllerSpec, JointLawKind};
 pub use status::{ControlStatus, SafeReason};
 pub use velocity_filter::{VelocityFilter, VelocityFilterState};
@@ -67,6 +74,8 @@ pub type ClosedJointImpedance = JointImpedance<ClosedView>;
 pub type ClosedComputedTorque = ComputedTorque<ClosedView>;
 /// Cartesian impedance on the actuated joints of a closed-loop model.
 pub type ClosedCartesianImpedance = CartesianImpedance<ClosedView>;
+/// The servo commands on the actuated joints of a closed-loop model.
+pub type ClosedServo = Servo<ClosedView>;
 
 /// A frame fixed on a link of the model: the tool or any point of a body.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -593,6 +593,29 @@ class AmbfPlant:
         """Periods, missed states, latencies, faults."""
     def close(self) -> None: ...
 
+class CrtkPlant:
+    """Any CRTK arm over ROS 1 (a dVRK arm, or `ambf-force serve MODEL --crtk NS`):
+    measured_js in, servo_jf out, joints matched by name; arrays in model order. At
+    connection the arm's own gravity compensation is turned off and the arm is enabled,
+    homed and waited for at rest. `close()` (or deletion) leaves it holding its position
+    (servo_jp)."""
+    def __init__(self, model: Model, ns: str, *, master: Optional[str] = None,
+                 period: float = 0.001, connect_timeout: float = 10.0) -> None:
+        """Connects (ConnectionError with the reason when the arm or the master is not there)."""
+    def measure(self) -> dict:
+        """{"t", "q", "qd", "unmeasured", "freshness": "fresh"|"stale"|"missing", "age"}."""
+    def step(self, tau: ArrayLike) -> None:
+        """Sends the efforts (model order) on servo_jf and waits one period."""
+    def hold(self, tau: ArrayLike) -> None:
+        """The command the arm receives until the first step."""
+    @property
+    def joints(self) -> list[str]: ...
+    @property
+    def nv(self) -> int: ...
+    def report(self) -> str:
+        """Periods, missed states, latencies, faults."""
+    def close(self) -> None: ...
+
 class Simulator:
     """Fixed-step reduced-coordinate simulation with AMBF/Bullet semantics: body damping,
     semi-implicit Euler (or RK4), ``latency_steps`` of command latency, inelastic joint

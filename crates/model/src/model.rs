@@ -112,6 +112,16 @@ impl Model {
             .position(|b| b.name == name || b.id == name)
             .or_else(|| self.bodies.iter().position(|b| b.name == squeezed))
     }
+    /// The body a tool frame is on unless one is named: the last link's own body (the one
+    /// its joint moves and that gives the link its name), else any body on the last link.
+    pub fn default_tool_body(&self) -> FrameId {
+        let link = self.nv;
+        self.bodies
+            .iter()
+            .position(|b| b.link == link && self.link_names.get(link) == Some(&b.name))
+            .or_else(|| self.bodies.iter().position(|b| b.link == link))
+            .unwrap_or(0)
+    }
     /// Link index of a link name.
     pub fn link_index(&self, name: &str) -> Option<usize> {
         self.link_names.iter().position(|n| n == name)

@@ -34,6 +34,7 @@ fn ambf_force(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::PyMinimumJerk>()?;
     m.add_class::<sim::PySimulator>()?;
     m.add_class::<ros::PyAmbfPlant>()?;
+    m.add_class::<ros::PyCrtkPlant>()?;
     m.add_function(wrap_pyfunction!(control::solve_ik, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::run_scenario, m)?)?;
     Ok(())

@@ -140,7 +140,7 @@ pub struct LinkReport {
 }
 
 impl LinkReport {
-    fn fault(&mut self, kind: &str, message: impl FnOnce() -> String) {
+    pub(crate) fn fault(&mut self, kind: &str, message: impl FnOnce() -> String) {
         if let Some(f) = self.faults.iter_mut().find(|(m, _)| m.starts_with(kind)) {
             f.1 += 1;
         } else if self.faults.len() < 16 {

@@ -32,12 +32,16 @@ pub enum BridgeError {
     /// The built-in simulator behind `serve` failed.
     #[error("{0}")]
     Simulation(#[from] ambf_simulation::SimError),
+    /// The plant behind a CRTK arm failed.
+    #[error("{0}")]
+    Plant(#[from] PlantError),
 }
 
 impl From<BridgeError> for PlantError {
     fn from(e: BridgeError) -> Self {
         match e {
             BridgeError::Simulation(s) => PlantError::Simulation(s),
+            BridgeError::Plant(p) => p,
             other => PlantError::Link(other.to_string()),
         }
     }

@@ -1,5 +1,6 @@
-//! The ROS 1 layer of ambf-force: AMBF 2.0's messages and the standard ones, typed in Rust,
-//! for talking to AMBF (and later to dVRK arms over CRTK) through native ROS 1 (TCPROS).
+//! The ROS 1 layer of ambf-force: AMBF 2.0's messages, CRTK's and the standard ones, typed in
+//! Rust, for talking to AMBF and to dVRK arms over CRTK through native ROS 1 (TCPROS): the
+//! AMBF plant and `serve` (AMBF's topics), the CRTK plant and `serve_crtk` (CRTK's).
 //!
 //! This first slice holds the message types and AMBF's topic names. The types are generated
 //! at build time by roslibrust's codegen from the `.msg` files in this crate's `msg/` folder
@@ -34,12 +35,17 @@
 #![warn(missing_docs)]
 
 mod ambf_plant;
+pub mod crtk;
+mod crtk_plant;
+mod crtk_serve;
 mod error;
 mod node;
 mod serve;
 mod stats;
 
 pub use ambf_plant::{check_gravity, AmbfOptions, AmbfPlant, LinkReport, AMBF_PHYSICS_STEP};
+pub use crtk_plant::{CrtkOptions, CrtkPlant};
+pub use crtk_serve::{serve_crtk, CrtkServeOptions, CrtkServeReport};
 pub use error::BridgeError;
 pub use node::{master_uri_from_env, Ros};
 pub use serve::{serve, ServeOptions, ServeReport};
@@ -59,7 +65,7 @@ pub mod msg {
     include!(concat!(env!("OUT_DIR"), "/messages.rs"));
 }
 
-pub use msg::{ambf_msgs, geometry_msgs, sensor_msgs, std_msgs, MESSAGE_REGISTRY};
+pub use msg::{ambf_msgs, crtk_msgs, geometry_msgs, sensor_msgs, std_msgs, MESSAGE_REGISTRY};
 
 /// AMBF 2.0's topic names: an object `NAME` under namespace `NS` (AMBF's default is
 /// `/ambf/env/`) publishes its state on `NS NAME /State` and reads commands from

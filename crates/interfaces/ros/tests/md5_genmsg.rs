@@ -13,11 +13,17 @@ use std::collections::BTreeMap;
 use std::process::Command;
 
 use ambf_force_ros::roslibrust::RosMessageType;
-use ambf_force_ros::{ambf_msgs, MESSAGE_REGISTRY};
+use ambf_force_ros::{ambf_msgs, crtk_msgs, MESSAGE_REGISTRY};
 
 /// The sums AMBF 2.0 (`ambf_msgs` at commit 2d674b6e) reports, recorded in issue 10.
 const AMBF_RIGID_BODY_CMD_MD5: &str = "c54fc48da5e84240a367eff7725e74b4";
 const AMBF_RIGID_BODY_STATE_MD5: &str = "c0ba0eb38f2481828a038f3b17ce0623";
+
+/// The sums of crtk_msgs' own definitions (collaborative-robotics/crtk_msgs at commit
+/// 14b04fcf, `msg/OperatingState.msg` and `msg/StringStamped.msg`), computed by genmsg from
+/// those files when ours were written: the dVRK's `operating_state` and `state_command`.
+const CRTK_OPERATING_STATE_MD5: &str = "b1bd4021639d9d9c5fbfff78d6ff3158";
+const CRTK_STRING_STAMPED_MD5: &str = "5e3e46086181199270f1ac3a28a5977f";
 
 /// The packages of our message tree (one folder each under `msg/`).
 fn our_packages() -> Vec<String> {
@@ -38,7 +44,13 @@ fn generated() -> BTreeMap<String, String> {
     let packages = our_packages();
     assert_eq!(
         packages,
-        ["ambf_msgs", "geometry_msgs", "sensor_msgs", "std_msgs"],
+        [
+            "ambf_msgs",
+            "crtk_msgs",
+            "geometry_msgs",
+            "sensor_msgs",
+            "std_msgs"
+        ],
         "the packages under msg/"
     );
     MESSAGE_REGISTRY
@@ -132,6 +144,22 @@ fn ambf_sums_are_ambf_2_0s() {
 }
 
 #[test]
+fn crtk_sums_are_crtk_msgs() {
+    assert_eq!(
+        crtk_msgs::OperatingState::DESCRIPTION.md5sum,
+        CRTK_OPERATING_STATE_MD5
+    );
+    assert_eq!(
+        crtk_msgs::StringStamped::DESCRIPTION.md5sum,
+        CRTK_STRING_STAMPED_MD5
+    );
+    assert_eq!(
+        crtk_msgs::OperatingState::DESCRIPTION.ros_type_name,
+        "crtk_msgs/OperatingState"
+    );
+}
+
+#[test]
 fn genmsg_gives_ambf_2_0s_sums() {
     if !common::require_python_modules("genmsg_gives_ambf_2_0s_sums", &["genmsg"]) {
         return;
@@ -169,7 +197,9 @@ fn standard_messages_equal_debians() {
     );
     let ours = generated();
     let mut compared = 0;
-    for (name, sum) in ours.iter().filter(|(n, _)| !n.starts_with("ambf_msgs/")) {
+    // ambf_msgs and crtk_msgs are not Debian's (checked against their own sums above).
+    let standard = |n: &str| packages.iter().any(|p| n.starts_with(&format!("{p}/")));
+    for (name, sum) in ours.iter().filter(|(n, _)| standard(n)) {
         let theirs = debian
             .get(name)
             .unwrap_or_else(|| panic!("{name} is not among Debian's installed messages"));

@@ -62,17 +62,7 @@ pub(crate) fn read_tool(
         object: "tool",
     };
     let (body, offset) = match node {
-        None => {
-            // The last link's body (the one the joint of link nv moves).
-            let link = model.nv;
-            let b = model
-                .bodies
-                .iter()
-                .position(|b| b.link == link && b.name == model.link_names[link])
-                .or_else(|| model.bodies.iter().position(|b| b.link == link))
-                .unwrap_or(0);
-            (b, Vec3::zeros())
-        }
+        None => (model.default_tool_body(), Vec3::zeros()),
         Some(t) => {
             c.map(t, "tool", &["body", "offset"])?;
             let b = find_body(&c, model, c.require(t, "body", "tool")?, "tool.body")?;

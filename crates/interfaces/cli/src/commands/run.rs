@@ -2,7 +2,7 @@
 //! plots into a folder; optional parameter sweep; `--plant ambf` runs the scenario's
 //! controller on a robot in AMBF over ROS 1 instead of the built-in simulator.
 use ambf_control::VelocityFilter;
-use ambf_force_ros::{check_gravity, AmbfOptions, AmbfPlant};
+use ambf_force_ros::{check_gravity, AmbfOptions, AmbfPlant, CrtkOptions, CrtkPlant};
 use ambf_model::Model;
 use ambf_scenario::{
     execute, execute_variants, execute_with, parse_sweep, parse_variant, Prepared, RunOptions,
@@ -17,6 +17,9 @@ pub enum PlantArg {
     Builtin,
     /// A robot in a running AMBF 2.0 (or `ambf-force serve`) over ROS 1.
     Ambf,
+    /// Any CRTK arm over ROS 1 (a dVRK arm, or `ambf-force serve MODEL --crtk NS`):
+    /// measured_js in, servo_jf out; --ns names it.
+    Crtk,
 }
 
 #[derive(clap::Args, Debug)]
@@ -124,6 +127,15 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(stem));
+    if a.plant == PlantArg::Crtk {
+        let ambf_only = [(a.lockstep, "--lockstep"), (a.reset, "--reset")];
+        if let Some((_, flag)) = ambf_only.iter().find(|(given, _)| *given) {
+            return Err(format!("{flag} is an option of --plant ambf"));
+        }
+        if a.ns.is_none() {
+            return Err("--plant crtk needs --ns, the arm's namespace (e.g. /MTMR)".to_string());
+        }
+    }
     if a.plant == PlantArg::Builtin {
         let ambf_only = [
             (a.ns.is_some(), "--ns"),
@@ -135,7 +147,7 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
             (a.approach.is_some(), "--approach"),
         ];
         if let Some((_, flag)) = ambf_only.iter().find(|(given, _)| *given) {
-            return Err(format!("{flag} is an option of --plant ambf"));
+            return Err(format!("{flag} is an option of --plant ambf and crtk"));
         }
     }
     let variants = match &a.sweep {
@@ -149,8 +161,8 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
         None => None,
     };
     match variants {
-        Some(_) if a.plant == PlantArg::Ambf => Err(
-            "--sweep and --compare run in the built-in simulator only (one AMBF cannot run \
+        Some(_) if a.plant != PlantArg::Builtin => Err(
+            "--sweep and --compare run in the built-in simulator only (one robot cannot run \
                  several variants at once)"
                 .to_string(),
         ),
@@ -160,18 +172,12 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
                 PlantArg::Ambf => execute_with(&a.scenario, &overrides, &out_dir, |s| {
                     let plant = ambf_plant(a, &s)
                         .map_err(|e| ambf_scenario::ScenarioError::file(&s.path, e))?;
-                    let mut prepared = Prepared::with_plant(s, plant, &opts)?;
-                    if let Some(seconds) = a.approach {
-                        let done = prepared.approach(seconds)?;
-                        errln!(
-                            "approached the initial state in {} periods: max |q - q0| from \
-                             {:.3e} to {:.3e}",
-                            done.steps,
-                            done.start_error,
-                            done.end_error
-                        );
-                    }
-                    prepared.run(&opts)
+                    run_on(a, s, plant, &opts)
+                }),
+                PlantArg::Crtk => execute_with(&a.scenario, &overrides, &out_dir, |s| {
+                    let plant = crtk_plant(a, &s)
+                        .map_err(|e| ambf_scenario::ScenarioError::file(&s.path, e))?;
+                    run_on(a, s, plant, &opts)
                 }),
             }
             .map_err(|e| e.to_string())?;
@@ -200,6 +206,48 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
             Ok(())
         }
     }
+}
+
+/// The scenario on a real plant: the approach to its initial state when asked, then the run.
+fn run_on<P: ambf_simulation::Plant>(
+    a: &Args,
+    s: ambf_scenario::Scenario,
+    plant: P,
+    opts: &RunOptions,
+) -> Result<ambf_scenario::RunResult, ambf_scenario::ScenarioError> {
+    let mut prepared = Prepared::with_plant(s, plant, opts)?;
+    if let Some(seconds) = a.approach {
+        let done = prepared.approach(seconds)?;
+        errln!(
+            "approached the initial state in {} periods: max |q - q0| from {:.3e} to {:.3e}",
+            done.steps,
+            done.start_error,
+            done.end_error
+        );
+    }
+    prepared.run(opts)
+}
+
+/// Connects to the scenario's arm over CRTK (enabled, homed, its gravity compensation off).
+fn crtk_plant(a: &Args, s: &ambf_scenario::Scenario) -> Result<CrtkPlant, String> {
+    if let Some(p) = a.plant_gravity {
+        check_gravity(s.model.gravity, s.model.gravity, Some(p))?;
+    }
+    let (ros, _) = super::ros_node(a.master.as_deref(), "ambf_force_run")?;
+    let opts = CrtkOptions {
+        namespace: a.ns.clone().unwrap_or_default(),
+        period: s.sim.dt,
+        latency_steps: a.latency_steps.unwrap_or(1),
+        ..CrtkOptions::default()
+    };
+    let plant = CrtkPlant::connect(ros, (*s.model).clone(), opts).map_err(|e| e.to_string())?;
+    errln!(
+        "connected: {} ({} joints: {}), enabled and homed",
+        plant.describe(),
+        plant.joints().len(),
+        plant.joints().join(", ")
+    );
+    Ok(plant)
 }
 
 /// Connects to the scenario's robot in AMBF, after the gravity check.

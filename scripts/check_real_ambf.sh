@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs the shipped scenarios' controllers on the real AMBF 2.0 over ROS 1, lock-step at 1 ms:
-#   1. the full MTM's closed-loop gravity compensation from its ADF pose (2 s);
+#   1. the full MTM's closed-loop gravity compensation from its ADF pose (2 s), lock-step, and
+#      again through CRTK (the MTM served by `serve --crtk /MTMR --plant ambf`, free-running);
 #   2. the KUKA's gravity compensation at the scenario's bent pose (approached first, 2 s);
 #   3. the poster's Cartesian impedance line on the KUKA (approached first);
 # and beside each the same scenario in the built-in simulator. CI does not run this; it needs
@@ -75,6 +76,18 @@ run_both() { # NAME SCENARIO ARGS...
 
 start_ambf mtm
 run_both mtm_full_gravity_hold mtm_full_gravity_hold.yaml --duration 2
+# The same MTM as a CRTK arm (serve --crtk through the AMBF plant, free-running), driven by
+# the scenario's law through the CRTK plant: enable, home, at rest, then 2 s of servo_jf.
+echo
+echo "==> mtm_full_gravity_hold over CRTK, the arm in the real AMBF"
+"$BIN" serve "$WORK/mtm.yaml" --crtk /MTMR --plant ambf --duration 60 > "$OUT/serve_crtk.log" 2>&1 &
+CRTK_PID=$!
+pids+=("$CRTK_PID")
+sleep 3
+"$BIN" run "$ROOT/scenarios/mtm_full_gravity_hold.yaml" --plant crtk --ns /MTMR --duration 2 \
+    --quiet --out "$OUT/mtm_full_gravity_hold_crtk"
+kill "$CRTK_PID" 2>/dev/null || true
+wait "$CRTK_PID" 2>/dev/null || true
 stop_ambf
 
 start_ambf kuka

@@ -126,9 +126,10 @@ pub const HOMING_SPEED: f64 = 0.5;
 pub const HOME_TOLERANCE: f64 = 1e-3;
 /// … and moves slower than this (rad/s or m/s).
 pub const HOME_VELOCITY_TOLERANCE: f64 = 1e-2;
-/// A home this close outside a joint limit (rad or m; float32 round-off of a measured
-/// pose) is put on the limit.
-pub const HOME_LIMIT_SLACK: f64 = 1e-6;
+/// A home this close outside a joint limit (rad or m) is put on the limit: a measured pose
+/// rests on a limit with the float32 round-off of AMBF's state and the softness of Bullet's
+/// limits (the real AMBF's full MTM rests 4.3e-4 rad past `ArmParallel-BottomArm`'s).
+pub const HOME_LIMIT_SLACK: f64 = 1e-2;
 /// An arm not home this long (s) after its quintic ended has failed to home: `FAULT`.
 pub const HOMING_TIMEOUT: f64 = 10.0;
 
@@ -162,7 +163,7 @@ impl ServoArm {
         let n = model.nv;
         let mut home = home;
         crate::error::check_len("home", &home, n)?;
-        // A measured home (float32 from AMBF) may sit a rounding outside a limit it rests on.
+        // A measured home may sit a little outside a limit it rests on (HOME_LIMIT_SLACK).
         for k in 0..n {
             let (lo, hi) = (model.lower[k], model.upper[k]);
             if home[k] < lo && home[k] >= lo - HOME_LIMIT_SLACK {

@@ -2,7 +2,7 @@
 //! fine, and name the file).
 use ambf_description::load_urdf_str;
 use ambf_model::{Model, UrdfOptions};
-use ambf_test_support::mutate::{apply_all, mutation, xml_values};
+use ambf_test_support::mutate::{apply_all, mutation, xml_values, HOSTILE_XML};
 use proptest::prelude::*;
 use std::path::PathBuf;
 
@@ -18,37 +18,12 @@ fn sources() -> Vec<(PathBuf, String)> {
         .collect()
 }
 
-/// What an attribute value may be replaced by.
-const GARBAGE: &[&str] = &[
-    "nan",
-    "-inf",
-    "1e308",
-    "-1e308",
-    "abc",
-    "",
-    "0 0 0",
-    "1 2",
-    "1 2 3 4",
-    "0",
-    "-0.0",
-    "1e-320",
-    "floating",
-    "planar",
-    "fixed",
-    "continuous",
-    "prismatic",
-    "world",
-    "&amp;",
-    "-1",
-    "0 0 -1",
-];
-
 proptest! {
     #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
     #[test]
     fn mutated_urdfs_never_panic(
         file in 0usize..3,
-        muts in prop::collection::vec(mutation(GARBAGE), 1..5),
+        muts in prop::collection::vec(mutation(HOSTILE_XML), 1..5),
     ) {
         let srcs = sources();
         let (path, src) = &srcs[file];

@@ -77,6 +77,86 @@ pub const HOSTILE_YAML: &[&str] = &[
     "exact",
 ];
 
+/// An XML attribute's hostile values (URDF): non-finite and extreme numbers, junk, wrong
+/// arities of vectors, joint types, names and entities.
+pub const HOSTILE_XML: &[&str] = &[
+    "nan",
+    "-inf",
+    "1e308",
+    "-1e308",
+    "abc",
+    "",
+    "0 0 0",
+    "1 2",
+    "1 2 3 4",
+    "0",
+    "-0.0",
+    "1e-320",
+    "floating",
+    "planar",
+    "fixed",
+    "continuous",
+    "prismatic",
+    "world",
+    "&amp;",
+    "-1",
+    "0 0 -1",
+];
+
+/// A JSON value's hostile replacements: extreme and out-of-range numbers, the non-JSON
+/// spellings of non-finite numbers, and values of every other JSON type.
+pub const HOSTILE_JSON: &[&str] = &[
+    "0",
+    "-0",
+    "1e308",
+    "-1e308",
+    "1e-308",
+    "5e-324",
+    "1e999",
+    "-1e999",
+    "NaN",
+    "Infinity",
+    "18446744073709551616",
+    "-9223372036854775809",
+    "null",
+    "true",
+    "\"abc\"",
+    "\"1.5\"",
+    "[]",
+    "[1, 2]",
+    "{}",
+    "{\"base-link1\": 1}",
+    "{\"nope\": 1}",
+    "1.5.5",
+    "",
+];
+
+/// The byte ranges of a JSON text's numbers (a `-` or a digit after `:`, `[` or `,` and
+/// optional spaces, up to the number's end).
+pub fn json_values(src: &str) -> Vec<(usize, usize)> {
+    let b = src.as_bytes();
+    let mut spans = Vec::new();
+    let mut i = 0;
+    while i < b.len() {
+        if matches!(b[i], b':' | b'[' | b',') {
+            let mut k = i + 1;
+            while k < b.len() && b[k] == b' ' {
+                k += 1;
+            }
+            if k < b.len() && (b[k].is_ascii_digit() || b[k] == b'-') {
+                let end = src[k..]
+                    .find(|c: char| !(c.is_ascii_digit() || "-.eE+".contains(c)))
+                    .map_or(src.len(), |e| k + e);
+                spans.push((k, end));
+                i = end;
+                continue;
+            }
+        }
+        i += 1;
+    }
+    spans
+}
+
 /// The number of cases of a long fuzz run: `AMBF_FUZZ_CASES` if set, else `default` (the
 /// suite's short form).
 pub fn fuzz_cases(default: u32) -> u32 {
@@ -190,4 +270,16 @@ pub fn apply_all(
         s = apply(&s, m, &spans);
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn json_values_are_the_numbers() {
+        let src = r#"{"a": [1, -2.5e3], "b": {"c": 0.1, "d": "x1"}}"#;
+        let found: Vec<&str> = json_values(src).iter().map(|&(a, b)| &src[a..b]).collect();
+        assert_eq!(found, ["1", "-2.5e3", "0.1"]);
+    }
 }

@@ -281,17 +281,24 @@ impl CrtkPlant {
         // At rest: homing ends within a tolerance, still moving a little.
         let settle = Instant::now();
         let mut calm = 0;
+        let mut fastest: f64 = 0.0;
         while calm < REST_STATES && settle.elapsed() < REST_TIMEOUT {
             if let Some(m) = self
                 .ros
                 .next_within(&mut self.js_sub, Duration::from_millis(50))?
             {
                 self.take(&m);
-                let still = self
+                let speed = self
                     .actuated
                     .iter()
-                    .all(|&k| self.qd[k].abs() < REST_VELOCITY);
-                calm = if !self.fault && still { calm + 1 } else { 0 };
+                    .map(|&k| self.qd[k].abs())
+                    .fold(0.0, f64::max);
+                fastest = speed;
+                calm = if !self.fault && speed < REST_VELOCITY {
+                    calm + 1
+                } else {
+                    0
+                };
             }
         }
         let at_rest = calm >= REST_STATES;
@@ -299,8 +306,9 @@ impl CrtkPlant {
         if !at_rest {
             self.report.fault("not at rest", || {
                 format!(
-                    "the arm still moved faster than {REST_VELOCITY} rad/s (or m/s) {:.0} s \
-                     after homing",
+                    "{:.0} s after homing a joint still moved at {fastest:.1e} rad/s (or m/s), \
+                     above {REST_VELOCITY:.0e}: the run starts from there (AMBF's float32 \
+                     velocities are quantised near 1e-4 rad/s)",
                     REST_TIMEOUT.as_secs_f64()
                 )
             });

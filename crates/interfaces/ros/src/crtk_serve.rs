@@ -127,7 +127,9 @@ pub fn serve_crtk(
 ) -> Result<CrtkServeReport, BridgeError> {
     let model = plant.model().clone();
     let n = model.nv;
-    let actuated = plant.actuated().to_vec();
+    // Model order, whatever order the plant's link uses (AMBF's differs).
+    let mut actuated = plant.actuated().to_vec();
+    actuated.sort_unstable();
     let mut joints = CrtkJoints::new(&model, &actuated).map_err(BridgeError::Mismatch)?;
     let ns = opts.namespace.as_str();
     let measured_js =

@@ -23,15 +23,14 @@
 //!   the first of each kind is kept for the run's report.
 //! - Ctrl-C or drop: zero efforts are sent and the throttle is released.
 use crate::error::BridgeError;
+use crate::link::{freshness, Deadline, LinkReport};
 use crate::node::Ros;
-use crate::stats::LatencyHistogram;
 use crate::{ambf_msgs, std_msgs, topics};
 use ambf_algorithms::LoopData;
 use ambf_control::{VelocityFilter, VelocityFilterState};
 use ambf_model::{JointMap, Model};
-use ambf_simulation::{Freshness, Measurement, Plant, PlantError, Vec3};
+use ambf_simulation::{Measurement, Plant, PlantError, Vec3};
 use roslibrust::ros1::{Publisher, Subscriber};
-use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
 /// How long after advertising the reset publisher the first reset is sent (a subscriber
@@ -117,38 +116,6 @@ pub fn check_gravity(
     }
 }
 
-/// What the link did over a run.
-#[derive(Clone, Default)]
-pub struct LinkReport {
-    /// Control periods commanded.
-    pub cycles: u64,
-    /// Periods with no new state (free-running) or no state within the timeout (lock-step).
-    pub missed: u64,
-    /// Periods the measurement was missing (fault or timeout).
-    pub missing: u64,
-    /// Times AMBF's step counter went back (a restart or a reset).
-    pub restarts: u64,
-    /// State received → command sent (our share of the cycle, controller included).
-    pub state_to_command: LatencyHistogram,
-    /// Lock-step: clock toggled → the new state received (AMBF's share).
-    pub round_trip: LatencyHistogram,
-    /// The bridge's own share of a period: the command filled in, serialised and queued,
-    /// and the new state decoded and copied into model order.
-    pub bridge: LatencyHistogram,
-    /// The first message of each kind of fault, with how often it occurred.
-    pub faults: Vec<(String, u64)>,
-}
-
-impl LinkReport {
-    pub(crate) fn fault(&mut self, kind: &str, message: impl FnOnce() -> String) {
-        if let Some(f) = self.faults.iter_mut().find(|(m, _)| m.starts_with(kind)) {
-            f.1 += 1;
-        } else if self.faults.len() < 16 {
-            self.faults.push((format!("{kind}: {}", message()), 1));
-        }
-    }
-}
-
 /// A robot in AMBF over ROS 1.
 pub struct AmbfPlant {
     ros: Ros,
@@ -177,7 +144,7 @@ pub struct AmbfPlant {
     fresh: bool,
     fault: bool,
     filter: VelocityFilterState,
-    deadline: Option<Instant>,
+    deadline: Deadline,
     report: LinkReport,
     stopped: bool,
     /// Whether a period has been stepped since the start (a hold before the first step may
@@ -333,7 +300,7 @@ impl AmbfPlant {
             received_at: None,
             fresh: false,
             fault: true,
-            deadline: None,
+            deadline: Deadline::default(),
             report: LinkReport::default(),
             stopped: false,
             stepped: false,
@@ -605,18 +572,13 @@ impl Plant for AmbfPlant {
         &self.actuated
     }
     fn measure(&mut self) -> Result<Measurement<'_>, PlantError> {
-        let freshness = match self.received_at {
-            _ if self.fault => Freshness::Missing,
-            None => Freshness::Missing,
-            Some(_) if self.fresh => Freshness::Fresh,
-            Some(at) if at.elapsed() > self.opts.state_timeout => Freshness::Missing,
-            Some(at) => Freshness::Stale {
-                age: at.elapsed().as_secs_f64(),
-            },
-        };
-        if freshness == Freshness::Missing {
-            self.report.missing += 1;
-        }
+        let freshness = freshness(
+            self.received_at,
+            self.fresh,
+            self.fault,
+            self.opts.state_timeout,
+            &mut self.report,
+        );
         Ok(Measurement {
             t: self.t,
             q: &self.q,
@@ -676,17 +638,8 @@ impl Plant for AmbfPlant {
                 self.report.missed += 1;
             }
         } else {
-            let period = Duration::from_secs_f64(self.opts.period);
-            let now = Instant::now();
-            let deadline = self.deadline.map_or(now + period, |d| d + period);
-            // Behind by more than a period: start the schedule afresh.
-            let deadline = if deadline + period < now {
-                now + period
-            } else {
-                deadline
-            };
-            self.deadline = Some(deadline);
-            std::thread::sleep(deadline.saturating_duration_since(Instant::now()));
+            self.deadline
+                .wait(Duration::from_secs_f64(self.opts.period));
             let mut got = false;
             let draining = Instant::now();
             while let Some(m) = self.ros.next_within(&mut self.state_sub, Duration::ZERO)? {
@@ -702,29 +655,10 @@ impl Plant for AmbfPlant {
         Ok(())
     }
     fn report(&self) -> Option<String> {
-        let r = &self.report;
-        let mut s = String::new();
-        let _ = write!(
-            s,
-            "{} periods, {} without a new state, {} with the state missing (safe output)",
-            r.cycles, r.missed, r.missing
-        );
-        let _ = write!(
-            s,
-            "\nstate received -> command sent: {}",
-            r.state_to_command
-        );
-        if self.opts.lockstep {
-            let _ = write!(s, "\nclock toggled -> new state: {}", r.round_trip);
-        }
-        let _ = write!(s, "\nthe bridge's own share: {}", r.bridge);
-        if r.restarts > 0 {
-            let _ = write!(s, "\nAMBF restarted or reset {} times", r.restarts);
-        }
-        for (m, count) in &r.faults {
-            let _ = write!(s, "\nfault ({count}x): {m}");
-        }
-        Some(s)
+        Some(
+            self.report
+                .describe(self.opts.lockstep, "AMBF restarted or reset"),
+        )
     }
 }
 

@@ -20,22 +20,10 @@ use crate::{geometry_msgs, sensor_msgs};
 use ambf_model::{JointMap, Model};
 use ambf_spatial::{Se3, Vec6};
 use roslibrust::codegen::Time;
-use std::time::SystemTime;
 
 /// The CRTK topic `leaf` of the arm under `namespace` (`/MTMR` + `measured_js`).
 pub fn topic(namespace: &str, leaf: &str) -> String {
     format!("{}/{leaf}", namespace.trim_end_matches('/'))
-}
-
-/// Wall-clock time as a ROS stamp.
-pub(crate) fn now_stamp() -> Time {
-    let d = SystemTime::now()
-        .duration_since(SystemTime::UNIX_EPOCH)
-        .unwrap_or_default();
-    Time {
-        secs: d.as_secs() as i32,
-        nsecs: d.subsec_nanos() as i32,
-    }
 }
 
 /// A ROS stamp in seconds.

@@ -18,16 +18,15 @@
 //! non-finite values) are counted, the first of each kind kept. On Ctrl-C or drop the arm is
 //! left holding its last measured position (`servo_jp`): a position-controlled arm (a PSM) is
 //! safe there, and so is an MTM.
-use crate::ambf_plant::LinkReport;
-use crate::crtk::{now_stamp, stamp_seconds, topic};
+use crate::crtk::{stamp_seconds, topic};
 use crate::error::BridgeError;
+use crate::link::{freshness, now_stamp, Deadline, LinkReport};
 use crate::node::Ros;
 use crate::{crtk_msgs, sensor_msgs, std_msgs};
 use ambf_algorithms::LoopData;
 use ambf_model::{JointMap, Model};
-use ambf_simulation::{Freshness, Measurement, Plant, PlantError};
+use ambf_simulation::{Measurement, Plant, PlantError};
 use roslibrust::ros1::{Publisher, Subscriber};
-use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
 /// After homing the run waits for this many consecutive states with every joint slower
@@ -89,7 +88,7 @@ pub struct CrtkPlant {
     received_at: Option<Instant>,
     fresh: bool,
     fault: bool,
-    deadline: Option<Instant>,
+    deadline: Deadline,
     report: LinkReport,
     stopped: bool,
     operating: crtk_msgs::OperatingState,
@@ -177,7 +176,7 @@ impl CrtkPlant {
             received_at: None,
             fresh: false,
             fault: true,
-            deadline: None,
+            deadline: Deadline::default(),
             report: LinkReport::default(),
             stopped: false,
             operating: crtk_msgs::OperatingState::default(),
@@ -448,18 +447,13 @@ impl Plant for CrtkPlant {
         &self.actuated
     }
     fn measure(&mut self) -> Result<Measurement<'_>, PlantError> {
-        let freshness = match self.received_at {
-            _ if self.fault => Freshness::Missing,
-            None => Freshness::Missing,
-            Some(_) if self.fresh => Freshness::Fresh,
-            Some(at) if at.elapsed() > self.opts.state_timeout => Freshness::Missing,
-            Some(at) => Freshness::Stale {
-                age: at.elapsed().as_secs_f64(),
-            },
-        };
-        if freshness == Freshness::Missing {
-            self.report.missing += 1;
-        }
+        let freshness = freshness(
+            self.received_at,
+            self.fresh,
+            self.fault,
+            self.opts.state_timeout,
+            &mut self.report,
+        );
         Ok(Measurement {
             t: self.t,
             q: &self.q,
@@ -488,16 +482,8 @@ impl Plant for CrtkPlant {
         }
         self.fresh = false;
         self.report.cycles += 1;
-        let period = Duration::from_secs_f64(self.opts.period);
-        let now = Instant::now();
-        let deadline = self.deadline.map_or(now + period, |d| d + period);
-        let deadline = if deadline + period < now {
-            now + period
-        } else {
-            deadline
-        };
-        self.deadline = Some(deadline);
-        std::thread::sleep(deadline.saturating_duration_since(Instant::now()));
+        self.deadline
+            .wait(Duration::from_secs_f64(self.opts.period));
         let draining = Instant::now();
         if !self.drain() {
             self.report.missed += 1;
@@ -507,22 +493,6 @@ impl Plant for CrtkPlant {
         Ok(())
     }
     fn report(&self) -> Option<String> {
-        let r = &self.report;
-        let mut s = String::new();
-        let _ = write!(
-            s,
-            "{} periods, {} without a new state, {} with the state missing (safe output)",
-            r.cycles, r.missed, r.missing
-        );
-        let _ = write!(
-            s,
-            "\nstate received -> command sent: {}",
-            r.state_to_command
-        );
-        let _ = write!(s, "\nthe bridge's own share: {}", r.bridge);
-        for (m, count) in &r.faults {
-            let _ = write!(s, "\nfault ({count}x): {m}");
-        }
-        Some(s)
+        Some(self.report.describe(false, "the arm restarted"))
     }
 }

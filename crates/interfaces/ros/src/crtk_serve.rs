@@ -21,8 +21,9 @@
 //!   must not leave a simulated arm under its last effort;
 //! - a measurement that is missing or older than the plant allows gets the arm's safe
 //!   output (gravity compensation, zero when disabled).
-use crate::crtk::{now_stamp, pose_from_msg, pose_to_msg, topic, wrench_from_msg, CrtkJoints};
+use crate::crtk::{pose_from_msg, pose_to_msg, topic, wrench_from_msg, CrtkJoints};
 use crate::error::BridgeError;
+use crate::link::now_stamp;
 use crate::node::Ros;
 use crate::{crtk_msgs, geometry_msgs, sensor_msgs, std_msgs};
 use ambf_algorithms::{close_state, Data, LoopData};

@@ -39,14 +39,16 @@ pub mod crtk;
 mod crtk_plant;
 mod crtk_serve;
 mod error;
+mod link;
 mod node;
 mod serve;
 mod stats;
 
-pub use ambf_plant::{check_gravity, AmbfOptions, AmbfPlant, LinkReport, AMBF_PHYSICS_STEP};
+pub use ambf_plant::{check_gravity, AmbfOptions, AmbfPlant, AMBF_PHYSICS_STEP};
 pub use crtk_plant::{CrtkOptions, CrtkPlant};
 pub use crtk_serve::{serve_crtk, CrtkServeOptions, CrtkServeReport};
 pub use error::BridgeError;
+pub use link::LinkReport;
 pub use node::{master_uri_from_env, Ros};
 pub use serve::{serve, ServeOptions, ServeReport};
 pub use stats::LatencyHistogram;

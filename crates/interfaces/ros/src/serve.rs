@@ -37,7 +37,7 @@ use ambf_simulation::{SimOptions, Simulator};
 use roslibrust::codegen::Time;
 use std::fmt;
 use std::sync::atomic::Ordering;
-use std::time::{Duration, Instant, SystemTime};
+use std::time::{Duration, Instant};
 
 /// How long a lock-step toggle waits for the command of its step from a client that has
 /// been commanding every step.
@@ -350,7 +350,7 @@ impl Served {
         let dt = self.sim.options().dt;
         let t = self.sim.t();
         let wall = self.started.elapsed().as_secs_f64();
-        let stamp = wall_clock();
+        let stamp = crate::link::now_stamp();
         let s = &mut self.state;
         s.header.seq = s.header.seq.wrapping_add(1);
         s.header.stamp = stamp.clone();
@@ -451,16 +451,6 @@ fn principal_inertia(i: &ambf_spatial::Mat3) -> geometry_msgs::Point {
         x: i[(0, 0)],
         y: i[(1, 1)],
         z: i[(2, 2)],
-    }
-}
-
-fn wall_clock() -> Time {
-    let d = SystemTime::now()
-        .duration_since(SystemTime::UNIX_EPOCH)
-        .unwrap_or_default();
-    Time {
-        secs: d.as_secs() as i32,
-        nsecs: d.subsec_nanos() as i32,
     }
 }
 

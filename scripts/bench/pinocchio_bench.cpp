@@ -41,6 +41,7 @@
 //                                             default convention LOCAL)
 //   aba             aba(model, data, q, v, tau)                      (default convention LOCAL)
 //   coriolis_matrix computeCoriolisMatrix(model, data, q, v)
+//   regressor       computeJointTorqueRegressor(model, data, q, v, a)   (nv x 10 njoints)
 //   minverse        computeMinverse(model, data, q)  (upper triangle of data.Minv)
 //
 // Every call's result is written into a volatile sink so that nothing is optimised away.
@@ -58,6 +59,7 @@
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/regressor.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -403,6 +405,11 @@ int main(int argc, char ** argv)
                                                   pin::computeCoriolisMatrix(model, data, s.q, s.v);
                                                   g_sink = data.C(last, 0);
                                                 }, n_calls, pool_size)});
+  results.push_back({"regressor", time_op("regressor", [&](int k) {
+                                            const State & s = pool[k];
+                                            pin::computeJointTorqueRegressor(model, data, s.q, s.v, s.a);
+                                            g_sink = data.jointTorqueRegressor(last, 0);
+                                          }, n_calls, pool_size)});
   results.push_back({"minverse", time_op("minverse", [&](int k) {
                                            pin::computeMinverse(model, data, pool[k].q);
                                            g_sink = data.Minv(0, last);

@@ -21,6 +21,7 @@ OPS = [
     ("crba", "CRBA M(q)"),
     ("aba", "ABA q̈(q, v, τ)"),
     ("coriolis_matrix", "Coriolis matrix C(q, v)"),
+    ("regressor", "joint-torque regressor Y(q, v, a)"),
     ("minverse", "M⁻¹(q)"),
 ]
 

@@ -204,7 +204,9 @@ def pinocchio_reference(pmodel, states: list[dict], order: list[str], links: lis
 
     out = {k: [] for k in ("link_placements", "jacobians_local", "jacobians_world",
                            "jacobians_local_world_aligned", "tau", "g", "M", "nle",
-                           "qdd_aba")}
+                           "qdd_aba", "regressor")}
+    # The regressor's columns: ten per joint, Pinocchio's joint ids in the CLI's order.
+    cols = np.concatenate([np.arange(10 * (j - 1), 10 * j) for j in jids])
     out["body_placements"] = {b: [] for b in bodies}
     for st in states:
         q, v, a, tau_in = to_pin_vectors(pmodel, st)
@@ -224,6 +226,8 @@ def pinocchio_reference(pmodel, states: list[dict], order: list[str], links: lis
         M = np.triu(M) + np.triu(M, 1).T
         out["M"].append(M[np.ix_(perm, perm)])
         out["qdd_aba"].append(pin.aba(pmodel, data, q, v, tau_in)[perm].copy())
+        Y = pin.computeJointTorqueRegressor(pmodel, data, q, v, a)
+        out["regressor"].append(Y[np.ix_(perm, cols)].copy())
     res = {k: np.array(v) for k, v in out.items() if k != "body_placements"}
     res["body_placements"] = {b: np.array(v) for b, v in out["body_placements"].items()}
     res["perm"] = perm
@@ -232,7 +236,7 @@ def pinocchio_reference(pmodel, states: list[dict], order: list[str], links: lis
 
 def ours_arrays(results: list[dict], bodies: list[str]) -> dict:
     keys = ("link_placements", "jacobians_local", "jacobians_world",
-            "jacobians_local_world_aligned", "tau", "g", "M", "nle", "qdd_aba")
+            "jacobians_local_world_aligned", "tau", "g", "M", "nle", "qdd_aba", "regressor")
     res = {}
     for k in keys:
         missing = [i for i, r in enumerate(results) if k not in r]

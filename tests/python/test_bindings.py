@@ -210,6 +210,11 @@ def test_algorithms_match_pinocchio(pin_case):
         M = np.triu(M) + np.triu(M, 1).T
         cmp("crba", m.crba(q), M[P])
         cmp("aba", m.aba(q, qd, tau), pin.aba(pm, pd, pq, pv, ptau)[perm])
+        # The joint-torque regressor: rows and the ten-column blocks in model order.
+        cols = np.concatenate([np.arange(10 * (j - 1), 10 * j) for j in jids])
+        Y = m.joint_torque_regressor(q, qd, qdd)
+        cmp("regressor", Y, pin.computeJointTorqueRegressor(pm, pd, pq, pv, pa)[np.ix_(perm, cols)])
+        cmp("regressor_times_parameters", Y @ m.parameters(), m.rnea(q, qd, qdd))
         # C(q, q̇) is not unique (ours: Ṁ − 2C skew, like Pinocchio's, but another split):
         # compare C q̇ = h − g, and the skew property through Ṁ = C + Cᵀ.
         C = m.coriolis(q, qd)

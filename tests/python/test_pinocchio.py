@@ -36,6 +36,7 @@ QUANTITIES = [
     "nle",
     "M",
     "qdd_aba",
+    "regressor",
 ]
 
 

@@ -71,6 +71,9 @@ pub struct Data {
     /// Cholesky factor L of M (M = L Lᵀ, lower triangle). Written by the task-space
     /// functions; read by the Cartesian impedance law (its solves with M).
     pub chol: DMatrix<f64>,
+    /// The joint-torque regressor Y (nv × 10 nv): `τ = Y π`. Written by
+    /// [`crate::joint_torque_regressor`].
+    pub regressor: DMatrix<f64>,
     // --- scratch
     /// sin q and cos q of the last kinematics pass (per position coordinate, as q).
     pub(crate) sin_q: Vec<f64>,
@@ -104,6 +107,8 @@ pub struct Data {
     pub(crate) o_v: Vec<Motion>,
     pub(crate) o_a: Vec<Motion>,
     pub(crate) jt: Matrix6xX<f64>,
+    /// The joint axes in world coordinates (the regressor's backward pass).
+    pub(crate) o_s: Vec<Motion>,
 }
 
 impl Data {
@@ -146,7 +151,9 @@ impl Data {
             o_v: vec![Motion::zero(); nl],
             o_a: vec![Motion::zero(); nl],
             chol: DMatrix::zeros(n, n),
+            regressor: DMatrix::zeros(n, crate::LINK_PARAMETERS * n),
             jt: Matrix6xX::zeros(n),
+            o_s: vec![Motion::zero(); nl],
         }
     }
 }

@@ -22,6 +22,7 @@
 //! | [`gravity`] | `g` |
 //! | [`crba`] | `m` |
 //! | [`coriolis_matrix`] | `c` |
+//! | [`joint_torque_regressor`] | `li_m_i`, `o_m_i`, `v`, `a` (with `a[0] = (−g, 0)`), `regressor` |
 //! | [`aba`] | `li_m_i`, `v`, `a` (with `a[0] = (−g, 0)`), `qdd` |
 //! | [`aba_world`], [`solve_mass_matrix`] | `o_m_i`, `qdd` |
 //! | [`task_space_inverse_inertia`] | `o_m_i`, `m`, `j`, `chol`, `lambda_inv` |
@@ -57,6 +58,7 @@ mod least_squares;
 pub mod linalg;
 mod loop_impulse;
 mod loops;
+mod regressor;
 mod rnea;
 mod summary;
 mod task_space;
@@ -83,6 +85,10 @@ pub use loop_impulse::{loop_impulse, LoopImpulse, SoftClosure};
 pub use loops::{
     actuated_gravity, constraint_rank, loop_constraints, solve_closure, velocity_map,
     ClosureReport, LoopData, LoopError,
+};
+pub use regressor::{
+    inertia_from_parameters, inertia_parameters, joint_torque_regressor, model_parameters,
+    LINK_PARAMETERS,
 };
 pub use rnea::{link_wrench_torques, nonlinear_effects, rnea, rnea_with_external_forces};
 pub use summary::model_summary;

@@ -10,7 +10,7 @@ use ambf_spatial::{Force, Motion, Se3};
 use common::{random_chain, random_tree, Rng};
 use nalgebra::{Matrix3, Vector3};
 
-const FIELDS: [&str; 13] = [
+const FIELDS: [&str; 14] = [
     "li_m_i",
     "o_m_i",
     "v",
@@ -24,6 +24,7 @@ const FIELDS: [&str; 13] = [
     "lambda",
     "lambda_inv",
     "chol",
+    "regressor",
 ];
 
 fn poison(data: &mut Data) {
@@ -44,6 +45,7 @@ fn poison(data: &mut Data) {
     data.lambda.fill(nan);
     data.lambda_inv.fill(nan);
     data.chol.fill(nan);
+    data.regressor.fill(nan);
 }
 
 /// The fields in which some entry (past entry 0 of the per-link arrays) is no longer NaN.
@@ -73,6 +75,7 @@ fn changed(data: &Data) -> Vec<&'static str> {
         mat(data.lambda.as_slice()),
         mat(data.lambda_inv.as_slice()),
         mat(data.chol.as_slice()),
+        mat(data.regressor.as_slice()),
     ];
     FIELDS
         .iter()
@@ -91,7 +94,7 @@ fn ok<T, E: std::fmt::Debug>(r: Result<T, E>) {
 #[test]
 fn each_pass_writes_the_fields_it_documents() {
     #[rustfmt::skip]
-    let passes: [(&str, Pass, &[&str]); 21] = [
+    let passes: [(&str, Pass, &[&str]); 22] = [
         ("forward_kinematics", |m, d, q, _, _| ok(forward_kinematics(m, d, q)), &["o_m_i"]),
         ("forward_kinematics_velocity", |m, d, q, v, _| ok(forward_kinematics_velocity(m, d, q, v)), &["li_m_i", "o_m_i", "v"]),
         ("kinetic_energy", |m, d, q, v, _| ok(kinetic_energy(m, d, q, v)), &["li_m_i", "o_m_i", "v"]),
@@ -105,6 +108,7 @@ fn each_pass_writes_the_fields_it_documents() {
         ("gravity", |m, d, q, _, _| ok(gravity(m, d, q)), &["g"]),
         ("crba", |m, d, q, _, _| ok(crba(m, d, q)), &["m"]),
         ("coriolis_matrix", |m, d, q, v, _| ok(coriolis_matrix(m, d, q, v)), &["c"]),
+        ("joint_torque_regressor", |m, d, q, v, _| ok(joint_torque_regressor(m, d, q, v, v)), &["li_m_i", "o_m_i", "v", "a", "regressor"]),
         ("aba", |m, d, q, v, _| ok(aba(m, d, q, v, v)), &["li_m_i", "v", "a", "qdd"]),
         ("aba_world", |m, d, q, v, _| ok(aba_world(m, d, q, v, v)), &["o_m_i", "qdd"]),
         ("solve_mass_matrix", |m, d, q, v, _| ok(solve_mass_matrix(m, d, q, v)), &["o_m_i", "qdd"]),

@@ -350,3 +350,44 @@ fn frame_velocity_is_the_derivative_of_the_frame_placement() {
     let data = Data::new(&models()[0]);
     assert!(frame_velocity(&data, 99, &Se3::identity()).is_err());
 }
+
+#[test]
+fn the_regressor_times_the_parameters_is_rnea() {
+    let mut rng = Rng::new(400);
+    for model in models() {
+        let mut data = Data::new(&model);
+        let n = model.nv;
+        for _ in 0..5 {
+            let (q, qd, qdd) = (rng.vec(n, 2.0), rng.vec(n, 2.0), rng.vec(n, 2.0));
+            let y = joint_torque_regressor(&model, &mut data, &q, &qd, &qdd)
+                .unwrap()
+                .clone();
+            assert_eq!((y.nrows(), y.ncols()), (n, LINK_PARAMETERS * n));
+            // The model's own parameters.
+            let pi = DVector::from_vec(model_parameters(&model));
+            let tau = rnea(&model, &mut data, &q, &qd, &qdd).unwrap().clone();
+            let y_pi = &y * &pi;
+            for k in 0..n {
+                assert_close(y_pi[k], tau[k], 1e-10, "Y π vs RNEA");
+            }
+            // Any parameters (not necessarily a physical body): a model carrying them.
+            let pi_r: Vec<f64> = rng.vec(LINK_PARAMETERS * n, 1.0);
+            let mut other = model.clone();
+            for i in 1..=n {
+                let mut p = [0.0; LINK_PARAMETERS];
+                p.copy_from_slice(&pi_r[LINK_PARAMETERS * (i - 1)..LINK_PARAMETERS * i]);
+                other.inertias[i] = inertia_from_parameters(&p);
+            }
+            let tau_r = rnea(&other, &mut data, &q, &qd, &qdd).unwrap().clone();
+            let y_r = &y * DVector::from_vec(pi_r);
+            for k in 0..n {
+                assert_close(y_r[k], tau_r[k], 1e-10, "Y π_random vs RNEA of that model");
+            }
+        }
+        // The parameters round-trip (an inertia's symmetric part is what they carry).
+        for i in &model.inertias[1..] {
+            let p = inertia_parameters(i);
+            assert_eq!(inertia_parameters(&inertia_from_parameters(&p)), p);
+        }
+    }
+}

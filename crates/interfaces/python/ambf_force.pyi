@@ -199,6 +199,11 @@ class Model:
         """Joint-space inertia M(q), nv × nv, symmetric (kg·m², kg)."""
     def aba(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike, *, out: Optional[Vec] = None) -> Vec:
         """Forward dynamics q̈ = M⁻¹(τ − C q̇ − g)."""
+    def joint_torque_regressor(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, *,
+                               out: Optional[Mat] = None) -> Mat:
+        """Y(q, q̇, q̈), nv × 10 nv: τ = Y π (π: ``parameters()``)."""
+    def parameters(self) -> Vec:
+        """π (10 nv): per link [m, m c, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz], I about the link origin."""
     def gravity(self, q: ArrayLike, *, out: Optional[Vec] = None) -> Vec:
         """Generalized gravity g(q): the effort that holds the robot at q."""
     def nle(self, q: ArrayLike, qd: ArrayLike, *, out: Optional[Vec] = None) -> Vec:

@@ -6,8 +6,9 @@ use crate::convert::{
 use ambf_algorithms::model_summary as inspect_text;
 use ambf_algorithms::{
     aba, coriolis_matrix, crba, forward_kinematics, frame_acceleration_bias,
-    frame_jacobian_from_kinematics, gravity, kinetic_energy, nonlinear_effects, potential_energy,
-    rnea, task_space_inertia, Data, DynamicsError, ReferenceFrame,
+    frame_jacobian_from_kinematics, gravity, joint_torque_regressor, kinetic_energy,
+    model_parameters, nonlinear_effects, potential_energy, rnea, task_space_inertia, Data,
+    DynamicsError, ReferenceFrame,
 };
 use ambf_description::{InertiaMode, LoadOptions};
 use ambf_model::{ClosureKind, Model, UrdfOptions};
@@ -519,6 +520,31 @@ impl PyModel {
         self.read_q(q)?;
         let m = crba(&self.model, &mut self.data, &self.q).map_err(dyn_err)?;
         out_dmat(py, out, m)
+    }
+
+    /// The joint-torque regressor Y(q, q̇, q̈) (nv × 10 nv): τ = Y π, linear in the ten
+    /// inertial parameters of every link (`parameters`).
+    #[pyo3(signature = (q, qd, qdd, *, out=None))]
+    fn joint_torque_regressor<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyUntypedArray>> {
+        self.read_q(q)?;
+        self.read_qd(qd)?;
+        self.read_x(qdd, "qdd")?;
+        let y = joint_torque_regressor(&self.model, &mut self.data, &self.q, &self.qd, &self.x)
+            .map_err(dyn_err)?;
+        out_dmat(py, out, y)
+    }
+
+    /// The inertial parameters π (10 nv): per link, in its frame, `[m, m c_x, m c_y, m c_z,
+    /// I_xx, I_xy, I_yy, I_xz, I_yz, I_zz]` with I about the link origin (Pinocchio's order).
+    fn parameters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyUntypedArray>> {
+        out_vec(py, None, &model_parameters(&self.model))
     }
 
     /// Forward dynamics q̈ = M⁻¹(τ − C q̇ − g) (rad/s² or m/s²), by ABA.

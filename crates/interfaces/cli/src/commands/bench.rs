@@ -201,6 +201,10 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
         &p.a[at(k)]
     )
     .map(|t| t[0]));
+    bench!("regressor", calls / 4, |k| {
+        joint_torque_regressor(&model, &mut d, &p.q[at(k)], &p.v[at(k)], &p.a[at(k)])
+            .map(|y| y[(0, 0)])
+    });
     bench!("coriolis_matrix", calls / 4, |k| {
         coriolis_matrix(&model, &mut d, &p.q[at(k)], &p.v[at(k)]).map(|c| c[(0, 0)])
     });

@@ -137,10 +137,22 @@ fn evaluate(model: &ambf_model::Model, text: &str, input: &str) -> Result<Value,
         let m_flat: Vec<f64> = m_rows.iter().flatten().copied().collect();
         ensure_finite(model, &format!("states[{si}].M"), &m_flat, &[], &inputs)
             .map_err(|e| format!("{input}: {e}"))?;
+        let y = joint_torque_regressor(model, &mut data, &q, &qd, &qdd).map_err(e)?;
+        let y_rows: Vec<Vec<f64>> = (0..n).map(|r| y.row(r).iter().copied().collect()).collect();
+        let y_flat: Vec<f64> = y_rows.iter().flatten().copied().collect();
+        ensure_finite(
+            model,
+            &format!("states[{si}].regressor"),
+            &y_flat,
+            &[],
+            &inputs,
+        )
+        .map_err(|e| format!("{input}: {e}"))?;
         results.push(json!({
             "link_placements": links, "body_placements": bodies,
             "jacobians_local": j_local, "jacobians_world": j_world, "jacobians_local_world_aligned": j_lwa,
             "tau": tau, "g": g, "M": m_rows, "nle": nle, "qdd_aba": qdd_aba,
+            "regressor": y_rows,
         }));
     }
     Ok(json!({

@@ -45,6 +45,7 @@
 #![warn(missing_docs)]
 
 mod aba;
+mod base_parameters;
 mod closed_dynamics;
 mod coriolis;
 mod crba;
@@ -65,6 +66,7 @@ mod task_space;
 mod trig;
 
 pub use aba::{aba, aba_world, solve_mass_matrix};
+pub use base_parameters::{base_parameters, BaseParameters, PARAMETER_NAMES};
 pub use closed_dynamics::{
     close_state, closed_forward_dynamics, closed_inverse_dynamics, closed_mass_matrix,
     closed_motion, loop_bias,

@@ -197,6 +197,28 @@ pub fn closed_mass_matrix<'l>(
     Ok(&ld.mass_actuated)
 }
 
+/// The joint-torque regressor in actuated coordinates: `τ_a = Y_a π` with
+/// `Y_a = Gᵀ Y(q, G q̇_a, G q̈_a + c)` (virtual work carries every link's parameters, the loop
+/// links' included, to the actuated joints), into `ld.regressor_actuated` (n_a × 10 nv).
+/// `Y_a π` is [`closed_inverse_dynamics`] for the model's π and for any other.
+pub fn closed_torque_regressor<'l>(
+    model: &Model,
+    data: &mut Data,
+    ld: &'l mut LoopData,
+    q: &[f64],
+    qd_a: &[f64],
+    qdd_a: &[f64],
+) -> Result<&'l DMatrix<f64>, DynamicsError> {
+    crate::error::check("qdd_a", qdd_a, ld.actuated.len())?;
+    closed_motion(model, data, ld, q, qd_a)?;
+    ld.qdd.copy_from(&ld.c);
+    let qdd_a = DVectorView::from_slice(qdd_a, qdd_a.len());
+    ld.qdd.gemv(1.0, &ld.g_map, &qdd_a, 1.0);
+    let y = crate::joint_torque_regressor(model, data, q, ld.qd.as_slice(), ld.qdd.as_slice())?;
+    ld.regressor_actuated.gemm_tr(1.0, &ld.g_map, y, 0.0);
+    Ok(&ld.regressor_actuated)
+}
+
 /// Inverse dynamics in actuated coordinates: the actuated efforts that produce the closed
 /// motion (q̇_a, q̈_a) with the loops in equilibrium, `τ_a = Gᵀ RNEA(q, G q̇_a, G q̈_a + c)`,
 /// into `ld.tau_actuated`.

@@ -34,6 +34,7 @@
 //! | [`closed_mass_matrix`], [`loop_impulse`] | `o_m_i`, `m` |
 //! | [`loop_bias`], [`closed_motion`] | `li_m_i`, `o_m_i`, `v`, `a` |
 //! | [`closed_inverse_dynamics`] | `li_m_i`, `o_m_i`, `v`, `a`, `tau` |
+//! | [`closed_torque_regressor`] | `li_m_i`, `o_m_i`, `v`, `a`, `regressor` |
 //! | [`closed_forward_dynamics`] | `li_m_i`, `o_m_i`, `v`, `a`, `tau`, `m` |
 //!
 //! (The loop functions reuse their rows, factorisation and G at an unchanged q; then they
@@ -69,7 +70,7 @@ pub use aba::{aba, aba_world, solve_mass_matrix};
 pub use base_parameters::{base_parameters, BaseParameters, PARAMETER_NAMES};
 pub use closed_dynamics::{
     close_state, closed_forward_dynamics, closed_inverse_dynamics, closed_mass_matrix,
-    closed_motion, loop_bias,
+    closed_motion, closed_torque_regressor, loop_bias,
 };
 pub use coriolis::coriolis_matrix;
 pub use crba::crba;

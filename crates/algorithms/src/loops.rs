@@ -55,6 +55,9 @@ pub struct LoopData {
     pub mass_actuated: DMatrix<f64>,
     /// The actuated efforts τ_a (N·m or N) of the last inverse dynamics.
     pub tau_actuated: DVector<f64>,
+    /// The actuated joint-torque regressor `Y_a = Gᵀ Y` (n_a × 10 nv) of the last
+    /// [`crate::closed_torque_regressor`].
+    pub regressor_actuated: DMatrix<f64>,
     /// The actuated bias `h_a = Gᵀ RNEA(q, q̇, c)` (N·m or N).
     pub bias_actuated: DVector<f64>,
     /// The actuated accelerations q̈_a of the last forward dynamics.
@@ -204,6 +207,7 @@ impl LoopData {
             qdd: DVector::zeros(n),
             mass_actuated: DMatrix::zeros(na, na),
             tau_actuated: DVector::zeros(na),
+            regressor_actuated: DMatrix::zeros(na, crate::LINK_PARAMETERS * n),
             bias_actuated: DVector::zeros(na),
             qdd_actuated: DVector::zeros(na),
             bias_pos: DVector::zeros(m1),

@@ -209,7 +209,7 @@ fn each_loop_pass_writes_the_fields_it_documents() {
     let na = LoopData::new(&model).actuated.len();
     let va = vec![0.3; na];
     #[rustfmt::skip]
-    let passes: [(&str, LoopPass, &[&str]); 10] = [
+    let passes: [(&str, LoopPass, &[&str]); 11] = [
         ("loop_constraints", |m, d, l, q, _| ok(loop_constraints(m, d, l, q)), &["o_m_i"]),
         ("solve_closure", |m, d, l, q, _| ok(solve_closure(m, d, l, &mut q.to_vec(), 1e-12, 50)), &["o_m_i"]),
         ("velocity_map", |m, d, l, q, _| ok(velocity_map(m, d, l, q)), &["o_m_i"]),
@@ -218,6 +218,7 @@ fn each_loop_pass_writes_the_fields_it_documents() {
         ("closed_mass_matrix", |m, d, l, q, _| ok(closed_mass_matrix(m, d, l, q)), &["o_m_i", "m"]),
         ("closed_motion", |m, d, l, q, va| ok(closed_motion(m, d, l, q, va)), &["li_m_i", "o_m_i", "v", "a"]),
         ("closed_inverse_dynamics", |m, d, l, q, va| ok(closed_inverse_dynamics(m, d, l, q, va, va)), &["li_m_i", "o_m_i", "v", "a", "tau"]),
+        ("closed_torque_regressor", |m, d, l, q, va| ok(closed_torque_regressor(m, d, l, q, va, va)), &["li_m_i", "o_m_i", "v", "a", "regressor"]),
         ("closed_forward_dynamics", |m, d, l, q, va| ok(closed_forward_dynamics(m, d, l, q, va, va)), &["li_m_i", "o_m_i", "v", "a", "tau", "m"]),
         ("loop_impulse", |m, d, l, q, _| {
             let mut imp = LoopImpulse::new(m, SoftClosure::default());

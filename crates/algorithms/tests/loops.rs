@@ -364,3 +364,45 @@ fn undamped_closed_loop_conserves_energy() {
     );
     assert!(worst < 1e-5, "energy drift {worst}");
 }
+
+#[test]
+fn the_closed_regressor_times_the_parameters_is_the_closed_inverse_dynamics() {
+    for name in ["mtm", "psm", "ecm"] {
+        let m = load(name);
+        let (mut d, mut ld) = (Data::new(&m), LoopData::new(&m));
+        let mut r = Lcg(47);
+        let na = ld.actuated.len();
+        let pi = model_parameters(&m);
+        for _ in 0..5 {
+            let mut q = random_pose(&m, &ld, &mut r);
+            solve_closure(&m, &mut d, &mut ld, &mut q, 1e-13, 50).unwrap();
+            let va: Vec<f64> = (0..na).map(|_| r.u() - 0.5).collect();
+            let aa: Vec<f64> = (0..na).map(|_| r.u() - 0.5).collect();
+            let ya = closed_torque_regressor(&m, &mut d, &mut ld, &q, &va, &aa)
+                .unwrap()
+                .clone();
+            assert_eq!((ya.nrows(), ya.ncols()), (na, LINK_PARAMETERS * m.nv));
+            // The model's parameters, and random ones on a model that carries them.
+            let mut other = m.clone();
+            let pr: Vec<f64> = (0..pi.len()).map(|_| r.u() - 0.5).collect();
+            for i in 1..=m.nv {
+                let mut p = [0.0; LINK_PARAMETERS];
+                p.copy_from_slice(&pr[LINK_PARAMETERS * (i - 1)..LINK_PARAMETERS * i]);
+                other.inertias[i] = inertia_from_parameters(&p);
+            }
+            for (model, params) in [(&m, &pi), (&other, &pr)] {
+                let tau = closed_inverse_dynamics(model, &mut d, &mut ld, &q, &va, &aa)
+                    .unwrap()
+                    .clone();
+                for c in 0..na {
+                    let y: f64 = (0..params.len()).map(|p| ya[(c, p)] * params[p]).sum();
+                    assert!(
+                        (y - tau[c]).abs() < 1e-9 * (1.0 + tau[c].abs()),
+                        "{name}: actuated joint {c}: Y_a π {y} vs closed ID {}",
+                        tau[c]
+                    );
+                }
+            }
+        }
+    }
+}

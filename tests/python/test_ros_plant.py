@@ -122,6 +122,26 @@ def test_python_loop_holds_the_served_kuka_over_crtk(served_crtk_kuka):
     assert "1500 periods" in r["report"]
 
 
+def test_cli_run_plant_crtk_holds_the_served_kuka(served_crtk_kuka, tmp_path):
+    """`ambf-force run SCENARIO --plant crtk --ns /KUKA`: the scenario's gravity compensation
+    on the CRTK arm `serve --crtk` makes of the KUKA (homed at the scenario's pose), with the
+    built-in run's outputs and the link's report in the summary."""
+    out_dir = tmp_path / "run"
+    proc = subprocess.run(
+        [str(harness.ambf_bin()), "run", str(REPO / "scenarios" / "kuka_gravity_hold.yaml"),
+         "--plant", "crtk", "--ns", "/KUKA", "--duration", "1", "--quiet", "--out", str(out_dir)],
+        env=served_crtk_kuka, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "enabled and homed" in proc.stderr, proc.stderr
+    assert "on the CRTK arm at /KUKA" in proc.stdout, proc.stdout
+    drift = [line for line in proc.stdout.splitlines() if line.strip().startswith("drift")]
+    assert drift, proc.stdout
+    value = float(drift[0].split()[-2])
+    assert _fall() > 1e-2
+    assert value < 1e-3, drift[0]
+    assert (out_dir / "log.csv").is_file() and (out_dir / "summary.txt").is_file()
+
+
 def test_connecting_without_a_robot_is_a_clear_error(tmp_path):
     _require_ros()
     port = _free_port()

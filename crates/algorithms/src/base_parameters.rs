@@ -55,17 +55,22 @@ impl BaseParameters {
             })
             .collect()
     }
-    /// Base parameter i written out: `Izz_3 + 0.25 m_4 − 1.0 mx_4` (link indices from 1;
-    /// weights below `1e-10` of the largest left out).
+    /// Base parameter i written out: `Izz[link3] + 0.25·m[link4] − 1.0·mx[link4]` (weights
+    /// below `1e-10` of the largest left out); columns past the rigid-body ones are `p{k}`.
     pub fn describe(&self, model: &Model, i: usize) -> String {
-        let name = |p: usize| {
+        self.describe_with(i, |p| {
             let link = p / LINK_PARAMETERS + 1;
-            format!(
-                "{}[{}]",
-                PARAMETER_NAMES[p % LINK_PARAMETERS],
-                model.link_names.get(link).map_or("?", String::as_str)
-            )
-        };
+            match model.link_names.get(link) {
+                Some(l) if link <= model.nv => {
+                    format!("{}[{l}]", PARAMETER_NAMES[p % LINK_PARAMETERS])
+                }
+                _ => format!("p{p}"),
+            }
+        })
+    }
+
+    /// Base parameter i written out with the column names of `name`.
+    pub fn describe_with(&self, i: usize, name: impl Fn(usize) -> String) -> String {
         let row = self.combination.row(i);
         let scale = row.amax().max(1.0);
         let mut s = name(self.independent[i]);
@@ -95,6 +100,14 @@ pub fn base_parameters(
         let y = joint_torque_regressor(model, data, q, qd, qdd)?;
         w.view_mut((k * n, 0), (n, np)).copy_from(y);
     }
+    Ok(base_parameters_of(w, tolerance))
+}
+
+/// The base parameters of any stacked regressor W (rows: samples, columns: parameters; the
+/// rigid-body columns of [`joint_torque_regressor`] and any others, e.g. friction), with
+/// numerical rank tolerance `tolerance` relative to the largest |R_ii|.
+pub fn base_parameters_of(w: DMatrix<f64>, tolerance: f64) -> BaseParameters {
+    let np = w.ncols();
     let qr = w.col_piv_qr();
     let r = qr.r();
     let mut perm = nalgebra::DVector::from_iterator(np, (0..np).map(|i| i as f64));
@@ -108,24 +121,21 @@ pub fn base_parameters(
         .count();
     // β = π₁ + R₁⁻¹ R₂ π₂ in pivot order, then back to parameter indices.
     let r1 = r.view((0, 0), (rank, rank)).into_owned();
-    let r2 = r.view(
-        (0, rank),
-        (rank, np.saturating_sub(rank).min(r.ncols() - rank)),
-    );
+    let r2 = r.view((0, rank), (rank, np - rank)).into_owned();
     let folded = r1
-        .solve_upper_triangular(&r2.into_owned())
-        .unwrap_or_else(|| DMatrix::zeros(rank, r2.ncols()));
+        .solve_upper_triangular(&r2)
+        .unwrap_or_else(|| DMatrix::zeros(rank, np - rank));
     let mut combination = DMatrix::zeros(rank, np);
     for i in 0..rank {
         combination[(i, order[i])] = 1.0;
-        for (c, &p) in order[rank..rank + folded.ncols()].iter().enumerate() {
+        for (c, &p) in order[rank..].iter().enumerate() {
             combination[(i, p)] = folded[(i, c)];
         }
     }
-    Ok(BaseParameters {
+    BaseParameters {
         independent: order[..rank].to_vec(),
         combination,
         tolerance,
         diagonal,
-    })
+    }
 }

@@ -67,7 +67,7 @@ mod task_space;
 mod trig;
 
 pub use aba::{aba, aba_world, solve_mass_matrix};
-pub use base_parameters::{base_parameters, BaseParameters, PARAMETER_NAMES};
+pub use base_parameters::{base_parameters, base_parameters_of, BaseParameters, PARAMETER_NAMES};
 pub use closed_dynamics::{
     close_state, closed_forward_dynamics, closed_inverse_dynamics, closed_mass_matrix,
     closed_motion, closed_torque_regressor, loop_bias,

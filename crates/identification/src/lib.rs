@@ -1,0 +1,20 @@
+//! Dynamic parameter identification from logged motion: the joint efforts are linear in the
+//! parameters, `τ = Φ(q, q̇, q̈) θ`, with θ the ten inertial parameters of every link
+//! (`ambf_algorithms::joint_torque_regressor`) followed by, per driven joint, the terms of
+//! [`JointTerms`] (viscous and Coulomb friction, an offset, a linear spring). On a closed arm
+//! the rows are the actuated joints (`Gᵀ Y`), so the loop links' parameters are identified
+//! through them.
+//!
+//! - [`IdentificationModel`]: Φ at a sample, and the stack of many samples;
+//! - `ambf_algorithms::base_parameters_of`: the identifiable combinations of θ;
+//! - [`ordinary_least_squares`]: the base parameters' estimate with standard deviations and
+//!   the condition number of the base regressor.
+#![warn(missing_docs)]
+
+mod estimate;
+mod identification_model;
+mod joint_terms;
+
+pub use estimate::{ordinary_least_squares, Estimate};
+pub use identification_model::IdentificationModel;
+pub use joint_terms::{JointFriction, JointTerms};

@@ -7,14 +7,14 @@
 //!
 //! - [`IdentificationModel`]: Φ at a sample, and the stack of many samples;
 //! - `ambf_algorithms::base_parameters_of`: the identifiable combinations of θ;
-//! - [`ordinary_least_squares`]: the base parameters' estimate with standard deviations and
-//!   the condition number of the base regressor.
+//! - [`ordinary_least_squares`], [`weighted_least_squares`]: the base parameters' estimate
+//!   with standard deviations and the condition number of the base regressor.
 #![warn(missing_docs)]
 
 mod estimate;
 mod identification_model;
 mod joint_terms;
 
-pub use estimate::{ordinary_least_squares, Estimate};
+pub use estimate::{ordinary_least_squares, weighted_least_squares, Estimate};
 pub use identification_model::IdentificationModel;
 pub use joint_terms::{JointFriction, JointTerms};

@@ -198,3 +198,64 @@ fn the_columns_are_named() {
     assert_eq!(id.parameter_name(73), "ks[base-link1]");
     assert_eq!(id.parameters(), 70 + 4 * 7);
 }
+
+#[test]
+fn weighted_least_squares_finds_each_joints_noise_and_stays_inside_its_intervals() {
+    let nominal = ambf_test_support::models::shipped("kuka");
+    let mut r = Lcg(11);
+    let truth = perturbed(&nominal, &mut r);
+    let mut id = IdentificationModel::new(nominal.clone(), JointTerms::ALL, false);
+    let driven = id.driven().to_vec();
+    let m = driven.len();
+    let f = friction(nominal.nv, &mut r);
+    let (fit, tau) = data(&truth, &f, &driven, false, 600, &mut r);
+    let w = id.stack(&fit).unwrap();
+    let base = base_parameters_of(w.clone(), 1e-8);
+    let truth_id = IdentificationModel::new(truth, JointTerms::ALL, false);
+    let beta_true = base.of(&truth_id.parameters_of(&f));
+    // Each joint its own noise level, 0.01 to 0.3 N·m.
+    let sigma: Vec<f64> = (0..m).map(|j| 0.01 * 3f64.powf(j as f64 / 2.0)).collect();
+    let noisy: Vec<f64> = tau
+        .iter()
+        .enumerate()
+        .map(|(row, t)| t + sigma[row % m] * r.normal())
+        .collect();
+    let ols = ordinary_least_squares(&w, &noisy, &base).unwrap();
+    let wls = weighted_least_squares(&w, &noisy, &base, m).unwrap();
+    for j in 0..m {
+        let e = (wls.joint_sigma[j] / sigma[j] - 1.0).abs();
+        assert!(
+            e < 0.15,
+            "joint {j}: σ̂ {} vs σ {}",
+            wls.joint_sigma[j],
+            sigma[j]
+        );
+    }
+    let inside = wls
+        .beta
+        .iter()
+        .zip(&beta_true)
+        .zip(&wls.std)
+        .filter(|((b, t), s)| (*b - *t).abs() <= 3.0 * *s)
+        .count();
+    assert!(
+        inside as f64 >= 0.95 * base.len() as f64,
+        "{inside} of {} within 3σ̂",
+        base.len()
+    );
+    // Weighing helps: the WLS intervals are narrower than OLS's on most parameters.
+    let narrower = wls.std.iter().zip(&ols.std).filter(|(a, b)| a < b).count();
+    println!(
+        "WLS: σ̂ {:?}; {inside} of {} within 3σ̂; {narrower} intervals narrower than OLS's",
+        wls.joint_sigma
+            .iter()
+            .map(|s| (s * 1e3).round() / 1e3)
+            .collect::<Vec<_>>(),
+        base.len()
+    );
+    assert!(
+        narrower * 2 > base.len(),
+        "only {narrower} of {} narrower",
+        base.len()
+    );
+}

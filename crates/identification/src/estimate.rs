@@ -79,7 +79,7 @@ pub fn weighted_least_squares(
     joints: usize,
 ) -> Option<Estimate> {
     let rows = w.nrows();
-    if joints == 0 || rows % joints != 0 {
+    if joints == 0 || !rows.is_multiple_of(joints) {
         return None;
     }
     let wb = w.select_columns(&base.independent);

@@ -222,14 +222,9 @@ fn weighted_least_squares_finds_each_joints_noise_and_stays_inside_its_intervals
         .collect();
     let ols = ordinary_least_squares(&w, &noisy, &base).unwrap();
     let wls = weighted_least_squares(&w, &noisy, &base, m).unwrap();
-    for j in 0..m {
-        let e = (wls.joint_sigma[j] / sigma[j] - 1.0).abs();
-        assert!(
-            e < 0.15,
-            "joint {j}: σ̂ {} vs σ {}",
-            wls.joint_sigma[j],
-            sigma[j]
-        );
+    for (j, (found, given)) in wls.joint_sigma.iter().zip(&sigma).enumerate() {
+        let e = (found / given - 1.0).abs();
+        assert!(e < 0.15, "joint {j}: σ̂ {found} vs σ {given}");
     }
     let inside = wls
         .beta

@@ -197,6 +197,24 @@ pub fn closed_mass_matrix<'l>(
     Ok(&ld.mass_actuated)
 }
 
+/// The tree motion of the closed motion (q̇_a, q̈_a): `q̇ = G q̇_a` into `ld.qd`,
+/// `q̈ = G q̈_a + c` into `ld.qdd`.
+fn closed_tree_motion(
+    model: &Model,
+    data: &mut Data,
+    ld: &mut LoopData,
+    q: &[f64],
+    qd_a: &[f64],
+    qdd_a: &[f64],
+) -> Result<(), DynamicsError> {
+    crate::error::check("qdd_a", qdd_a, ld.actuated.len())?;
+    closed_motion(model, data, ld, q, qd_a)?;
+    ld.qdd.copy_from(&ld.c);
+    let qdd_a = DVectorView::from_slice(qdd_a, qdd_a.len());
+    ld.qdd.gemv(1.0, &ld.g_map, &qdd_a, 1.0);
+    Ok(())
+}
+
 /// The joint-torque regressor in actuated coordinates: `τ_a = Y_a π` with
 /// `Y_a = Gᵀ Y(q, G q̇_a, G q̈_a + c)` (virtual work carries every link's parameters, the loop
 /// links' included, to the actuated joints), into `ld.regressor_actuated` (n_a × 10 nv).
@@ -209,11 +227,7 @@ pub fn closed_torque_regressor<'l>(
     qd_a: &[f64],
     qdd_a: &[f64],
 ) -> Result<&'l DMatrix<f64>, DynamicsError> {
-    crate::error::check("qdd_a", qdd_a, ld.actuated.len())?;
-    closed_motion(model, data, ld, q, qd_a)?;
-    ld.qdd.copy_from(&ld.c);
-    let qdd_a = DVectorView::from_slice(qdd_a, qdd_a.len());
-    ld.qdd.gemv(1.0, &ld.g_map, &qdd_a, 1.0);
+    closed_tree_motion(model, data, ld, q, qd_a, qdd_a)?;
     let y = crate::joint_torque_regressor(model, data, q, ld.qd.as_slice(), ld.qdd.as_slice())?;
     ld.regressor_actuated.gemm_tr(1.0, &ld.g_map, y, 0.0);
     Ok(&ld.regressor_actuated)
@@ -230,11 +244,7 @@ pub fn closed_inverse_dynamics<'l>(
     qd_a: &[f64],
     qdd_a: &[f64],
 ) -> Result<&'l DVector<f64>, DynamicsError> {
-    crate::error::check("qdd_a", qdd_a, ld.actuated.len())?;
-    closed_motion(model, data, ld, q, qd_a)?;
-    ld.qdd.copy_from(&ld.c);
-    let qdd_a = DVectorView::from_slice(qdd_a, qdd_a.len());
-    ld.qdd.gemv(1.0, &ld.g_map, &qdd_a, 1.0);
+    closed_tree_motion(model, data, ld, q, qd_a, qdd_a)?;
     let tau = rnea(model, data, q, ld.qd.as_slice(), ld.qdd.as_slice())?;
     ld.tau_actuated.gemv_tr(1.0, &ld.g_map, tau, 0.0);
     // Constraint forces: λ = Xᵀ RNEA_p for the closure's prioritised solve X, so that

@@ -23,7 +23,7 @@
 //!   the first of each kind is kept for the run's report.
 //! - Ctrl-C or drop: zero efforts are sent and the throttle is released.
 use crate::error::BridgeError;
-use crate::link::{freshness, Deadline, LinkReport};
+use crate::link::{freshness, joint_state_fits, max_state_age, Deadline, LinkReport};
 use crate::node::Ros;
 use crate::{ambf_msgs, std_msgs, topics};
 use ambf_algorithms::LoopData;
@@ -454,31 +454,15 @@ impl AmbfPlant {
     fn take(&mut self, m: &ambf_msgs::RigidBodyState) {
         self.seen_step = Some(m.sim_step);
         self.fault = true;
-        if !self.map.matches(&m.joint_names) {
-            let now: Vec<&str> = m.joint_names.iter().map(String::as_str).collect();
-            let was = self.map.names().join(", ");
-            self.report.fault("joint list", || {
-                format!(
-                    "AMBF lists [{}], the run began with [{was}] (AMBF restarted with another file?)",
-                    now.join(", ")
-                )
-            });
-            return;
-        }
-        let n = self.map.len();
-        if m.joint_positions.len() != n || m.joint_velocities.len() != n {
-            let (p, v) = (m.joint_positions.len(), m.joint_velocities.len());
-            self.report.fault("joint count", || {
-                format!("{n} joint names but {p} positions and {v} velocities")
-            });
-            return;
-        }
-        if let Some(k) = (0..n)
-            .find(|&k| !(m.joint_positions[k].is_finite() && m.joint_velocities[k].is_finite()))
-        {
-            let name = self.map.names()[k].clone();
-            self.report
-                .fault("non-finite state", || format!("joint {name} is not finite"));
+        if !joint_state_fits(
+            &self.map,
+            &m.joint_names,
+            &m.joint_positions,
+            &m.joint_velocities,
+            &mut self.report,
+            "AMBF lists",
+            " (AMBF restarted with another file?)",
+        ) {
             return;
         }
         if let Some(prev) = self.sim_step {
@@ -563,10 +547,11 @@ impl Plant for AmbfPlant {
         self.opts.latency_steps
     }
     fn max_state_age(&self) -> f64 {
-        self.opts
-            .max_state_age
-            .unwrap_or(10.0 * self.opts.period)
-            .min(self.opts.state_timeout.as_secs_f64())
+        max_state_age(
+            self.opts.max_state_age,
+            self.opts.period,
+            self.opts.state_timeout,
+        )
     }
     fn actuated(&self) -> &[usize] {
         &self.actuated

@@ -20,7 +20,7 @@
 //! safe there, and so is an MTM.
 use crate::crtk::{stamp_seconds, topic};
 use crate::error::BridgeError;
-use crate::link::{freshness, now_stamp, Deadline, LinkReport};
+use crate::link::{freshness, joint_state_fits, max_state_age, now_stamp, Deadline, LinkReport};
 use crate::node::Ros;
 use crate::{crtk_msgs, sensor_msgs, std_msgs};
 use ambf_algorithms::LoopData;
@@ -351,26 +351,15 @@ impl CrtkPlant {
     /// Reads one `measured_js`; one that does not fit marks the state missing.
     fn take(&mut self, m: &sensor_msgs::JointState) {
         self.fault = true;
-        if !self.map.matches(&m.name) {
-            let (now, was) = (m.name.join(", "), self.map.names().join(", "));
-            self.report.fault("joint list", || {
-                format!("the arm lists [{now}], the run began with [{was}]")
-            });
-            return;
-        }
-        let n = self.map.len();
-        if m.position.len() != n || m.velocity.len() != n {
-            let (p, v) = (m.position.len(), m.velocity.len());
-            self.report.fault("joint count", || {
-                format!("{n} joint names but {p} positions and {v} velocities")
-            });
-            return;
-        }
-        if let Some(k) = (0..n).find(|&k| !(m.position[k].is_finite() && m.velocity[k].is_finite()))
-        {
-            let name = self.map.names()[k].clone();
-            self.report
-                .fault("non-finite state", || format!("joint {name} is not finite"));
+        if !joint_state_fits(
+            &self.map,
+            &m.name,
+            &m.position,
+            &m.velocity,
+            &mut self.report,
+            "the arm lists",
+            "",
+        ) {
             return;
         }
         let stamp = stamp_seconds(&m.header.stamp);
@@ -438,10 +427,11 @@ impl Plant for CrtkPlant {
         self.opts.latency_steps
     }
     fn max_state_age(&self) -> f64 {
-        self.opts
-            .max_state_age
-            .unwrap_or(10.0 * self.opts.period)
-            .min(self.opts.state_timeout.as_secs_f64())
+        max_state_age(
+            self.opts.max_state_age,
+            self.opts.period,
+            self.opts.state_timeout,
+        )
     }
     fn actuated(&self) -> &[usize] {
         &self.actuated

@@ -1,6 +1,7 @@
 //! What the two ROS plants (AMBF's and CRTK's) share about their link: the record of what it
 //! did, how current a measurement is, and the pacing of a free-running loop.
 use crate::stats::LatencyHistogram;
+use ambf_model::JointMap;
 use ambf_simulation::Freshness;
 use roslibrust::codegen::Time;
 use std::fmt::Write as _;
@@ -90,6 +91,49 @@ pub(crate) fn freshness(
         report.missing += 1;
     }
     f
+}
+
+/// Whether a peer's joint state fits the run's joint map: the same names (`peer` says who
+/// lists them now, e.g. "AMBF lists", `hint` what a change may mean), one position and one
+/// velocity per name, every value finite. What does not fit is counted as a fault (the first
+/// message of each kind kept).
+pub(crate) fn joint_state_fits<T: Copy + Into<f64>>(
+    map: &JointMap,
+    names: &[String],
+    positions: &[T],
+    velocities: &[T],
+    report: &mut LinkReport,
+    peer: &str,
+    hint: &str,
+) -> bool {
+    if !map.matches(names) {
+        let (now, was) = (names.join(", "), map.names().join(", "));
+        report.fault("joint list", || {
+            format!("{peer} [{now}], the run began with [{was}]{hint}")
+        });
+        return false;
+    }
+    let n = map.len();
+    if positions.len() != n || velocities.len() != n {
+        let (p, v) = (positions.len(), velocities.len());
+        report.fault("joint count", || {
+            format!("{n} joint names but {p} positions and {v} velocities")
+        });
+        return false;
+    }
+    let finite = |x: T| x.into().is_finite();
+    if let Some(k) = (0..n).find(|&k| !(finite(positions[k]) && finite(velocities[k]))) {
+        let name = &map.names()[k];
+        report.fault("non-finite state", || format!("joint {name} is not finite"));
+        return false;
+    }
+    true
+}
+
+/// The oldest state (s) a link's law acts on: `max_state_age` if given, else ten periods,
+/// and never older than the state timeout.
+pub(crate) fn max_state_age(given: Option<f64>, period: f64, timeout: Duration) -> f64 {
+    given.unwrap_or(10.0 * period).min(timeout.as_secs_f64())
 }
 
 /// A free-running loop's schedule: each period ends one period after the previous one's end,

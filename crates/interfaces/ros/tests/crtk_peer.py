@@ -71,7 +71,12 @@ def main(msg_dir, ns):
     deadline = time.monotonic() + 20
     while (get("os") is None or get("js") is None) and time.monotonic() < deadline:
         time.sleep(0.01)
-    time.sleep(0.5)  # the server connects to our publishers
+    # The server connects to our publishers: what is published before is lost, so wait
+    # until each has its subscriber (rospy counts the connections).
+    for pub in (state_command, servo_jf, servo_jp, servo_cf, gravity):
+        while pub.get_num_connections() == 0 and time.monotonic() < deadline + 10:
+            time.sleep(0.01)
+    time.sleep(0.1)
     result = {"initial_state": get("os").state, "names": list(get("js").name)}
     q_start = list(get("js").position)
     n = len(q_start)

@@ -4,10 +4,14 @@
 #      again through CRTK (the MTM served by `serve --crtk /MTMR --plant ambf`, free-running);
 #   2. the KUKA's gravity compensation at the scenario's bent pose (approached first, 2 s);
 #   3. the poster's Cartesian impedance line on the KUKA (approached first);
+#   4. the PSM's and the ECM's closed-loop gravity compensation at their scenarios' poses
+#      (approached first, 2 s): their insertion sliders are driven as AMBF applies a slider's
+#      effort (central forces at the two bodies' COMs), so the law's efforts go out as B(q)⁻¹;
 # and beside each the same scenario in the built-in simulator. CI does not run this; it needs
 # an AMBF 2.0 build (WPI-AIM/ambf, branch ambf-2.0; see the ROS bridge docs).
 #
 #   scripts/check_real_ambf.sh /path/to/ambf_simulator [OUT_DIR]
+#   ROBOTS="psm ecm" scripts/check_real_ambf.sh ...   (a subset of: mtm kuka psm ecm)
 #
 # AMBF runs headless with a fixed 1 ms step (-g false -t true -p 1000) on a copy of each robot
 # file without its `gravity: {0,0,0}` line, so that AMBF's world gravity (-9.81 z) applies as
@@ -31,7 +35,9 @@ BIN="$ROOT/target/release/ambf-force"
 mkdir -p "$OUT"
 WORK="$(mktemp -d)"
 ln -s "$ROOT/models/meshes" "$WORK/meshes"
-for robot in kuka mtm; do
+ROBOTS="${ROBOTS:-mtm kuka psm ecm}"
+want() { [[ " $ROBOTS " == *" $1 "* ]]; }
+for robot in kuka mtm psm ecm; do
     sed '/^gravity:/d' "$ROOT/models/blender-$robot.yaml" > "$WORK/$robot.yaml"
 done
 
@@ -74,6 +80,7 @@ run_both() { # NAME SCENARIO ARGS...
     "$BIN" run "$ROOT/scenarios/$scenario" --quiet --out "$OUT/${name}_builtin" "${dur[@]}"
 }
 
+if want mtm; then
 start_ambf mtm
 run_both mtm_full_gravity_hold mtm_full_gravity_hold.yaml --duration 2
 # The same MTM as a CRTK arm (serve --crtk through the AMBF plant, free-running), driven by
@@ -89,10 +96,20 @@ sleep 3
 kill "$CRTK_PID" 2>/dev/null || true
 wait "$CRTK_PID" 2>/dev/null || true
 stop_ambf
+fi
 
+if want kuka; then
 start_ambf kuka
 run_both kuka_gravity_hold kuka_gravity_hold.yaml --approach 2 --duration 2
 run_both kuka_impedance_line kuka_impedance_line.yaml --approach 2
 stop_ambf
+fi
+
+for robot in psm ecm; do
+    want "$robot" || continue
+    start_ambf "$robot"
+    run_both "${robot}_gravity_hold" "${robot}_gravity_hold.yaml" --approach 2 --duration 2
+    stop_ambf
+done
 echo
 echo "check_real_ambf.sh: outputs in $OUT"

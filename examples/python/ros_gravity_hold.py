@@ -59,6 +59,10 @@ def main() -> None:
                 safe += 1  # keep the last command
             else:
                 tau = model.gravity(m["q"])
+                if not a.crtk:
+                    # AMBF pushes a slider at its two bodies' COMs: send the efforts whose
+                    # generalized forces are g(q) (a CRTK arm takes generalized efforts).
+                    tau = model.commands_for(m["q"], tau)
             if k == 0:
                 plant.hold(tau)
             plant.step(tau)

@@ -30,6 +30,12 @@ pub enum DynamicsError {
     /// M(q) is not positive definite (a body without inertia about a moving axis).
     #[error("the joint-space inertia M(q) is not positive definite")]
     NotPositiveDefinite,
+    /// The actuation map B(q) cannot be inverted (a slider whose effort does not move it
+    /// along its axis).
+    #[error(
+        "the actuation map B(q) is singular: no effort commands produce these generalized forces"
+    )]
+    SingularActuation,
 }
 
 /// `Ok` when a per-link input has one entry per link, the world included.

@@ -13,7 +13,7 @@
 //!
 //! | pass | writes |
 //! |---|---|
-//! | [`forward_kinematics`], [`potential_energy`] | `o_m_i` |
+//! | [`forward_kinematics`], [`potential_energy`], [`ActuationMap::update`] | `o_m_i` |
 //! | [`forward_kinematics_velocity`], [`kinetic_energy`] | `li_m_i`, `o_m_i`, `v` |
 //! | [`frame_jacobian`] | `o_m_i`, `j` |
 //! | [`frame_jacobian_from_kinematics`] (reads `o_m_i`) | `j` |
@@ -46,6 +46,7 @@
 #![warn(missing_docs)]
 
 mod aba;
+mod actuation;
 mod base_parameters;
 mod closed_dynamics;
 mod coriolis;
@@ -67,6 +68,7 @@ mod task_space;
 mod trig;
 
 pub use aba::{aba, aba_world, solve_mass_matrix};
+pub use actuation::ActuationMap;
 pub use base_parameters::{base_parameters, base_parameters_of, BaseParameters, PARAMETER_NAMES};
 pub use closed_dynamics::{
     close_state, closed_forward_dynamics, closed_inverse_dynamics, closed_mass_matrix,

@@ -22,8 +22,8 @@ use crate::ToolFrame;
 use ambf_algorithms::linalg::{cholesky_in_place, forward_substitute};
 use ambf_algorithms::{
     actuated_gravity, closed_inverse_dynamics, closed_motion, crba, frame_acceleration_bias,
-    frame_jacobian_from_kinematics, rnea, solve_closure, Data, DynamicsError, LoopData, LoopError,
-    ReferenceFrame,
+    frame_jacobian_from_kinematics, rnea, solve_closure, velocity_map, ActuationMap, Data,
+    DynamicsError, LoopData, LoopError, ReferenceFrame,
 };
 use ambf_model::Model;
 use ambf_spatial::{Mat6, Vec6};
@@ -40,6 +40,9 @@ pub struct ClosedView {
     model: Arc<Model>,
     data: Data,
     loops: LoopData,
+    actuation: ActuationMap,
+    u_a: Vec<f64>,
+    g_a: Vec<f64>,
     /// The closed tree configuration of the last state (the warm start of the next).
     q_tree: Vec<f64>,
     solved: bool,
@@ -91,6 +94,9 @@ impl ClosedView {
         let data = Data::new(&model);
         let q = model.neutral();
         Self {
+            actuation: ActuationMap::new(&model),
+            u_a: vec![0.0; na],
+            g_a: vec![0.0; na],
             guess: q.clone(),
             neutral: model.neutral(),
             q_tree: q,
@@ -288,6 +294,23 @@ impl DynamicsView for ClosedView {
             qd: &self.qda,
         })
     }
+    /// The actuated commands `u_a` with `Gᵀ B(q) S_a u_a = u` (B = I: `u` itself).
+    fn commands(&mut self, u: &[f64], tau: &mut [f64]) -> Result<(), LoopError> {
+        tau.fill(0.0);
+        if self.actuation.is_identity() {
+            self.u_a.copy_from_slice(u);
+        } else {
+            let (model, data, loops) = (&*self.model, &mut self.data, &mut self.loops);
+            self.actuation.update(model, data, &self.q_tree)?;
+            velocity_map(model, data, loops, &self.q_tree)?;
+            self.actuation
+                .solve_closed(&loops.g_map, &loops.actuated, u, &mut self.u_a)?;
+        }
+        for (c, &k) in self.loops.actuated.iter().enumerate() {
+            tau[k] = self.u_a[c];
+        }
+        Ok(())
+    }
     /// Closed-loop gravity compensation `Gᵀ g` on the actuated joints when the actuated
     /// state is finite and the loops close, zero otherwise; clamped.
     fn safe_output(
@@ -308,9 +331,15 @@ impl DynamicsView for ClosedView {
                     .gravity()
                     .is_ok_and(|g| g.iter().all(|x| x.is_finite()));
             if ok {
-                for (c, &k) in self.loops.actuated.iter().enumerate() {
-                    tau[k] = self.loops.gravity_actuated[c];
+                // Through a scratch taken out of self (no allocation), as `commands` needs &mut self.
+                let mut g_a = std::mem::take(&mut self.g_a);
+                g_a.copy_from_slice(self.loops.gravity_actuated.as_slice());
+                if self.commands(&g_a, tau).is_err() {
+                    for (c, &k) in self.loops.actuated.iter().enumerate() {
+                        tau[k] = g_a[c];
+                    }
                 }
+                self.g_a = g_a;
             }
         }
         ControlStatus {

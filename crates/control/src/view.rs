@@ -12,7 +12,7 @@ use crate::status::{ControlStatus, SafeReason};
 use crate::ToolFrame;
 use ambf_algorithms::{
     crba, frame_acceleration_bias, gravity, nonlinear_effects, rnea,
-    task_space_inverse_inertia_from_kinematics, Data, LoopError, ReferenceFrame,
+    task_space_inverse_inertia_from_kinematics, ActuationMap, Data, LoopError, ReferenceFrame,
 };
 use ambf_model::Model;
 use ambf_spatial::{Mat6, Se3, Vec6};
@@ -66,6 +66,12 @@ pub trait DynamicsView: Send {
     fn inverse_dynamics(&mut self, qdd: &[f64]) -> Result<&DVector<f64>, LoopError>;
     /// The task-space terms of a tool frame; `coriolis`: h = C q̇ + g, else h = g.
     fn task(&mut self, tool: &ToolFrame, coriolis: bool) -> Result<TaskTerms<'_>, LoopError>;
+    /// The joint commands whose generalized forces are the coordinate efforts `u` (length m),
+    /// into the tree efforts `tau` (zero on the joints that are not coordinates), at the last
+    /// `set_state`: `u` itself where every effort is its joint's generalized force, else
+    /// `B(q)⁻¹` of AMBF's actuation (`ambf_algorithms::ActuationMap`: a slider pushes at its
+    /// two bodies' COMs, so its effort also turns the joints that carry both).
+    fn commands(&mut self, u: &[f64], tau: &mut [f64]) -> Result<(), LoopError>;
     /// The safe output (gravity compensation where possible, else zero), clamped.
     fn safe_output(
         &mut self,
@@ -93,13 +99,11 @@ pub(crate) fn guarded<V: DynamicsView>(
     }
     let ok = view.set_state(s.q, s.qd).is_ok()
         && law(view, u).is_ok()
-        && u.iter().all(|x| x.is_finite());
+        && u.iter().all(|x| x.is_finite())
+        && view.commands(u, tau).is_ok()
+        && tau.iter().all(|x| x.is_finite());
     if !ok {
         return view.safe_output(safety, s.q, tau, SafeReason::NonFiniteOutput);
-    }
-    tau.fill(0.0);
-    for (c, &k) in view.coordinates().iter().enumerate() {
-        tau[k] = u[c];
     }
     ControlStatus {
         safe: None,
@@ -138,6 +142,8 @@ pub(crate) use guarded_accessors;
 pub struct TreeView {
     model: Arc<Model>,
     data: Data,
+    actuation: ActuationMap,
+    generalized: Vec<f64>,
     coords: Vec<usize>,
     q: Vec<f64>,
     qd: Vec<f64>,
@@ -150,6 +156,8 @@ impl TreeView {
         let n = model.nv;
         Self {
             data: Data::new(&model),
+            actuation: ActuationMap::new(&model),
+            generalized: vec![0.0; n],
             coords: (0..n).collect(),
             q: vec![0.0; n],
             qd: vec![0.0; n],
@@ -221,6 +229,28 @@ impl DynamicsView for TreeView {
         tau: &mut [f64],
         reason: SafeReason,
     ) -> ControlStatus {
-        safety.safe_output(&self.model, &mut self.data, q, tau, reason)
+        let mut status = safety.safe_output(&self.model, &mut self.data, q, tau, reason);
+        if !self.actuation.is_identity() && q.iter().all(|x| x.is_finite()) {
+            self.generalized.copy_from_slice(tau);
+            let converted = self
+                .actuation
+                .update(&self.model, &mut self.data, q)
+                .is_ok()
+                && self.actuation.solve(&self.generalized, tau).is_ok();
+            if !converted {
+                tau.copy_from_slice(&self.generalized);
+            }
+            status.saturated |= safety.clamp(tau);
+        }
+        status
+    }
+    fn commands(&mut self, u: &[f64], tau: &mut [f64]) -> Result<(), LoopError> {
+        if self.actuation.is_identity() {
+            tau.copy_from_slice(u);
+            return Ok(());
+        }
+        self.actuation
+            .update(&self.model, &mut self.data, &self.q)?;
+        Ok(self.actuation.solve(u, tau)?)
     }
 }

@@ -1,12 +1,13 @@
 //! The CRTK servo commands and the arm's operating state, checked independently:
 //! `servo_cf`'s efforts against virtual work (the tool's displacement under finite joint
-//! perturbations, the closure re-solved on the closed arms: no Jacobian of ours involved);
+//! perturbations, the closure re-solved on the closed arms: no Jacobian of ours involved),
+//! the commands' own work taken as AMBF applies them (a slider pushes at its bodies' COMs);
 //! `servo_jf` + gravity compensation, `servo_jp` and `servo_cp` in the simulators (the exact
 //! plants: the tree's and the closed-loop one), and the state machine's rules (servo
 //! commands refused until enabled and homed, homing busy then done, disable sends nothing).
 use ambf_algorithms::{solve_closure, Data, LoopData};
 use ambf_control::*;
-use ambf_model::Model;
+use ambf_model::{EffortApplication, LinkPoint, Model};
 use ambf_simulation::{ClosedLoopSimulator, Integrator, SimOptions, Simulator};
 use ambf_spatial::{Se3, Vec3, Vec6};
 use std::sync::Arc;
@@ -83,6 +84,40 @@ fn virtual_work(m: &Model, q: &[f64], coords: &[usize], tool: &ToolFrame, w: &Ve
         .collect()
 }
 
+/// The generalized forces of the joint commands `tau` on the coordinates, by virtual work as
+/// AMBF applies them: a hinge's effort works on its own angle, a slider's pair of central
+/// forces `±u·â` on its two bodies' COMs (â held at q), the closure re-solved on a closed arm.
+fn command_work(m: &Model, q: &[f64], coords: &[usize], tau: &[f64]) -> Vec<f64> {
+    let mut ld = (!m.loops.is_empty()).then(|| LoopData::new(m));
+    let mut d = Data::new(m);
+    ambf_algorithms::forward_kinematics(m, &mut d, q).unwrap();
+    let axes: Vec<Vec3> = (0..m.nv).map(|j| d.o_m_i[j + 1].rot * Vec3::z()).collect();
+    let h = 1e-6;
+    coords
+        .iter()
+        .map(|&k| {
+            let mut at = |s: f64| {
+                let mut qp = q.to_vec();
+                qp[k] += s;
+                if let Some(ld) = ld.as_mut() {
+                    closed(m, ld, &mut qp);
+                }
+                ambf_algorithms::forward_kinematics(m, &mut d, &qp).unwrap();
+                let point = |p: &LinkPoint| d.o_m_i[p.link].act_point(&p.point);
+                (0..m.nv)
+                    .map(|j| match m.effort_application[j] {
+                        EffortApplication::CentralForces { parent, child } => {
+                            tau[j] * axes[j].dot(&(point(&child) - point(&parent)))
+                        }
+                        EffortApplication::Generalized => tau[j] * qp[j],
+                    })
+                    .sum::<f64>()
+            };
+            (at(h) - at(-h)) / (2.0 * h)
+        })
+        .collect()
+}
+
 fn ready_arm(m: &Arc<Model>, loops: Loops, q: &[f64]) -> ServoArm {
     let tool = last_body_tool(m);
     let gains = if loops == Loops::Closed {
@@ -132,12 +167,13 @@ fn servo_cf_is_virtual_work_on_the_tree_and_on_the_closed_arms() {
         let mut tau = vec![0.0; m.nv];
         let zeros = vec![0.0; m.nv];
         arm.update(&state(1.0, &q, &zeros), &mut tau).unwrap();
+        let produced = command_work(&m, &q, &coords, &tau);
         for (c, &k) in coords.iter().enumerate() {
             let tol = 1e-6 * (1.0 + reference[c].abs());
             assert!(
-                (tau[k] - reference[c]).abs() < tol,
-                "{name}: joint {k}: servo_cf {} vs virtual work {}",
-                tau[k],
+                (produced[c] - reference[c]).abs() < tol,
+                "{name}: joint {k}: servo_cf's commands do {} vs the wrench's virtual work {}",
+                produced[c],
                 reference[c]
             );
         }

@@ -292,7 +292,9 @@ pub fn build_model(adf: &AdfModel, _opts: &BuildOptions) -> Result<Model, ModelE
         ambf_active_joints: crate::active::ambf_active_joints(adf),
         ambf_root: crate::active::ambf_root_name(adf).unwrap_or_default(),
         warnings,
+        effort_application: Vec::new(),
     };
+    model.effort_application = crate::actuation::ambf_effort_application(&model);
     check_zero_configuration(adf, &mut model);
     Ok(model)
 }

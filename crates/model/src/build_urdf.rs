@@ -215,5 +215,6 @@ pub fn build_from_urdf(robot: &UrdfRobot, opts: &UrdfOptions) -> Result<Model, M
         // A URDF robot is no AMBF object.
         ambf_root: String::new(),
         warnings: robot.warnings.clone(),
+        effort_application: vec![crate::EffortApplication::Generalized; offsets.nv],
     })
 }

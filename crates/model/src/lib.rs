@@ -9,6 +9,7 @@
 #![warn(missing_docs)]
 
 pub mod active;
+mod actuation;
 mod build_adf;
 mod build_urdf;
 mod error;
@@ -21,6 +22,7 @@ mod load;
 mod loops;
 mod model;
 
+pub use actuation::{EffortApplication, LinkPoint};
 pub use build_adf::{build_model, BuildOptions};
 pub use build_urdf::{build_from_urdf, UrdfOptions};
 pub use error::ModelError;

@@ -1,5 +1,5 @@
 //! The immutable model.
-use crate::{BodyFrame, FrameId, JointInfo, JointKind, LoopClosure};
+use crate::{BodyFrame, EffortApplication, FrameId, JointInfo, JointKind, LoopClosure};
 use ambf_description::Warning;
 use ambf_spatial::{Inertia, Se3, Vec3};
 use std::path::PathBuf;
@@ -85,6 +85,9 @@ pub struct Model {
     pub ambf_root: String,
     /// The loader's and the builder's warnings about the file.
     pub warnings: Vec<Warning>,
+    /// Per coordinate, how its effort command acts on the bodies (AMBF's sliders push at the
+    /// two bodies' COMs; see [`EffortApplication`]).
+    pub effort_application: Vec<EffortApplication>,
 }
 
 impl Model {
@@ -244,6 +247,7 @@ impl Model {
             ambf_active_joints: links.iter().map(|l| format!("joint_{}", l.name)).collect(),
             ambf_root: "world".into(),
             warnings: Vec::new(),
+            effort_application: vec![EffortApplication::Generalized; n],
         };
         for (k, l) in links.iter().enumerate() {
             if l.parent > k {

@@ -1,10 +1,12 @@
 //! The continuous dynamics the integrators sample:
-//! `q̈ = ABA(q, q̇, τ + τ_ext(t, q, q̇)) = M⁻¹ (τ + τ_ext − C q̇ − g)`.
+//! `q̈ = ABA(q, q̇, B(q) u + τ_ext(t, q, q̇)) = M⁻¹ (B u + τ_ext − C q̇ − g)`, with u the
+//! joint effort commands and B(q) how the robot applies them (`ambf_algorithms::ActuationMap`:
+//! the identity, except on AMBF's sliders, which push at the two bodies' COMs).
 use crate::contact::{ContactReport, Obstacle};
 use crate::disturbance::Disturbance;
 use crate::error::SimError;
 use crate::external::ExternalForces;
-use ambf_algorithms::{aba, forward_kinematics_velocity, Data};
+use ambf_algorithms::{aba, forward_kinematics_velocity, ActuationMap, Data};
 use ambf_model::Model;
 
 #[derive(Clone, Debug)]
@@ -15,6 +17,7 @@ pub(crate) struct Dynamics {
     pub disturbances: Vec<Disturbance>,
     pub obstacles: Vec<Obstacle>,
     pub reports: Vec<ContactReport>,
+    actuation: ActuationMap,
     tau_total: Vec<f64>,
 }
 
@@ -27,6 +30,7 @@ impl Dynamics {
             disturbances: Vec::new(),
             obstacles: Vec::new(),
             reports: Vec::new(),
+            actuation: ActuationMap::new(&model),
             tau_total: vec![0.0; nv],
             model,
         }
@@ -36,8 +40,9 @@ impl Dynamics {
         !self.disturbances.is_empty() || !self.obstacles.is_empty()
     }
 
-    /// The total joint effort `τ + τ_ext(t, q, q̇)` (contacts and disturbances mapped by
-    /// Jᵀ); `record` keeps the contact reports and per-link wrenches of this evaluation.
+    /// The total generalized force `B(q) u + τ_ext(t, q, q̇)` of the commands `tau` (contacts
+    /// and disturbances mapped by Jᵀ); `record` keeps the contact reports and per-link
+    /// wrenches of this evaluation.
     pub fn total_effort(
         &mut self,
         t: f64,
@@ -46,6 +51,12 @@ impl Dynamics {
         tau: &[f64],
         record: bool,
     ) -> Result<&[f64], SimError> {
+        if self.actuation.is_identity() {
+            self.tau_total.copy_from_slice(tau);
+        } else {
+            self.actuation.update(&self.model, &mut self.data, q)?;
+            self.actuation.apply(tau, &mut self.tau_total);
+        }
         if self.has_external() {
             forward_kinematics_velocity(&self.model, &mut self.data, q, qd)?;
             let Dynamics {
@@ -58,11 +69,9 @@ impl Dynamics {
                 ..
             } = self;
             ext.compute(model, data, q, t, disturbances, obstacles, reports, record)?;
-            for ((o, a), b) in self.tau_total.iter_mut().zip(tau).zip(&self.ext.tau) {
-                *o = a + b;
+            for (o, b) in self.tau_total.iter_mut().zip(&self.ext.tau) {
+                *o += b;
             }
-        } else {
-            self.tau_total.copy_from_slice(tau);
         }
         Ok(&self.tau_total)
     }

@@ -9,8 +9,8 @@ use crate::convert::{out_dmat, out_mat, out_vec, out_vec_fn, read_vec};
 use crate::model::{dyn_err, PyModel};
 use ambf_algorithms::{
     actuated_gravity, closed_forward_dynamics, closed_inverse_dynamics, closed_mass_matrix,
-    closed_motion, constraint_rank, loop_constraints, solve_closure, velocity_map, ClosureReport,
-    Data, LoopData, LoopError,
+    closed_motion, constraint_rank, loop_constraints, solve_closure, velocity_map, ActuationMap,
+    ClosureReport, Data, LoopData, LoopError,
 };
 use ambf_model::Model;
 use numpy::PyUntypedArray;
@@ -324,6 +324,30 @@ impl PyClosedLoops {
         let g = actuated_gravity(&self.model, &mut self.data, &mut self.ld, &self.q)
             .map_err(dyn_err)?;
         out_vec(py, out, g.as_slice())
+    }
+
+    /// The actuated effort commands u_a whose actuated generalized forces are τ_a
+    /// (Gᵀ B(q) S_a u_a = τ_a; na; N·m or N): what to send AMBF so that the closed mechanism
+    /// receives τ_a (e.g. τ_a = gravity(q)), AMBF's sliders pushing at their bodies' centres
+    /// of mass. τ_a itself where every effort is its joint's generalized force.
+    #[pyo3(signature = (q, tau_a, *, out=None))]
+    fn commands_for<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        tau_a: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyUntypedArray>> {
+        self.read_q(q)?;
+        self.read_a(tau_a, "tau_a", true)?;
+        let mut map = ActuationMap::new(&self.model);
+        map.update(&self.model, &mut self.data, &self.q)
+            .map_err(dyn_err)?;
+        velocity_map(&self.model, &mut self.data, &mut self.ld, &self.q).map_err(dyn_err)?;
+        let mut u = vec![0.0; self.ld.actuated.len()];
+        map.solve_closed(&self.ld.g_map, &self.ld.actuated, &self.xa, &mut u)
+            .map_err(dyn_err)?;
+        out_vec(py, out, &u)
     }
 
     /// Inertia in actuated coordinates M_a = Gᵀ M(q) G (na × na, symmetric positive

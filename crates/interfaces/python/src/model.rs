@@ -7,8 +7,8 @@ use ambf_algorithms::model_summary as inspect_text;
 use ambf_algorithms::{
     aba, coriolis_matrix, crba, forward_kinematics, frame_acceleration_bias,
     frame_jacobian_from_kinematics, gravity, joint_torque_regressor, kinetic_energy,
-    model_parameters, nonlinear_effects, potential_energy, rnea, task_space_inertia, Data,
-    DynamicsError, ReferenceFrame,
+    model_parameters, nonlinear_effects, potential_energy, rnea, task_space_inertia, ActuationMap,
+    Data, DynamicsError, ReferenceFrame,
 };
 use ambf_description::{InertiaMode, LoadOptions};
 use ambf_model::{ClosureKind, Model, UrdfOptions};
@@ -545,6 +545,43 @@ impl PyModel {
     /// I_xx, I_xy, I_yy, I_xz, I_yz, I_zz]` with I about the link origin (Pinocchio's order).
     fn parameters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyUntypedArray>> {
         out_vec(py, None, &model_parameters(&self.model))
+    }
+
+    /// The actuation map B(q) (nv × nv): the generalized forces of effort commands u are
+    /// τ = B u. The identity except on AMBF's sliders, whose effort is a pair of central
+    /// forces at the two bodies' centres of mass (a couple on the joints that carry both).
+    #[pyo3(signature = (q, *, out=None))]
+    fn actuation_map<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyUntypedArray>> {
+        self.read_q(q)?;
+        let mut map = ActuationMap::new(&self.model);
+        map.update(&self.model, &mut self.data, &self.q)
+            .map_err(dyn_err)?;
+        out_dmat(py, out, &map.matrix(self.model.nv))
+    }
+
+    /// The effort commands u = B(q)⁻¹ τ whose generalized forces are τ (N·m or N): what to
+    /// send AMBF so that it applies τ (e.g. τ = gravity(q)).
+    #[pyo3(signature = (q, tau, *, out=None))]
+    fn commands_for<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyUntypedArray>> {
+        self.read_q(q)?;
+        self.read_x(tau, "tau")?;
+        let mut map = ActuationMap::new(&self.model);
+        map.update(&self.model, &mut self.data, &self.q)
+            .map_err(dyn_err)?;
+        let mut u = vec![0.0; self.model.nv];
+        map.solve(&self.x, &mut u).map_err(dyn_err)?;
+        out_vec(py, out, &u)
     }
 
     /// Forward dynamics q̈ = M⁻¹(τ − C q̇ − g) (rad/s² or m/s²), by ABA.

@@ -6,8 +6,8 @@
 //! order, the chosen [`JointTerms`].
 use crate::joint_terms::{JointFriction, JointTerms};
 use ambf_algorithms::{
-    closed_torque_regressor, joint_torque_regressor, model_parameters, solve_closure, Data,
-    LoopData, LoopError, LINK_PARAMETERS, PARAMETER_NAMES,
+    closed_torque_regressor, joint_torque_regressor, model_parameters, solve_closure, velocity_map,
+    ActuationMap, Data, LoopData, LoopError, LINK_PARAMETERS, PARAMETER_NAMES,
 };
 use ambf_model::Model;
 use nalgebra::DMatrix;
@@ -23,6 +23,10 @@ pub struct IdentificationModel {
     q: Vec<f64>,
     qd_a: Vec<f64>,
     qdd_a: Vec<f64>,
+    actuation: ActuationMap,
+    u_tree: Vec<f64>,
+    tau_tree: Vec<f64>,
+    tau_driven: Vec<f64>,
 }
 
 impl IdentificationModel {
@@ -42,6 +46,10 @@ impl IdentificationModel {
             q: vec![0.0; n],
             qd_a: vec![0.0; m],
             qdd_a: vec![0.0; m],
+            actuation: ActuationMap::new(&model),
+            u_tree: vec![0.0; n],
+            tau_tree: vec![0.0; n],
+            tau_driven: vec![0.0; m],
             model,
             terms,
             loops,
@@ -133,6 +141,57 @@ impl IdentificationModel {
             }
         }
         Ok(&self.phi)
+    }
+
+    /// The closed configuration of the last [`IdentificationModel::regressor`] call (the
+    /// state as given, on a tree).
+    pub fn configuration(&self) -> &[f64] {
+        &self.q
+    }
+
+    /// The driven joints' generalized efforts (the rows' left-hand side τ) that the effort
+    /// commands `u` (model order; only the driven entries are read) produce at the state of
+    /// the last [`IdentificationModel::regressor`] call: `B(q) u` on a tree, `Gᵀ B(q) S_a u_a`
+    /// on a closed arm, B the robot's actuation map (AMBF's sliders push at their bodies'
+    /// COMs; otherwise B = I).
+    pub fn efforts(&mut self, u: &[f64]) -> Result<&[f64], LoopError> {
+        self.u_tree.fill(0.0);
+        for &k in &self.driven {
+            self.u_tree[k] = u[k];
+        }
+        if self.actuation.is_identity() {
+            self.tau_tree.copy_from_slice(&self.u_tree);
+        } else {
+            self.actuation
+                .update(&self.model, &mut self.data, &self.q)?;
+            self.actuation.apply(&self.u_tree, &mut self.tau_tree);
+        }
+        match &mut self.loops {
+            Some(ld) => {
+                let g = velocity_map(&self.model, &mut self.data, ld, &self.q)?;
+                for (c, t) in self.tau_driven.iter_mut().enumerate() {
+                    *t = (0..self.model.nv)
+                        .map(|r| g[(r, c)] * self.tau_tree[r])
+                        .sum();
+                }
+            }
+            None => {
+                for (t, &k) in self.tau_driven.iter_mut().zip(&self.driven) {
+                    *t = self.tau_tree[k];
+                }
+            }
+        }
+        Ok(&self.tau_driven)
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The joint terms.
+    pub fn terms(&self) -> JointTerms {
+        self.terms
     }
 
     /// Φ of many samples stacked, sample after sample.

@@ -12,9 +12,25 @@
 #![warn(missing_docs)]
 
 mod estimate;
+mod excitation;
 mod identification_model;
+mod identify;
 mod joint_terms;
+mod motion_log;
+mod parameter_file;
+mod preprocess;
 
-pub use estimate::{ordinary_least_squares, weighted_least_squares, Estimate};
+pub use estimate::{
+    ordinary, ordinary_least_squares, weighted, weighted_least_squares, Estimate, LeastSquares,
+    NormalEquations, Solution, StackedRows,
+};
+pub use excitation::{design_excitation, Excitation, ExcitationOptions};
 pub use identification_model::IdentificationModel;
+pub use identify::{
+    identify, structural_base_parameters, Identification, IdentifyOptions, JointFit, Method,
+    STACKED_LIMIT_BYTES,
+};
 pub use joint_terms::{JointFriction, JointTerms};
+pub use motion_log::{LogError, MotionLog, MAX_LOG_BYTES};
+pub use parameter_file::{inconsistent_links, parameter_file};
+pub use preprocess::{samples, uniform_damping_factor, zero_phase_lowpass, Preprocessing, Sample};

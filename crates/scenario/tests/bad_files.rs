@@ -462,3 +462,28 @@ fn a_gain_of_the_wrong_kind_names_every_form_it_takes() {
         ],
     );
 }
+
+/// A joint-space `fourier` excitation in place of BASE's controller and trajectory.
+fn fourier(joints: &str) -> String {
+    BASE.replace(
+        "controller:\n  type: cartesian_impedance\n  stiffness_scale: 0.5\n  posture_stiffness: 5.0\ntrajectory:\n  type: hold\n",
+        &format!(
+            "controller:\n  type: computed_torque\n  kp: 400\n  kd: 40\ntrajectory:\n  type: fourier\n  base_hz: 0.5\n  periods: 1\n  joints:\n{joints}"
+        ),
+    )
+}
+
+#[test]
+fn a_fourier_excitation_must_start_at_rest_and_stay_in_the_limits() {
+    // Valid: Σ a = 0, Σ l·b = 0.
+    let ok = fourier("    link1-link2: {a: [0.2, -0.2], b: [0.2, -0.1]}\n");
+    Scenario::from_str_with(&ok, &path(), &[]).unwrap();
+    let e = err(&fourier("    link1-link2: {a: [0.2, 0.1], b: [0.0, 0.0]}\n"));
+    check(&e, 15, "trajectory", &["does not start at rest", "Σ a = 0"]);
+    let e = err(&fourier("    link1-link2: {a: [20, -20], b: [0, 0]}\n"));
+    check(&e, 15, "trajectory", &["leaves the limits of joint `link1-link2`"]);
+    let e = err(&fourier("    link1-link2: {a: [0.2], b: [0.2, -0.1]}\n"));
+    check(&e, 19, "trajectory", &["same length"]);
+    let e = err(&fourier("    nojoint: {a: [0.2, -0.2], b: [0.2, -0.1]}\n"));
+    check(&e, 19, "trajectory", &["nojoint"]);
+}

@@ -1,4 +1,4 @@
-//! Trajectories to track: in joint space (quintic, hold) and in Cartesian space (a line at
+//! Trajectories to track: in joint space (quintic, a Fourier series for excitation, hold) and in Cartesian space (a line at
 //! constant speed, minimum jerk, hold). Sampling allocates nothing.
 mod cartesian;
 mod joint;
@@ -7,7 +7,7 @@ mod reference;
 pub use cartesian::{
     CartesianHold, CartesianLine, CartesianSample, CartesianTrajectory, MinimumJerk,
 };
-pub use joint::{JointHold, JointQuintic, JointTrajectory};
+pub use joint::{JointFourier, JointHold, JointQuintic, JointTrajectory};
 pub use reference::Reference;
 
 /// The rest-to-rest quintic (minimum-jerk) profile s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ on τ ∈ [0, 1],

@@ -1,8 +1,8 @@
 //! A reference motion of any kind, as a value: what a scenario, a binding or a builder holds
 //! and hands to a law ([`crate::ControllerSpec::build`]).
 use super::{
-    CartesianHold, CartesianLine, CartesianTrajectory, JointHold, JointQuintic, JointTrajectory,
-    MinimumJerk,
+    CartesianHold, CartesianLine, CartesianTrajectory, JointFourier, JointHold, JointQuintic,
+    JointTrajectory, MinimumJerk,
 };
 
 /// A resolved reference: joint space for the joint-space laws, Cartesian (a tool frame's
@@ -13,6 +13,8 @@ pub enum Reference {
     JointHold(JointHold),
     /// A rest-to-rest quintic in joint space.
     JointQuintic(JointQuintic),
+    /// A finite Fourier series in joint space (an identification excitation).
+    JointFourier(JointFourier),
     /// Hold a tool pose.
     CartesianHold(CartesianHold),
     /// A straight tool line at constant speed.
@@ -27,6 +29,7 @@ impl Reference {
         match self {
             Reference::JointHold(t) => Some(Box::new(t.clone())),
             Reference::JointQuintic(t) => Some(Box::new(t.clone())),
+            Reference::JointFourier(t) => Some(Box::new(t.clone())),
             _ => None,
         }
     }
@@ -41,13 +44,17 @@ impl Reference {
     }
     /// Whether this is a joint-space reference.
     pub fn is_joint(&self) -> bool {
-        matches!(self, Reference::JointHold(_) | Reference::JointQuintic(_))
+        matches!(
+            self,
+            Reference::JointHold(_) | Reference::JointQuintic(_) | Reference::JointFourier(_)
+        )
     }
     /// Time after which the reference holds still.
     pub fn end_time(&self) -> f64 {
         match self {
             Reference::JointHold(t) => t.end_time(),
             Reference::JointQuintic(t) => t.end_time(),
+            Reference::JointFourier(t) => t.end_time(),
             Reference::CartesianHold(t) => t.end_time(),
             Reference::Line(t) => t.end_time(),
             Reference::MinimumJerk(t) => t.end_time(),

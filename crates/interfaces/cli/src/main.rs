@@ -67,6 +67,12 @@ enum Command {
     Serve(commands::serve::Args),
     /// Inverse kinematics of a body frame: q as JSON by AMBF joint name, converged, residual.
     Ik(commands::ik::Args),
+    /// Dynamic parameters from motion logs: the base parameters by least squares with their
+    /// standard deviations, the fit per joint, and a parameter file (`--out`).
+    Identify(commands::identify::Args),
+    /// An excitation for identification: a Fourier-series joint trajectory optimised for the
+    /// regressor's condition number, written as a scenario to `run`.
+    Excite(commands::excite::Args),
 }
 
 fn main() -> ExitCode {
@@ -82,6 +88,8 @@ fn main() -> ExitCode {
         Command::Check(a) => commands::check::run(&a, &mut out),
         Command::Ik(a) => commands::ik::run(&a, &mut out),
         Command::Serve(a) => commands::serve::run(&a, &mut out),
+        Command::Identify(a) => commands::identify::run(&a, &mut out),
+        Command::Excite(a) => commands::excite::run(&a, &mut out),
     };
     output::finish(&out, result)
 }

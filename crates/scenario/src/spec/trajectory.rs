@@ -7,7 +7,8 @@ use crate::error::ScenarioError;
 use crate::tree::{Ctx, Node};
 use ambf_algorithms::Data;
 use ambf_control::trajectory::{
-    CartesianHold, CartesianLine, JointHold, JointQuintic, MinimumJerk, Reference,
+    CartesianHold, CartesianLine, JointFourier, JointHold, JointQuintic, JointTrajectory,
+    MinimumJerk, Reference,
 };
 use ambf_control::{ControllerSpec, IkMode, ToolFrame};
 use ambf_model::Model;
@@ -34,6 +35,13 @@ pub(crate) enum RawTrajectory {
         to: Se3,
         duration: f64,
         start: f64,
+    },
+    Fourier {
+        base_hz: f64,
+        periods: f64,
+        start: f64,
+        /// Per joint given: (model index, a, b).
+        joints: Vec<(usize, Vec<f64>, Vec<f64>)>,
     },
 }
 
@@ -69,7 +77,7 @@ pub(crate) fn read_trajectory(
     let ty = c.choice(
         c.require(n, "type", "trajectory")?,
         "trajectory.type",
-        &["hold", "joint_quintic", "line", "min_jerk"],
+        &["hold", "joint_quintic", "line", "min_jerk", "fourier"],
     )?;
     Ok(match ty {
         "hold" => {
@@ -111,6 +119,50 @@ pub(crate) fn read_trajectory(
                 to: c.vec3(c.require(n, "to", "trajectory")?, "to")?,
                 speed: c.positive(c.require(n, "speed", "trajectory")?, "speed")?,
                 start: c.f64_or(n, "start", 0.0)?,
+            }
+        }
+        "fourier" => {
+            c.map(
+                n,
+                "trajectory",
+                &["type", "base_hz", "periods", "start", "joints"],
+            )?;
+            let joints_node = c.require(n, "joints", "trajectory")?;
+            let entries = joints_node.entries().ok_or_else(|| {
+                c.err(
+                    joints_node,
+                    "`joints` must be a mapping from joint name to {a: [...], b: [...]}",
+                )
+            })?;
+            let mut joints = Vec::new();
+            for (name, origin, v) in entries {
+                let k = joint_index(&c, model, name, origin)?;
+                c.map(v, &format!("joints.{name}"), &["a", "b"])?;
+                let list = |key: &str| -> Result<Vec<f64>, ScenarioError> {
+                    let what = format!("joints.{name}.{key}");
+                    c.seq(c.require(v, key, &format!("joints.{name}"))?, &what)?
+                        .iter()
+                        .map(|x| c.f64(x, &what))
+                        .collect()
+                };
+                let (a, b) = (list("a")?, list("b")?);
+                if a.len() != b.len() || a.is_empty() {
+                    return Err(c.err(
+                        v,
+                        format!(
+                            "joint `{name}`: `a` and `b` must be two lists of the same length (one coefficient per harmonic), got {} and {}",
+                            a.len(),
+                            b.len()
+                        ),
+                    ));
+                }
+                joints.push((k, a, b));
+            }
+            RawTrajectory::Fourier {
+                base_hz: c.positive(c.require(n, "base_hz", "trajectory")?, "base_hz")?,
+                periods: c.positive(c.require(n, "periods", "trajectory")?, "periods")?,
+                start: c.f64_or(n, "start", 0.0)?,
+                joints,
             }
         }
         _ => {
@@ -231,6 +283,64 @@ pub(crate) fn resolve_trajectory(
                 speed,
                 t0: start,
             })
+        }
+        RawTrajectory::Fourier {
+            base_hz,
+            periods,
+            start,
+            joints,
+        } => {
+            if cartesian {
+                return Err(c.err(
+                    node,
+                    "`fourier` is a joint-space trajectory; the Cartesian impedance controller \
+                     needs `hold`, `line` or `min_jerk`",
+                ));
+            }
+            let n = model.nv;
+            let (mut a, mut b) = (vec![Vec::new(); n], vec![Vec::new(); n]);
+            for (k, ak, bk) in joints {
+                a[k] = ak;
+                b[k] = bk;
+            }
+            let f = JointFourier {
+                q0: q0.to_vec(),
+                base_hz,
+                a,
+                b,
+                t0: start,
+                periods,
+            };
+            let (v0, a0) = f.rest_start();
+            if v0 > 1e-9 || a0 > 1e-9 {
+                return Err(c.err(
+                    node,
+                    format!(
+                        "the series does not start at rest (|q̇(0)| up to {v0:.3e}, |q̈(0)| up to {a0:.3e}): give Σ a = 0 and Σ l·b = 0 per joint"
+                    ),
+                ));
+            }
+            // Inside the limits all along (sampled at 2000 points per period).
+            let steps = (2000.0 * periods).ceil() as usize;
+            let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            for i in 0..=steps {
+                let t = start + f.duration() * i as f64 / steps as f64;
+                f.sample(t, &mut q, &mut qd, &mut qdd);
+                if let Some(k) = model.limit_violation(&q) {
+                    return Err(c.err(
+                        node,
+                        format!(
+                            "the series leaves the limits of joint `{}` [{}, {}] at t = {:.4} s (q = {:.6})",
+                            model.joints[k + 1].name,
+                            model.lower[k],
+                            model.upper[k],
+                            t,
+                            q[k]
+                        ),
+                    ));
+                }
+            }
+            Reference::JointFourier(f)
         }
         RawTrajectory::MinimumJerk {
             to,

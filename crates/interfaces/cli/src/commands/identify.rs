@@ -1,0 +1,270 @@
+//! `ambf-force identify`: the base parameters of a model from motion logs (see
+//! `ambf_identification`), a report, and the parameter file.
+use crate::args::ModelArgs;
+use ambf_identification::{
+    identify, inconsistent_links, parameter_file, uniform_damping_factor, IdentifyOptions,
+    JointTerms, MotionLog, Preprocessing,
+};
+use serde_json::json;
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Motion logs (CSV with `t`, `q_JOINT` or `q[JOINT]`, `tau_JOINT` or `tau[JOINT]`): the
+    /// logs of `ambf-force run`, AMBF recordings, or any such file at a fixed step.
+    #[arg(required = true)]
+    pub logs: Vec<PathBuf>,
+    /// A log kept out of the fit: its efforts are predicted and compared (per joint RMS).
+    #[arg(long)]
+    pub holdout: Option<PathBuf>,
+    /// `closed`: a model with loops in its actuated coordinates (Gᵀ Y: the loop links are
+    /// identified through the actuated joints); `cut`: its spanning tree.
+    #[arg(long, default_value = "closed")]
+    pub loops: String,
+    /// Per-joint terms beside the rigid bodies: `none`, `all`, or a comma list of `viscous`,
+    /// `coulomb`, `offset`, `spring`.
+    #[arg(long, default_value = "none")]
+    pub friction: String,
+    /// `ols` or `wls` (each joint weighted by its own noise level).
+    #[arg(long, default_value = "ols")]
+    pub method: String,
+    /// Zero-phase low-pass cutoff (Hz) on the logged positions before differentiating
+    /// (AMBF publishes float32 positions); none by default.
+    #[arg(long)]
+    pub cutoff: Option<f64>,
+    /// Rows between a logged command and the step it acts in: 1 for `ambf-force run` logs
+    /// (the default latency), 0 for AMBF recordings whose `tau` is the effort applied.
+    #[arg(long, default_value_t = 1)]
+    pub effort_delay: usize,
+    /// Rows dropped at each end after filtering.
+    #[arg(long, default_value_t = 0)]
+    pub trim: usize,
+    /// Ignore the model's body damping (by default the plant is taken to damp every body's
+    /// twist by the file's uniform factor each step, as AMBF does).
+    #[arg(long)]
+    pub no_body_damping: bool,
+    /// Write the parameter file here (YAML).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object instead of the report.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn terms(s: &str) -> Result<JointTerms, String> {
+    match s {
+        "none" => return Ok(JointTerms::NONE),
+        "all" => return Ok(JointTerms::ALL),
+        _ => {}
+    }
+    let mut t = JointTerms::NONE;
+    for part in s.split(',') {
+        match part.trim() {
+            "viscous" => t.viscous = true,
+            "coulomb" => t.coulomb = true,
+            "offset" => t.offset = true,
+            "spring" => t.spring = true,
+            other => {
+                return Err(format!(
+                "--friction: '{other}' is not one of none, all, viscous, coulomb, offset, spring"
+            ))
+            }
+        }
+    }
+    Ok(t)
+}
+
+pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
+    let model = a.model.load()?;
+    let closed = match a.loops.as_str() {
+        "closed" => true,
+        "cut" => false,
+        other => return Err(format!("--loops must be 'closed' or 'cut', got '{other}'")),
+    };
+    let logs = a
+        .logs
+        .iter()
+        .map(|p| MotionLog::read(p).map_err(|e| e.to_string()))
+        .collect::<Result<Vec<_>, _>>()?;
+    let dt = logs[0].dt;
+    if let Some(l) = logs.iter().find(|l| ((l.dt - dt) / dt).abs() > 1e-3) {
+        return Err(format!(
+            "{}: its step {} s differs from {}'s {dt} s",
+            l.source.display(),
+            l.dt,
+            logs[0].source.display()
+        ));
+    }
+    let damping_factor = if a.no_body_damping {
+        1.0
+    } else {
+        uniform_damping_factor(&model, dt).map_err(|e| {
+            format!(
+                "{}: {e} (or pass --no-body-damping)",
+                model.source.display()
+            )
+        })?
+    };
+    let opts = IdentifyOptions {
+        terms: terms(&a.friction)?,
+        closed,
+        method: a.method.parse()?,
+        preprocessing: Preprocessing {
+            cutoff_hz: a.cutoff,
+            effort_delay: a.effort_delay,
+            damping_factor,
+            trim: a.trim,
+        },
+    };
+    let mut ident = identify(model, &logs, &opts)?;
+    let e = ident.estimate.clone();
+    let finite = e
+        .beta
+        .iter()
+        .chain(&e.std)
+        .chain(&ident.theta)
+        .chain([&e.condition, &e.residual_rms])
+        .all(|x| x.is_finite());
+    if !finite {
+        return Err(
+            "the estimate is not finite: the logs do not determine the base parameters".into(),
+        );
+    }
+    let holdout = match &a.holdout {
+        Some(p) => {
+            let log = MotionLog::read(p).map_err(|e| e.to_string())?;
+            Some(ident.predict(&log, &opts.preprocessing)?.0)
+        }
+        None => None,
+    };
+    let inconsistent = inconsistent_links(&ident);
+    let names: Vec<String> = a.logs.iter().map(|p| p.display().to_string()).collect();
+    if let Some(path) = &a.out {
+        ambf_scenario::output_file::write_whole(
+            path,
+            parameter_file(&ident, &opts, &names).as_bytes(),
+        )?;
+    }
+    let m = ident.model.model();
+    let joints: Vec<String> = ident
+        .model
+        .driven()
+        .iter()
+        .map(|&k| m.joints[k + 1].name.clone())
+        .collect();
+    let file_values = ident.base.of(&ident.prior);
+    let base: Vec<String> = (0..ident.base.len())
+        .map(|i| {
+            ident
+                .base
+                .describe_with(i, |p| ident.model.parameter_name(p))
+        })
+        .collect();
+    if a.json {
+        let fits = |f: &Option<Vec<ambf_identification::JointFit>>| {
+            f.as_ref().map(|v| {
+                v.iter()
+                    .map(|x| json!({"effort_rms": x.effort_rms, "error_rms": x.error_rms}))
+                    .collect::<Vec<_>>()
+            })
+        };
+        let doc = json!({
+            "samples": ident.samples,
+            "joints": joints,
+            "condition": e.condition,
+            "residual_rms": e.residual_rms,
+            "joint_residual_rms": e.joint_residual_rms,
+            "joint_effort_rms": e.joint_effort_rms,
+            "file_joint_residual_rms": ident.prior_residual_rms,
+            "joint_sigma": e.joint_sigma,
+            "base_parameters": base.iter().enumerate().map(|(i, c)| json!({
+                "combination": c, "value": e.beta[i], "std": e.std[i], "file": file_values[i]
+            })).collect::<Vec<_>>(),
+            "theta": ident.theta,
+            "holdout": fits(&holdout),
+            "inconsistent_links": inconsistent.iter().map(|(l, why)| json!({"link": l, "why": why})).collect::<Vec<_>>(),
+        });
+        outln!(out, "{doc}");
+        return Ok(());
+    }
+    outln!(
+        out,
+        "identified {} base parameters of {} from {} samples ({} joints, {}): condition number {:.3e}",
+        ident.base.len(),
+        ident.model.parameters(),
+        ident.samples,
+        joints.len(),
+        a.method,
+        e.condition
+    );
+    outln!(
+        out,
+        "  {:<36} {:>12} {:>12} {:>8} {:>14} {:>8}",
+        "joint",
+        "effort RMS",
+        "residual",
+        "rel.",
+        "file's resid.",
+        "rel."
+    );
+    for (j, name) in joints.iter().enumerate() {
+        let (t, r, p) = (
+            e.joint_effort_rms[j],
+            e.joint_residual_rms[j],
+            ident.prior_residual_rms[j],
+        );
+        let pct = |x: f64| 100.0 * x / t.max(1e-300);
+        outln!(
+            out,
+            "  {name:<36} {t:>12.4e} {r:>12.4e} {:>7.2}% {p:>14.4e} {:>7.2}%",
+            pct(r),
+            pct(p)
+        );
+    }
+    if let Some(h) = &holdout {
+        outln!(out, "held-out log (predicted with the estimate):");
+        for (name, f) in joints.iter().zip(h) {
+            outln!(
+                out,
+                "  {name:<36} {:>12.4e} {:>12.4e} {:>7.2}%",
+                f.effort_rms,
+                f.error_rms,
+                100.0 * f.error_rms / f.effort_rms.max(1e-300)
+            );
+        }
+    }
+    outln!(
+        out,
+        "base parameters: estimate ± 1σ, relative σ, the model file's value, (estimate − file)/σ"
+    );
+    for (i, c) in base.iter().enumerate() {
+        let rel = e.std[i] / e.beta[i].abs().max(1e-300);
+        let z = (e.beta[i] - file_values[i]) / e.std[i].max(1e-300);
+        outln!(
+            out,
+            "  {:>14.6e} ± {:<11.3e} {:>8.1e} {:>14.6e} {:>8.1}  {c}",
+            e.beta[i],
+            e.std[i],
+            rel,
+            file_values[i],
+            z
+        );
+    }
+    let hidden = ident.model.parameters() - ident.base.len();
+    outln!(
+        out,
+        "{hidden} parameters are not identifiable on their own (folded into the combinations above)"
+    );
+    for (link, why) in &inconsistent {
+        outln!(
+            out,
+            "warning: link '{link}': {why} (least squares does not keep the estimate physical)"
+        );
+    }
+    if let Some(p) = &a.out {
+        outln!(out, "wrote {}", p.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,134 @@
+//! The identification workflow through the CLI, as a user runs it: `excite` designs an
+//! excitation scenario, `run` executes it in the built-in simulator (AMBF's stepping: body
+//! damping, one step of latency), `identify` reads the log and must return the model file's
+//! own base parameters — the simulator (ABA) made the data, not the regressor under test.
+//! Bad logs are refused with the file, line and column.
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn cli() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_ambf-force"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("ambf-force-identify-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn ok(cmd: &mut Command) -> String {
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{cmd:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+fn workflow(robot: &str, loops: &str) {
+    let model = ambf_test_support::models::shipped_path(robot);
+    let dir = scratch(robot);
+    let scenario = dir.join("excite.yaml");
+    let model_s = model.display().to_string();
+    let gravity = ["--gravity", "0,0,-9.81"];
+    let text = ok(cli()
+        .args(["excite", &model_s, "--loops", loops, "--periods", "1"])
+        .args(["--iterations", "60", "--out"])
+        .arg(&scenario)
+        .args(gravity));
+    assert!(text.contains("condition number"), "{text}");
+    let run_dir = dir.join("run");
+    ok(cli()
+        .arg("run")
+        .arg(&scenario)
+        .arg("--quiet")
+        .arg("--out")
+        .arg(&run_dir));
+    let log = run_dir.join("log.csv");
+    let json = ok(cli()
+        .args(["identify", &model_s, "--loops", loops, "--json"])
+        .arg(&log)
+        .args(gravity));
+    let v: Value = serde_json::from_str(&json).unwrap();
+    let base = v["base_parameters"].as_array().unwrap();
+    let cond = v["condition"].as_f64().unwrap();
+    let mut worst: f64 = 0.0;
+    for p in base {
+        let (est, file) = (p["value"].as_f64().unwrap(), p["file"].as_f64().unwrap());
+        worst = worst.max((est - file).abs() / (1e-3 + file.abs()));
+    }
+    println!(
+        "{robot}: {} base parameters, condition {cond:.3e}, worst relative error vs the file {worst:.2e}",
+        base.len()
+    );
+    assert!(
+        cond < 1e6,
+        "{robot}: the excitation leaves the condition at {cond:.3e}"
+    );
+    assert!(
+        worst < 1e-6,
+        "{robot}: the file's parameters came back to {worst:.2e}"
+    );
+    // The parameter file is written whole.
+    let params = dir.join("params.yaml");
+    ok(cli()
+        .args(["identify", &model_s, "--loops", loops, "--out"])
+        .arg(&params)
+        .arg(&log)
+        .args(gravity));
+    let text = std::fs::read_to_string(&params).unwrap();
+    assert!(
+        text.contains("links:") && text.contains("base_parameters:"),
+        "{text}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn excite_run_identify_returns_the_kukas_own_parameters() {
+    workflow("kuka", "cut");
+}
+
+#[test]
+fn excite_run_identify_returns_the_closed_mtms_own_parameters() {
+    workflow("mtm", "closed");
+}
+
+fn identify_error(log_text: &str) -> String {
+    let dir = scratch("bad");
+    let log = dir.join("log.csv");
+    std::fs::write(&log, log_text).unwrap();
+    let out = cli()
+        .arg("identify")
+        .arg(ambf_test_support::models::shipped_path("kuka"))
+        .arg(&log)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "a bad log is an error");
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(
+        err.contains(&log.display().to_string()),
+        "names the file: {err}"
+    );
+    let _ = std::fs::remove_dir_all(Path::new(&dir));
+    err
+}
+
+#[test]
+fn bad_logs_are_refused_with_the_place() {
+    let e = identify_error("t,q[base-link1],tau[base-link1]\n0,0,0\n0.001,nan,0\n0.002,0,0\n");
+    assert!(e.contains(":3:2:") && e.contains("finite"), "{e}");
+    let e = identify_error("t,q[base-link1],tau[base-link1]\n0,0,0\n0.001,x,0\n0.002,0,0\n");
+    assert!(e.contains(":3:2:") && e.contains("not a number"), "{e}");
+    let e = identify_error("t,q[base-link1]\n0,0\n0.001,0\n0.002,0\n");
+    assert!(e.contains("no effort column"), "{e}");
+    let e = identify_error("t,q[nojoint],tau[nojoint]\n0,0,0\n0.001,0,0\n0.002,0,0\n");
+    assert!(e.contains("'nojoint' is not a joint of the model"), "{e}");
+    let e = identify_error("t,q[base-link1],tau[base-link1]\n0,0,0\n0.001,0,0\n0.005,0,0\n");
+    assert!(e.contains("not evenly spaced"), "{e}");
+    let e = identify_error("t,q[base-link1],tau[base-link1]\n0,0,0\n0.001,0,0\n");
+    assert!(e.contains("at least 3"), "{e}");
+}

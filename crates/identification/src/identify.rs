@@ -7,7 +7,8 @@
 //! 2. Every log row becomes a sample ([`crate::samples`]), its rows `Φ_b θ_b = τ` with τ the
 //!    driven joints' generalized efforts of the commands ([`IdentificationModel::efforts`]).
 //! 3. OLS or WLS on those rows: stacked and solved by SVD while they fit in
-//!    [`STACKED_LIMIT_BYTES`], else through each joint's normal equations.
+//!    [`STACKED_LIMIT_BYTES`] (exact at any conditioning), else through each joint's normal
+//!    equations (fast; the error grows with the condition number squared).
 //! 4. The full θ̂ closest to the model's own θ₀ that has the estimated base parameters,
 //!    `θ̂ = θ₀ + Kᵀ(K Kᵀ)⁻¹(β̂ − K θ₀)` (K the base combination): what is not identifiable
 //!    stays at the file's values. It is not checked for physical consistency here.
@@ -18,8 +19,10 @@ use ambf_algorithms::{base_parameters_of, solve_closure, BaseParameters, Data, L
 use ambf_model::Model;
 use nalgebra::{DMatrix, DVector};
 
-/// The most memory a stacked base regressor may take before the normal equations are used.
-pub const STACKED_LIMIT_BYTES: usize = 256 << 20;
+/// The most memory a stacked base regressor may take before the normal equations are used
+/// (20 MB: about 8000 samples of the KUKA; its SVD then takes about 0.1 s, while the normal
+/// equations of a minute at 1 kHz take well under a second).
+pub const STACKED_LIMIT_BYTES: usize = 20 << 20;
 
 /// The estimator.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]

@@ -279,3 +279,108 @@ pub fn design_excitation(
         base: base.len(),
     })
 }
+
+/// `path` as a file in `dir` should name it: relative when they share more than the root,
+/// else absolute.
+fn relative_to(path: &std::path::Path, dir: Option<&std::path::Path>) -> String {
+    use std::path::{Path, PathBuf};
+    let abs = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+    let dir = dir
+        .map(|d| if d.as_os_str().is_empty() { Path::new(".") } else { d })
+        .and_then(|d| std::fs::canonicalize(d).ok());
+    if let Some(dir) = dir {
+        let (a, b): (Vec<_>, Vec<_>) = (dir.components().collect(), abs.components().collect());
+        let common = a.iter().zip(&b).take_while(|(x, y)| x == y).count();
+        if common > 1 {
+            let mut rel = PathBuf::new();
+            for _ in common..a.len() {
+                rel.push("..");
+            }
+            for c in &b[common..] {
+                rel.push(c);
+            }
+            return rel.display().to_string();
+        }
+    }
+    abs.display().to_string()
+}
+
+impl Excitation {
+    /// The scenario file (YAML) that runs `periods` periods of this excitation on `model`
+    /// under a computed-torque controller, after half a second at rest and with half a second
+    /// after; `dir` is the folder the file goes to (its model path is written relative to it).
+    pub fn scenario(
+        &self,
+        model: &Model,
+        closed: bool,
+        periods: f64,
+        dir: Option<&std::path::Path>,
+    ) -> String {
+        use std::fmt::Write as _;
+        let f = &self.trajectory;
+        let (start, hz) = (0.5, f.base_hz);
+        let duration = start + periods / hz + 0.5;
+        let name = model
+            .source
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let g = model.gravity;
+        let harmonics = f.a.iter().map(Vec::len).max().unwrap_or(0);
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "# Excitation for identification, designed by `ambf-force excite` for {}:",
+            model.source.display()
+        );
+        let _ = writeln!(
+            s,
+            "# a {harmonics}-harmonic Fourier series at {hz} Hz on {} joints, starting and ending at rest; the",
+            self.driven.len()
+        );
+        let _ = writeln!(
+            s,
+            "# condition number of its {} base parameters' regressor over a period is {:.4e} (seeded start: {:.4e}).",
+            self.base, self.condition, self.initial_condition
+        );
+        let _ = writeln!(s, "# Run it (`ambf-force run`), then `ambf-force identify MODEL LOG`.");
+        let _ = writeln!(s, "name: excite_{name}");
+        let _ = writeln!(
+            s,
+            "description: identification excitation, {periods} periods of {} s, computed torque",
+            1.0 / hz
+        );
+        let _ = writeln!(s, "model: {:?}", relative_to(&model.source, dir));
+        let _ = writeln!(s, "gravity: [{:?}, {:?}, {:?}]", g.x, g.y, g.z);
+        if closed && !model.loops.is_empty() {
+            let _ = writeln!(s, "loops: closed");
+        }
+        let _ = writeln!(s, "duration: {duration:?}");
+        let _ = writeln!(s, "dt: 0.001");
+        let _ = writeln!(s, "initial:\n  q:");
+        for &k in &self.driven {
+            let _ = writeln!(s, "    {:?}: {:?}", model.joints[k + 1].name, f.q0[k]);
+        }
+        let _ = writeln!(s, "controller:\n  type: computed_torque\n  kp: 400\n  kd: 40");
+        let _ = writeln!(s, "trajectory:\n  type: fourier");
+        let _ = writeln!(s, "  base_hz: {hz:?}\n  periods: {periods:?}\n  start: {start:?}");
+        let _ = writeln!(s, "  joints:");
+        let list = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("{x:e}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        for &k in &self.driven {
+            let _ = writeln!(
+                s,
+                "    {:?}: {{a: [{}], b: [{}]}}",
+                model.joints[k + 1].name,
+                list(&f.a[k]),
+                list(&f.b[k])
+            );
+        }
+        let _ = writeln!(s, "plots: [position, velocity, efforts]");
+        s
+    }
+}

@@ -13,7 +13,7 @@
 //!    `θ̂ = θ₀ + Kᵀ(K Kᵀ)⁻¹(β̂ − K θ₀)` (K the base combination): what is not identifiable
 //!    stays at the file's values. It is not checked for physical consistency here.
 use crate::estimate::{ordinary, weighted, Estimate, LeastSquares, NormalEquations, StackedRows};
-use crate::preprocess::{samples, Preprocessing, Sample};
+use crate::preprocess::{samples, uniform_damping_factor, Preprocessing, Sample};
 use crate::{IdentificationModel, JointTerms, MotionLog};
 use ambf_algorithms::{base_parameters_of, solve_closure, BaseParameters, Data, LoopData};
 use ambf_model::Model;
@@ -56,6 +56,86 @@ pub struct IdentifyOptions {
     pub method: Method,
     /// How the logs become samples.
     pub preprocessing: Preprocessing,
+}
+
+/// What to identify from log files, as the interfaces take it ([`identify_files`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IdentifySettings {
+    /// The per-joint terms beside the rigid bodies.
+    pub terms: JointTerms,
+    /// A model with loops in its actuated coordinates (else its tree).
+    pub closed: bool,
+    /// The estimator.
+    pub method: Method,
+    /// The zero-phase low-pass cutoff on q (Hz), if any.
+    pub cutoff_hz: Option<f64>,
+    /// Rows between a logged command and the step it acts in.
+    pub effort_delay: usize,
+    /// Rows dropped at each end.
+    pub trim: usize,
+    /// The plant damps every body's twist by the model's (uniform) body damping.
+    pub body_damping: bool,
+}
+
+/// Reads the logs (all at one step), takes the plant's damping factor from the model, and
+/// identifies (see [`identify`]); refuses an estimate that is not finite.
+pub fn identify_files(
+    model: Model,
+    paths: &[std::path::PathBuf],
+    s: &IdentifySettings,
+) -> Result<(Identification, IdentifyOptions), String> {
+    let logs = paths
+        .iter()
+        .map(|p| MotionLog::read(p).map_err(|e| e.to_string()))
+        .collect::<Result<Vec<_>, _>>()?;
+    let Some(first) = logs.first() else {
+        return Err("no log to identify from".into());
+    };
+    let dt = first.dt;
+    if let Some(l) = logs.iter().find(|l| ((l.dt - dt) / dt).abs() > 1e-3) {
+        return Err(format!(
+            "{}: its step {} s differs from {}'s {dt} s",
+            l.source.display(),
+            l.dt,
+            first.source.display()
+        ));
+    }
+    let damping_factor = if s.body_damping {
+        uniform_damping_factor(&model, dt).map_err(|e| {
+            format!(
+                "{}: {e} (or identify without body damping)",
+                model.source.display()
+            )
+        })?
+    } else {
+        1.0
+    };
+    let opts = IdentifyOptions {
+        terms: s.terms,
+        closed: s.closed,
+        method: s.method,
+        preprocessing: Preprocessing {
+            cutoff_hz: s.cutoff_hz,
+            effort_delay: s.effort_delay,
+            damping_factor,
+            trim: s.trim,
+        },
+    };
+    let ident = identify(model, &logs, &opts)?;
+    let e = &ident.estimate;
+    let finite = e
+        .beta
+        .iter()
+        .chain(&e.std)
+        .chain(&ident.theta)
+        .chain([&e.condition, &e.residual_rms])
+        .all(|x| x.is_finite());
+    if !finite {
+        return Err(
+            "the estimate is not finite: the logs do not determine the base parameters".into(),
+        );
+    }
+    Ok((ident, opts))
 }
 
 /// The result of [`identify`].

@@ -74,6 +74,33 @@ impl JointTerms {
     }
 }
 
+impl std::str::FromStr for JointTerms {
+    type Err = String;
+    /// `none`, `all`, or a comma list of `viscous`, `coulomb`, `offset`, `spring`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "none" => return Ok(Self::NONE),
+            "all" => return Ok(Self::ALL),
+            _ => {}
+        }
+        let mut t = Self::NONE;
+        for part in s.split(',') {
+            match part.trim() {
+                "viscous" => t.viscous = true,
+                "coulomb" => t.coulomb = true,
+                "offset" => t.offset = true,
+                "spring" => t.spring = true,
+                other => {
+                    return Err(format!(
+                        "the joint terms: '{other}' is not one of none, all, viscous, coulomb, offset, spring"
+                    ))
+                }
+            }
+        }
+        Ok(t)
+    }
+}
+
 /// `sign(x)`, 0 at 0.
 fn sign(x: f64) -> f64 {
     if x > 0.0 {

@@ -27,8 +27,8 @@ pub use estimate::{
 pub use excitation::{design_excitation, Excitation, ExcitationOptions};
 pub use identification_model::IdentificationModel;
 pub use identify::{
-    identify, structural_base_parameters, Identification, IdentifyOptions, JointFit, Method,
-    STACKED_LIMIT_BYTES,
+    identify, identify_files, structural_base_parameters, Identification, IdentifyOptions,
+    IdentifySettings, JointFit, Method, PredictedSeries, STACKED_LIMIT_BYTES,
 };
 pub use joint_terms::{JointFriction, JointTerms};
 pub use motion_log::{LogError, MotionLog, MAX_LOG_BYTES};

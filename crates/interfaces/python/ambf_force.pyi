@@ -74,11 +74,13 @@ class Model:
         path: Union[str, PathLike[str]],
         gravity: Optional[ArrayLike] = None,
         inertia: Literal["ambf", "mesh"] = "ambf",
+        params: Optional[Union[str, PathLike[str]]] = None,
     ) -> Model:
         """Loads an ADF (YAML) file. ``gravity``: (gx, gy, gz) in m/s² overriding the file's
         world/model/body gravity (the shipped files set zero). ``inertia``: ``"ambf"`` —
         AMBF's AABB-box estimate for bodies without an ``inertia`` key (what AMBF simulates)
-        — or ``"mesh"`` — the volume inertia of the closed collision mesh."""
+        — or ``"mesh"`` — the volume inertia of the closed collision mesh. ``params``: a
+        parameter file (``identify(..., out=...)``) whose link inertias replace the file's."""
     @staticmethod
     def from_urdf(
         path: Union[str, PathLike[str]],
@@ -95,6 +97,7 @@ class Model:
         path: Union[str, PathLike[str]],
         gravity: Optional[ArrayLike] = None,
         inertia: Literal["ambf", "mesh"] = "ambf",
+        params: Optional[Union[str, PathLike[str]]] = None,
     ) -> Model:
         """Loads a model file of either format, told by its extension (``.urdf``: URDF,
         anything else: ADF) — the loader the CLI and scenario files use. Arguments as
@@ -206,6 +209,11 @@ class Model:
         """π (10 nv): per link [m, m c, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz], I about the link origin."""
     def gravity(self, q: ArrayLike, *, out: Optional[Vec] = None) -> Vec:
         """Generalized gravity g(q): the effort that holds the robot at q."""
+    def actuation_map(self, q: ArrayLike, *, out: Optional[Mat] = None) -> Mat:
+        """B(q) (nv × nv): the generalized forces of effort commands u are B u. The identity
+        except on AMBF's sliders (central forces at the two bodies' centres of mass)."""
+    def commands_for(self, q: ArrayLike, tau: ArrayLike, *, out: Optional[Vec] = None) -> Vec:
+        """The effort commands u = B(q)⁻¹ τ whose generalized forces are τ: what to send AMBF."""
     def nle(self, q: ArrayLike, qd: ArrayLike, *, out: Optional[Vec] = None) -> Vec:
         """Nonlinear effects h = C q̇ + g."""
     def coriolis(self, q: ArrayLike, qd: ArrayLike, *, out: Optional[Mat] = None) -> Mat:
@@ -457,6 +465,44 @@ def run_scenario(
     the initial state) and ``latency_margin_final`` (at the last logged state, with its
     ``t``), each a :class:`LatencyMarginInfo` or None."""
 
+def identify(
+    model: Model,
+    logs: Sequence[str],
+    *,
+    loops: str = "closed",
+    friction: str = "none",
+    method: str = "ols",
+    cutoff: Optional[float] = None,
+    effort_delay: int = 1,
+    trim: int = 0,
+    body_damping: bool = True,
+    holdout: Optional[str] = None,
+    out: Optional[str] = None,
+) -> Dict[str, Any]:
+    """Base parameters from motion logs, as ``ambf-force identify`` (docs/identification.md):
+    ``samples``, ``joints``, ``condition``, ``residual_rms``, ``joint_residual_rms``,
+    ``joint_effort_rms``, ``file_joint_residual_rms``, ``joint_sigma``, ``base_parameters``
+    (dicts: ``combination``, ``value``, ``std``, ``file``), ``theta``, ``inconsistent_links``,
+    and ``holdout`` (per joint ``effort_rms``, ``error_rms``) when a held-out log is given.
+    ``out`` writes the parameter file."""
+
+def excite(
+    model: Model,
+    *,
+    loops: str = "closed",
+    base_hz: float = 0.2,
+    harmonics: int = 5,
+    periods: float = 2.0,
+    margin: float = 0.1,
+    max_velocity: float = 1.5,
+    iterations: int = 300,
+    seed: int = 1,
+    friction: str = "none",
+    out: Optional[str] = None,
+) -> Dict[str, Any]:
+    """An excitation as ``ambf-force excite``: ``scenario`` (YAML text, written to ``out``),
+    ``condition``, ``initial_condition``, ``base``, ``joints``, ``q0``, ``a``, ``b``."""
+
 class CriticalModeInfo(TypedDict):
     label: str
     latency_steps: int
@@ -555,6 +601,9 @@ class ClosedLoops:
     def gravity(self, q: ArrayLike, *, out: Optional[Vec] = None) -> Vec:
         """Actuated gravity torques Gᵀ g(q) (na; N·m or N) holding the closed mechanism
         still: the gradient of the potential energy along the loops, ∂V/∂q_a."""
+    def commands_for(self, q: ArrayLike, tau_a: ArrayLike, *, out: Optional[Vec] = None) -> Vec:
+        """The actuated commands u_a with Gᵀ B(q) S_a u_a = τ_a: what to send AMBF so that the
+        closed mechanism receives τ_a (AMBF's sliders push at their bodies' COMs)."""
     def mass_matrix(self, q: ArrayLike, *, out: Optional[Mat] = None) -> Mat:
         """M_a = Gᵀ M(q) G (na × na, symmetric positive definite)."""
     def motion(self, q: ArrayLike, qd_a: ArrayLike) -> tuple[Vec, Vec]:

@@ -17,6 +17,7 @@ mod latency_check;
 pub mod log;
 mod origin;
 pub mod output_file;
+mod parameters;
 pub mod plot;
 mod runner;
 mod spec;
@@ -26,6 +27,7 @@ pub mod tree;
 
 pub use error::{LibraryError, ScenarioError};
 pub use latency_check::LatencyCheck;
+pub use parameters::apply_parameter_file;
 pub use log::{Columns, Log};
 pub use runner::{
     build_controller, run_scenario, simulated_plant, Approach, Prepared, RunOptions, RunResult,

@@ -16,6 +16,10 @@ pub struct ModelArgs {
     /// integration of the collision mesh (ADF only: URDF links carry their own inertia).
     #[arg(long, value_enum, default_value_t = InertiaArg::Ambf)]
     pub inertia: InertiaArg,
+    /// A parameter file (`identify --out`): its link masses, COMs and inertias replace the
+    /// model file's.
+    #[arg(long)]
+    pub params: Option<PathBuf>,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -52,8 +56,13 @@ impl ModelArgs {
             gravity: self.gravity,
         }
     }
-    /// The model, by [`Model::from_file`] (the format told by the extension).
+    /// The model, by [`Model::from_file`] (the format told by the extension), with the
+    /// parameter file's link inertias when `--params` is given.
     pub fn load(&self) -> Result<Model, String> {
-        Model::from_file(&self.model, &self.load_options()).map_err(|e| e.to_string())
+        let model = Model::from_file(&self.model, &self.load_options()).map_err(|e| e.to_string())?;
+        match &self.params {
+            Some(p) => ambf_scenario::apply_parameter_file(&model, p).map_err(|e| e.to_string()),
+            None => Ok(model),
+        }
     }
 }

@@ -8,6 +8,7 @@
 
 mod control;
 mod convert;
+mod identification;
 mod loops;
 mod model;
 mod ros;
@@ -37,6 +38,8 @@ fn ambf_force(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<ros::PyCrtkPlant>()?;
     m.add_function(wrap_pyfunction!(control::solve_ik, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::run_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(identification::identify, m)?)?;
+    m.add_function(wrap_pyfunction!(identification::excite, m)?)?;
     Ok(())
 }
 

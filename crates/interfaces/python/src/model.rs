@@ -164,24 +164,32 @@ impl PyModel {
     }
 }
 
+/// `model` with a parameter file's link inertias, if one is given.
+fn with_params(model: Model, params: Option<std::path::PathBuf>) -> PyResult<Model> {
+    match params {
+        Some(p) => ambf_scenario::apply_parameter_file(&model, &p)
+            .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string())),
+        None => Ok(model),
+    }
+}
+
 #[pymethods]
 impl PyModel {
     /// Loads an AMBF ADF (YAML) file. `gravity`: (gx, gy, gz) m/s² overriding the file's
     /// (the shipped files set zero); `inertia`: "ambf" (AMBF's AABB-box estimate, what AMBF
-    /// simulates) or "mesh" (volume integral of the collision mesh).
+    /// simulates) or "mesh" (volume integral of the collision mesh); `params`: a parameter
+    /// file (`identify(..., out=...)`, `ambf-force identify --out`) whose link masses, COMs
+    /// and inertias replace the file's.
     #[staticmethod]
-    #[pyo3(signature = (path, gravity=None, inertia="ambf"))]
+    #[pyo3(signature = (path, gravity=None, inertia="ambf", params=None))]
     fn from_adf(
         path: &Bound<'_, PyAny>,
         gravity: Option<&Bound<'_, PyAny>>,
         inertia: &str,
+        params: Option<std::path::PathBuf>,
     ) -> PyResult<Self> {
-        Ok(Self::from_model(load_model(
-            path,
-            gravity,
-            inertia,
-            Format::Adf,
-        )?))
+        let model = load_model(path, gravity, inertia, Format::Adf)?;
+        Ok(Self::from_model(with_params(model, params)?))
     }
 
     /// Loads a URDF file as a fixed-base model (the root link welded to the world):
@@ -205,18 +213,15 @@ impl PyModel {
     /// else: ADF), as the CLI and scenario files do. Arguments as `from_adf` (`inertia` applies
     /// to ADF files; "mesh" on a URDF file is a ValueError).
     #[staticmethod]
-    #[pyo3(signature = (path, gravity=None, inertia="ambf"))]
+    #[pyo3(signature = (path, gravity=None, inertia="ambf", params=None))]
     fn load(
         path: &Bound<'_, PyAny>,
         gravity: Option<&Bound<'_, PyAny>>,
         inertia: &str,
+        params: Option<std::path::PathBuf>,
     ) -> PyResult<Self> {
-        Ok(Self::from_model(load_model(
-            path,
-            gravity,
-            inertia,
-            Format::ByExtension,
-        )?))
+        let model = load_model(path, gravity, inertia, Format::ByExtension)?;
+        Ok(Self::from_model(with_params(model, params)?))
     }
 
     /// Number of joint coordinates (= moving links).

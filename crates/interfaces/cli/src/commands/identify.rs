@@ -2,8 +2,7 @@
 //! `ambf_identification`), a report, and the parameter file.
 use crate::args::ModelArgs;
 use ambf_identification::{
-    identify, inconsistent_links, parameter_file, uniform_damping_factor, IdentifyOptions,
-    JointTerms, MotionLog, Preprocessing,
+    identify_files, inconsistent_links, parameter_file, IdentifySettings, MotionLog,
 };
 use serde_json::json;
 use std::path::PathBuf;
@@ -53,29 +52,6 @@ pub struct Args {
     pub json: bool,
 }
 
-pub fn terms(s: &str) -> Result<JointTerms, String> {
-    match s {
-        "none" => return Ok(JointTerms::NONE),
-        "all" => return Ok(JointTerms::ALL),
-        _ => {}
-    }
-    let mut t = JointTerms::NONE;
-    for part in s.split(',') {
-        match part.trim() {
-            "viscous" => t.viscous = true,
-            "coulomb" => t.coulomb = true,
-            "offset" => t.offset = true,
-            "spring" => t.spring = true,
-            other => {
-                return Err(format!(
-                "--friction: '{other}' is not one of none, all, viscous, coulomb, offset, spring"
-            ))
-            }
-        }
-    }
-    Ok(t)
-}
-
 pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
     let model = a.model.load()?;
     let closed = match a.loops.as_str() {
@@ -83,55 +59,17 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
         "cut" => false,
         other => return Err(format!("--loops must be 'closed' or 'cut', got '{other}'")),
     };
-    let logs = a
-        .logs
-        .iter()
-        .map(|p| MotionLog::read(p).map_err(|e| e.to_string()))
-        .collect::<Result<Vec<_>, _>>()?;
-    let dt = logs[0].dt;
-    if let Some(l) = logs.iter().find(|l| ((l.dt - dt) / dt).abs() > 1e-3) {
-        return Err(format!(
-            "{}: its step {} s differs from {}'s {dt} s",
-            l.source.display(),
-            l.dt,
-            logs[0].source.display()
-        ));
-    }
-    let damping_factor = if a.no_body_damping {
-        1.0
-    } else {
-        uniform_damping_factor(&model, dt).map_err(|e| {
-            format!(
-                "{}: {e} (or pass --no-body-damping)",
-                model.source.display()
-            )
-        })?
-    };
-    let opts = IdentifyOptions {
-        terms: terms(&a.friction)?,
+    let settings = IdentifySettings {
+        terms: a.friction.parse()?,
         closed,
         method: a.method.parse()?,
-        preprocessing: Preprocessing {
-            cutoff_hz: a.cutoff,
-            effort_delay: a.effort_delay,
-            damping_factor,
-            trim: a.trim,
-        },
+        cutoff_hz: a.cutoff,
+        effort_delay: a.effort_delay,
+        trim: a.trim,
+        body_damping: !a.no_body_damping,
     };
-    let mut ident = identify(model, &logs, &opts)?;
+    let (mut ident, opts) = identify_files(model, &a.logs, &settings)?;
     let e = ident.estimate.clone();
-    let finite = e
-        .beta
-        .iter()
-        .chain(&e.std)
-        .chain(&ident.theta)
-        .chain([&e.condition, &e.residual_rms])
-        .all(|x| x.is_finite());
-    if !finite {
-        return Err(
-            "the estimate is not finite: the logs do not determine the base parameters".into(),
-        );
-    }
     let holdout = match &a.holdout {
         Some(p) => {
             let log = MotionLog::read(p).map_err(|e| e.to_string())?;

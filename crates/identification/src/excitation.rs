@@ -286,7 +286,13 @@ fn relative_to(path: &std::path::Path, dir: Option<&std::path::Path>) -> String 
     use std::path::{Path, PathBuf};
     let abs = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
     let dir = dir
-        .map(|d| if d.as_os_str().is_empty() { Path::new(".") } else { d })
+        .map(|d| {
+            if d.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                d
+            }
+        })
         .and_then(|d| std::fs::canonicalize(d).ok());
     if let Some(dir) = dir {
         let (a, b): (Vec<_>, Vec<_>) = (dir.components().collect(), abs.components().collect());
@@ -343,7 +349,10 @@ impl Excitation {
             "# condition number of its {} base parameters' regressor over a period is {:.4e} (seeded start: {:.4e}).",
             self.base, self.condition, self.initial_condition
         );
-        let _ = writeln!(s, "# Run it (`ambf-force run`), then `ambf-force identify MODEL LOG`.");
+        let _ = writeln!(
+            s,
+            "# Run it (`ambf-force run`), then `ambf-force identify MODEL LOG`."
+        );
         let _ = writeln!(s, "name: excite_{name}");
         let _ = writeln!(
             s,
@@ -361,9 +370,15 @@ impl Excitation {
         for &k in &self.driven {
             let _ = writeln!(s, "    {:?}: {:?}", model.joints[k + 1].name, f.q0[k]);
         }
-        let _ = writeln!(s, "controller:\n  type: computed_torque\n  kp: 400\n  kd: 40");
+        let _ = writeln!(
+            s,
+            "controller:\n  type: computed_torque\n  kp: 400\n  kd: 40"
+        );
         let _ = writeln!(s, "trajectory:\n  type: fourier");
-        let _ = writeln!(s, "  base_hz: {hz:?}\n  periods: {periods:?}\n  start: {start:?}");
+        let _ = writeln!(
+            s,
+            "  base_hz: {hz:?}\n  periods: {periods:?}\n  start: {start:?}"
+        );
         let _ = writeln!(s, "  joints:");
         let list = |v: &[f64]| {
             v.iter()

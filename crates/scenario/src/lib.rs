@@ -27,8 +27,8 @@ pub mod tree;
 
 pub use error::{LibraryError, ScenarioError};
 pub use latency_check::LatencyCheck;
-pub use parameters::apply_parameter_file;
 pub use log::{Columns, Log};
+pub use parameters::apply_parameter_file;
 pub use runner::{
     build_controller, run_scenario, simulated_plant, Approach, Prepared, RunOptions, RunResult,
     APPROACH_BANDWIDTH_HZ, MAX_LOG_BYTES, SUMMARY_MAX_LATENCY,

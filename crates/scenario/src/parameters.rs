@@ -14,9 +14,8 @@ use std::path::Path;
 
 /// `model` with the link inertias of the parameter file at `path` (see the module docs).
 pub fn apply_parameter_file(model: &Model, path: &Path) -> Result<Model, ScenarioError> {
-    let text = ambf_description::input_file::read_input_text(path).map_err(|e| {
-        ScenarioError::file(path, format!("cannot read the parameter file: {e}"))
-    })?;
+    let text = ambf_description::input_file::read_input_text(path)
+        .map_err(|e| ScenarioError::file(path, format!("cannot read the parameter file: {e}")))?;
     let root = parse(&text, path)?;
     let c = Ctx {
         file: path,

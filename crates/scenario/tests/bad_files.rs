@@ -478,10 +478,17 @@ fn a_fourier_excitation_must_start_at_rest_and_stay_in_the_limits() {
     // Valid: Σ a = 0, Σ l·b = 0.
     let ok = fourier("    link1-link2: {a: [0.2, -0.2], b: [0.2, -0.1]}\n");
     Scenario::from_str_with(&ok, &path(), &[]).unwrap();
-    let e = err(&fourier("    link1-link2: {a: [0.2, 0.1], b: [0.0, 0.0]}\n"));
+    let e = err(&fourier(
+        "    link1-link2: {a: [0.2, 0.1], b: [0.0, 0.0]}\n",
+    ));
     check(&e, 15, "trajectory", &["does not start at rest", "Σ a = 0"]);
     let e = err(&fourier("    link1-link2: {a: [20, -20], b: [0, 0]}\n"));
-    check(&e, 15, "trajectory", &["leaves the limits of joint `link1-link2`"]);
+    check(
+        &e,
+        15,
+        "trajectory",
+        &["leaves the limits of joint `link1-link2`"],
+    );
     let e = err(&fourier("    link1-link2: {a: [0.2], b: [0.2, -0.1]}\n"));
     check(&e, 19, "trajectory", &["same length"]);
     let e = err(&fourier("    nojoint: {a: [0.2, -0.2], b: [0.2, -0.1]}\n"));

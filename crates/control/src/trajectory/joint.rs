@@ -172,8 +172,14 @@ mod tests {
             let v_plus = vd[0];
             f.sample(t - h, &mut qm, &mut vd, &mut scratch);
             let v_minus = vd[0];
-            assert!(((qp[0] - qm[0]) / (2.0 * h) - qd[0]).abs() < 1e-8, "q̇ at {t}");
-            assert!(((v_plus - v_minus) / (2.0 * h) - qdd[0]).abs() < 1e-7, "q̈ at {t}");
+            assert!(
+                ((qp[0] - qm[0]) / (2.0 * h) - qd[0]).abs() < 1e-8,
+                "q̇ at {t}"
+            );
+            assert!(
+                ((v_plus - v_minus) / (2.0 * h) - qdd[0]).abs() < 1e-7,
+                "q̈ at {t}"
+            );
             assert_eq!(q[1], -0.2, "a joint without coefficients holds");
         }
     }

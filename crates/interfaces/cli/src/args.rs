@@ -59,7 +59,8 @@ impl ModelArgs {
     /// The model, by [`Model::from_file`] (the format told by the extension), with the
     /// parameter file's link inertias when `--params` is given.
     pub fn load(&self) -> Result<Model, String> {
-        let model = Model::from_file(&self.model, &self.load_options()).map_err(|e| e.to_string())?;
+        let model =
+            Model::from_file(&self.model, &self.load_options()).map_err(|e| e.to_string())?;
         match &self.params {
             Some(p) => ambf_scenario::apply_parameter_file(&model, p).map_err(|e| e.to_string()),
             None => Ok(model),

@@ -94,7 +94,12 @@ fn workflow(robot: &str, loops: &str) {
                 .args(gravity)
                 .args(extra));
             let v: Value = serde_json::from_str(&out).unwrap();
-            v["g"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+            v["g"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect()
         };
         let plain = dynamics(&[]);
         let p = params.display().to_string();
@@ -105,11 +110,17 @@ fn workflow(robot: &str, loops: &str) {
         // link3's mass doubled (link1 turns about the vertical: its mass is not in g).
         let at = text.find("\"link3\":").unwrap();
         let (head, tail) = text.split_at(at);
-        let edited = format!("{head}{}", tail.replacen("    mass: ", "    mass: 2.0e0 #", 1));
+        let edited = format!(
+            "{head}{}",
+            tail.replacen("    mass: ", "    mass: 2.0e0 #", 1)
+        );
         std::fs::write(&heavier, edited).unwrap();
         let h = heavier.display().to_string();
         let changed = dynamics(&["--params", &h]);
-        let moved = plain.iter().zip(&changed).any(|(a, b)| (a - b).abs() > 1e-3);
+        let moved = plain
+            .iter()
+            .zip(&changed)
+            .any(|(a, b)| (a - b).abs() > 1e-3);
         assert!(moved, "a heavier link3 changes g: {plain:?} vs {changed:?}");
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -121,18 +132,25 @@ fn bad_parameter_files_are_refused_with_the_place() {
     let kuka = ambf_test_support::models::shipped_path("kuka")
         .display()
         .to_string();
-    let inertia = "    com: [0, 0, 0]\n    inertia: {ixx: 1, iyy: 1, izz: IZZ, ixy: 0, ixz: 0, iyz: 0}\n";
+    let inertia =
+        "    com: [0, 0, 0]\n    inertia: {ixx: 1, iyy: 1, izz: IZZ, ixy: 0, ixz: 0, iyz: 0}\n";
     let cases = [
         (
             "links:\n  link9:\n    mass: 1\n".to_string(),
             ":2:3: parameters: `link9` is not a moving link",
         ),
         (
-            format!("links:\n  link1:\n    mass: -1\n{}", inertia.replace("IZZ", "1")),
+            format!(
+                "links:\n  link1:\n    mass: -1\n{}",
+                inertia.replace("IZZ", "1")
+            ),
             "mass -1 kg must be positive",
         ),
         (
-            format!("links:\n  link1:\n    mass: 1\n{}", inertia.replace("IZZ", "3")),
+            format!(
+                "links:\n  link1:\n    mass: 1\n{}",
+                inertia.replace("IZZ", "3")
+            ),
             "not those of a rigid body",
         ),
         (
@@ -150,7 +168,10 @@ fn bad_parameter_files_are_refused_with_the_place() {
             .unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{err}");
-        assert!(err.contains("p.yaml:") && err.contains(needle), "{needle}: {err}");
+        assert!(
+            err.contains("p.yaml:") && err.contains(needle),
+            "{needle}: {err}"
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -84,15 +84,17 @@ pub fn identify<'py>(
     d.set_item("joint_sigma", e.joint_sigma.clone())?;
     let file = ident.base.of(&ident.prior);
     let base = PyList::empty(py);
-    for i in 0..ident.base.len() {
+    for (i, file_value) in file.iter().enumerate() {
         let p = PyDict::new(py);
         p.set_item(
             "combination",
-            ident.base.describe_with(i, |c| ident.model.parameter_name(c)),
+            ident
+                .base
+                .describe_with(i, |c| ident.model.parameter_name(c)),
         )?;
         p.set_item("value", e.beta[i])?;
         p.set_item("std", e.std[i])?;
-        p.set_item("file", file[i])?;
+        p.set_item("file", *file_value)?;
         base.append(p)?;
     }
     d.set_item("base_parameters", base)?;
@@ -185,7 +187,13 @@ pub fn excite<'py>(
         .map(|&k| m.joints[k + 1].name.clone())
         .collect();
     d.set_item("joints", joints)?;
-    d.set_item("q0", ex.driven.iter().map(|&k| ex.trajectory.q0[k]).collect::<Vec<_>>())?;
+    d.set_item(
+        "q0",
+        ex.driven
+            .iter()
+            .map(|&k| ex.trajectory.q0[k])
+            .collect::<Vec<_>>(),
+    )?;
     d.set_item(
         "a",
         ex.driven

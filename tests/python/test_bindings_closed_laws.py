@@ -414,7 +414,7 @@ def test_bad_input():
     # Per update: wrong lengths, a wrong out=, NaN → safe output (Gᵀg, zero on passive).
     cl = af.ClosedLoops(m)
     qc = cl.close(pose(m, cl.actuated_indices, 0.2))
-    g = cl.from_actuated(cl.gravity(qc))
+    g = cl.from_actuated(cl.commands_for(qc, cl.gravity(qc)))  # as AMBF commands
     for ctl in _laws(m, "closed", qc):
         with pytest.raises(ValueError, match=f"q has {n + 1} entries, expected {n}"):
             ctl.update(np.zeros(n + 1), np.zeros(n), 0.0)
@@ -505,7 +505,9 @@ def test_out_setters_and_rebuilds_keep_the_closed_law(name):
     r = pd.update(qc, qd, 0.0, out=out)
     assert r is out and np.all(out[pas] == 0.0)
     # The closed PD: kp (q_d,a − q_a) + kd (q̇_d,a − q̇_a) + Gᵀ g, from the bound algorithms.
-    expect = cl.from_actuated(5.0 * (target[act] - qc[act]) - 0.5 * qd[act] + cl.gravity(qc))
+    # Sent as the commands whose generalized forces these are (AMBF's slider forces).
+    expect = cl.from_actuated(cl.commands_for(
+        qc, 5.0 * (target[act] - qc[act]) - 0.5 * qd[act] + cl.gravity(qc)))
     np.testing.assert_allclose(out, expect, rtol=0, atol=1e-10)
     # Passive gains are ignored: changing them changes nothing.
     kp = np.full(m.nv, 5.0)
@@ -518,7 +520,7 @@ def test_out_setters_and_rebuilds_keep_the_closed_law(name):
     pd.effort_limit = 0.5
     pd.set_target(qc)
     tau = pd.update(qc, np.zeros(m.nv), 0.0)
-    g = cl.from_actuated(cl.gravity(qc))
+    g = cl.from_actuated(cl.commands_for(qc, cl.gravity(qc)))  # as AMBF commands
     np.testing.assert_allclose(tau, np.clip(g, -0.5, 0.5), rtol=0, atol=1e-10)
     assert pd.status["saturated"] == bool(np.any(np.abs(g) > 0.5))
     # Closed computed torque at rest on its target: the closed inverse dynamics at q̈_a = 0.

@@ -525,9 +525,11 @@ def test_simulator_holds_the_arm_with_closed_gravity_compensation(name, loops):
         assert sim.independent == list(range(m.nv))
     ctl = af.ClosedGravityCompensation(m)
     assert ctl.actuated == cl.actuated
-    # The controller's output is the bound closed gravity, in model order.
+    # The controller's output is the bound closed gravity, in model order, sent as the
+    # commands AMBF turns into those torques (its sliders push at their bodies' COMs).
     np.testing.assert_allclose(ctl.update(q0, np.zeros(m.nv), 0.0),
-                               cl.from_actuated(cl.gravity(q0)), rtol=0, atol=1e-12)
+                               cl.from_actuated(cl.commands_for(q0, cl.gravity(q0))),
+                               rtol=0, atol=1e-12)
     residual = _hold(sim, ctl, 2000)
     drift = float(np.max(np.abs(sim.q - q0)))
     assert abs(sim.t - 2.0) < 1e-9

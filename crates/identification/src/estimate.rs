@@ -64,6 +64,11 @@ pub trait LeastSquares {
     fn residual(&self, j: usize, beta: &DVector<f64>) -> f64;
     /// β̂ with every row of joint j weighted by `w[j]`; `None` when the rows do not determine β.
     fn solve(&self, w: &[f64]) -> Option<Solution>;
+    /// The square-root form of the weighted cost: R (r × r) and z with
+    /// `Σ_j w_j |W_b,j β − τ_j|² = |R β − z|² + const`; `None` when the rows do not
+    /// determine β. (Stacked rows: the thin QR of W_b, exact at any conditioning; normal
+    /// equations: `R = Lᵀ`, `z = L⁻¹ b` of the Cholesky factor.)
+    fn square_root(&self, w: &[f64]) -> Option<(DMatrix<f64>, DVector<f64>)>;
 }
 
 /// The estimate at β with covariance `scale · inverse`.
@@ -183,6 +188,22 @@ impl LeastSquares for StackedRows {
             .iter()
             .map(|&r| (self.wb.row(r).transpose().dot(beta) - self.tau[r]).powi(2))
             .sum()
+    }
+    fn square_root(&self, w: &[f64]) -> Option<(DMatrix<f64>, DVector<f64>)> {
+        let mut ws = self.wb.clone();
+        let mut ts = self.tau.clone();
+        for r in 0..ws.nrows() {
+            let s = w[r % self.joints].sqrt();
+            ws.row_mut(r).scale_mut(s);
+            ts[r] *= s;
+        }
+        let r = ws.ncols();
+        if ws.nrows() < r {
+            return None;
+        }
+        let qr = ws.qr();
+        qr.q_tr_mul(&mut ts);
+        Some((qr.r(), ts.rows(0, r).into_owned()))
     }
     fn solve(&self, w: &[f64]) -> Option<Solution> {
         let mut ws = self.wb.clone();
@@ -305,6 +326,17 @@ impl LeastSquares for NormalEquations {
     }
     fn effort_squares(&self, j: usize) -> f64 {
         self.s[j]
+    }
+    fn square_root(&self, w: &[f64]) -> Option<(DMatrix<f64>, DVector<f64>)> {
+        let r = self.r;
+        let (mut n, mut b) = (DMatrix::zeros(r, r), DVector::zeros(r));
+        for (j, &wj) in w.iter().enumerate() {
+            n += &self.n[j] * wj;
+            b += &self.b[j] * wj;
+        }
+        let l = n.cholesky()?.l();
+        let z = l.solve_lower_triangular(&b)?;
+        Some((l.transpose(), z))
     }
     /// (Call [`NormalEquations::finish`] first.)
     fn residual(&self, j: usize, beta: &DVector<f64>) -> f64 {

@@ -32,6 +32,9 @@ pub enum Method {
     Ordinary,
     /// Weighted least squares, each joint by its own noise level.
     Weighted,
+    /// Ordinary least squares with every link kept a rigid body (log-Cholesky;
+    /// [`crate::consistent_estimate`]); the standard deviations are the unconstrained OLS's.
+    Consistent,
 }
 
 impl std::str::FromStr for Method {
@@ -40,7 +43,10 @@ impl std::str::FromStr for Method {
         match s {
             "ols" => Ok(Self::Ordinary),
             "wls" => Ok(Self::Weighted),
-            _ => Err(format!("the method must be 'ols' or 'wls', got {s:?}")),
+            "consistent" => Ok(Self::Consistent),
+            _ => Err(format!(
+                "the method must be 'ols', 'wls' or 'consistent', got {s:?}"
+            )),
         }
     }
 }
@@ -275,7 +281,7 @@ pub fn identify(
         }
         let rows = StackedRows::new(wb, &tau, joints).ok_or("no rows")?;
         (
-            run(&rows, opts.method),
+            run(&rows, opts.method, &base, &prior, model.nv),
             prior_rms(&|j, b| rows.residual(j, b)),
         )
     } else {
@@ -291,14 +297,18 @@ pub fn identify(
             .map_err(fail)?;
         }
         ne.finish();
-        (run(&ne, opts.method), prior_rms(&|j, b| ne.residual(j, b)))
+        (
+            run(&ne, opts.method, &base, &prior, model.nv),
+            prior_rms(&|j, b| ne.residual(j, b)),
+        )
     };
     let estimate = estimate.ok_or_else(|| {
         format!(
             "{count} samples of {joints} joints do not determine the {r} base parameters (too few, or the motion does not excite them: give more, or richer, motion)"
         )
     })?;
-    let theta = closest_parameters(&base, &prior, &estimate.beta);
+    let (estimate, consistent) = estimate;
+    let theta = consistent.unwrap_or_else(|| closest_parameters(&base, &prior, &estimate.beta));
     Ok(Identification {
         model: id,
         base,
@@ -310,10 +320,35 @@ pub fn identify(
     })
 }
 
-fn run(p: &impl LeastSquares, m: Method) -> Option<Estimate> {
+/// The estimate, and for [`Method::Consistent`] the consistent θ̂ (β̂ and the residuals then
+/// at it).
+fn run(
+    p: &impl LeastSquares,
+    m: Method,
+    base: &BaseParameters,
+    prior: &[f64],
+    links: usize,
+) -> Option<(Estimate, Option<Vec<f64>>)> {
     match m {
-        Method::Ordinary => ordinary(p),
-        Method::Weighted => weighted(p),
+        Method::Ordinary => ordinary(p).map(|e| (e, None)),
+        Method::Weighted => weighted(p).map(|e| (e, None)),
+        Method::Consistent => {
+            let mut e = ordinary(p)?;
+            let (r, z) = p.square_root(&vec![1.0; p.joints()])?;
+            let c = crate::consistent_estimate(&r, &z, base, prior, links)?;
+            let beta = DVector::from_column_slice(&c.beta);
+            let rows: Vec<usize> = (0..p.joints()).map(|j| p.rows(j)).collect();
+            let rss: Vec<f64> = (0..p.joints()).map(|j| p.residual(j, &beta)).collect();
+            let total = rows.iter().sum::<usize>().max(1) as f64;
+            e.residual_rms = (rss.iter().sum::<f64>() / total).sqrt();
+            e.joint_residual_rms = rss
+                .iter()
+                .zip(&rows)
+                .map(|(x, &n)| (x / n.max(1) as f64).sqrt())
+                .collect();
+            e.beta = c.beta;
+            Some((e, Some(c.theta)))
+        }
     }
 }
 

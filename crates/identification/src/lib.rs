@@ -11,6 +11,7 @@
 //!   with standard deviations and the condition number of the base regressor.
 #![warn(missing_docs)]
 
+mod consistent;
 mod estimate;
 mod excitation;
 mod identification_model;
@@ -20,6 +21,9 @@ mod motion_log;
 mod parameter_file;
 mod preprocess;
 
+pub use consistent::{
+    consistent_estimate, link_parameters_from_log_cholesky, log_cholesky_of, ConsistentEstimate,
+};
 pub use estimate::{
     ordinary, ordinary_least_squares, weighted, weighted_least_squares, Estimate, LeastSquares,
     NormalEquations, Solution, StackedRows,

@@ -55,6 +55,7 @@ pub fn parameter_file(ident: &Identification, opts: &IdentifyOptions, logs: &[St
     let method = match opts.method {
         Method::Ordinary => "ols",
         Method::Weighted => "wls",
+        Method::Consistent => "consistent",
     };
     let _ = writeln!(
         s,

@@ -242,6 +242,93 @@ fn run(name: &str, loops: LoopMode) {
     }
 }
 
+/// The consistent estimate (log-Cholesky): on exact data it reaches the truth (which is a
+/// rigid body, so the unconstrained optimum is consistent); on noisy efforts, where least
+/// squares gives links no rigid body can have, it keeps every link physical for little more
+/// residual.
+#[test]
+fn the_consistent_estimate_keeps_every_link_a_rigid_body() {
+    let nominal = ambf_test_support::models::shipped("kuka");
+    let truth = perturbed(&nominal, &mut Lcg(3));
+    let text = simulate(&truth, &nominal, LoopMode::Cut, 4.0, 11);
+    let pre = Preprocessing {
+        cutoff_hz: None,
+        effort_delay: 1,
+        damping_factor: uniform_damping_factor(&nominal, 1e-3).unwrap(),
+        trim: 0,
+    };
+    let opts = |method| IdentifyOptions {
+        terms: JointTerms::NONE,
+        closed: false,
+        method,
+        preprocessing: pre,
+    };
+    let exact = MotionLog::parse(&text, Path::new("exact.csv")).unwrap();
+    let c = identify(
+        nominal.clone(),
+        std::slice::from_ref(&exact),
+        &opts(Method::Consistent),
+    )
+    .unwrap();
+    let truth_id = IdentificationModel::new(truth.clone(), JointTerms::NONE, false);
+    let beta_true = c.base.of(&truth_id.parameters_of(&Default::default()));
+    let worst = c
+        .estimate
+        .beta
+        .iter()
+        .zip(&beta_true)
+        .map(|(x, t)| (x - t).abs() / (1e-3 + t.abs()))
+        .fold(0.0, f64::max);
+    println!("consistent on exact data: worst relative error {worst:.2e}");
+    assert!(worst < 1e-6, "{worst:.2e}");
+    assert!(inconsistent_links(&c).is_empty());
+    // Noise on the logged efforts: 5 % of each joint's RMS effort, Gaussian (Box–Muller).
+    let mut r = Lcg(17);
+    let mut normal = || {
+        let (a, b) = (r.u().max(1e-300), r.u());
+        (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
+    };
+    let rms: Vec<f64> = (0..exact.joints.len())
+        .map(|j| {
+            (exact.tau.iter().map(|row| row[j] * row[j]).sum::<f64>() / exact.tau.len() as f64)
+                .sqrt()
+        })
+        .collect();
+    let mut noisy = exact.clone();
+    for row in &mut noisy.tau {
+        for (j, t) in row.iter_mut().enumerate() {
+            *t += 0.05 * rms[j] * normal();
+        }
+    }
+    let ols = identify(
+        nominal.clone(),
+        std::slice::from_ref(&noisy),
+        &opts(Method::Ordinary),
+    )
+    .unwrap();
+    let con = identify(
+        nominal.clone(),
+        std::slice::from_ref(&noisy),
+        &opts(Method::Consistent),
+    )
+    .unwrap();
+    let (bad_ols, bad_con) = (inconsistent_links(&ols), inconsistent_links(&con));
+    println!(
+        "noisy: OLS residual {:.4e} with {} inconsistent links, consistent {:.4e} with {}",
+        ols.estimate.residual_rms,
+        bad_ols.len(),
+        con.estimate.residual_rms,
+        bad_con.len()
+    );
+    assert!(
+        !bad_ols.is_empty(),
+        "the noise makes least squares unphysical (the check can fail)"
+    );
+    assert!(bad_con.is_empty(), "{bad_con:?}");
+    assert!(con.estimate.residual_rms >= ols.estimate.residual_rms * (1.0 - 1e-9));
+    assert!(con.estimate.residual_rms <= ols.estimate.residual_rms * 1.05);
+}
+
 #[test]
 fn the_kukas_base_parameters_come_back_from_a_simulated_log() {
     run("kuka", LoopMode::Cut);

@@ -72,6 +72,29 @@ fn workflow(robot: &str, loops: &str) {
         worst < 1e-6,
         "{robot}: the file's parameters came back to {worst:.2e}"
     );
+    // The consistent estimate: the same parameters (the file's are a rigid body), every
+    // link physical.
+    let json = ok(cli()
+        .args([
+            "identify",
+            &model_s,
+            "--loops",
+            loops,
+            "--method",
+            "consistent",
+            "--json",
+        ])
+        .arg(&log)
+        .args(gravity));
+    let c: Value = serde_json::from_str(&json).unwrap();
+    assert!(
+        c["inconsistent_links"].as_array().unwrap().is_empty(),
+        "{c}"
+    );
+    for p in c["base_parameters"].as_array().unwrap() {
+        let (est, file) = (p["value"].as_f64().unwrap(), p["file"].as_f64().unwrap());
+        assert!((est - file).abs() <= 1e-6 * (1e-3 + file.abs()), "{p}");
+    }
     // The parameter file is written whole.
     let params = dir.join("params.yaml");
     ok(cli()

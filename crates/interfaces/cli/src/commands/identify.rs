@@ -26,7 +26,8 @@ pub struct Args {
     /// `coulomb`, `offset`, `spring`.
     #[arg(long, default_value = "none")]
     pub friction: String,
-    /// `ols` or `wls` (each joint weighted by its own noise level).
+    /// `ols`, `wls` (each joint weighted by its own noise level) or `consistent` (least squares
+    /// with every link a rigid body: log-Cholesky; σ are the unconstrained OLS's).
     #[arg(long, default_value = "ols")]
     pub method: String,
     /// Zero-phase low-pass cutoff (Hz) on the logged positions before differentiating

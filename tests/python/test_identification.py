@@ -39,6 +39,10 @@ def test_identify_returns_the_files_parameters(kuka_log):
     assert np.max(np.abs(est - ref) / (1e-3 + np.abs(ref))) < 1e-6
     assert res["residual_rms"] < 1e-8
     assert res["theta"].shape == (70,)
+    con = af.identify(m, [str(log)], loops="cut", method="consistent")
+    assert con["inconsistent_links"] == []
+    est = np.array([p["value"] for p in con["base_parameters"]])
+    assert np.max(np.abs(est - ref) / (1e-3 + np.abs(ref))) < 1e-6
 
 
 def test_the_binding_returns_what_the_cli_returns(kuka_log):

@@ -479,7 +479,8 @@ def identify(
     holdout: Optional[str] = None,
     out: Optional[str] = None,
 ) -> Dict[str, Any]:
-    """Base parameters from motion logs, as ``ambf-force identify`` (docs/identification.md):
+    """Base parameters from motion logs, as ``ambf-force identify`` (docs/identification.md;
+    ``method``: "ols", "wls" or "consistent", every link kept a rigid body):
     ``samples``, ``joints``, ``condition``, ``residual_rms``, ``joint_residual_rms``,
     ``joint_effort_rms``, ``file_joint_residual_rms``, ``joint_sigma``, ``base_parameters``
     (dicts: ``combination``, ``value``, ``std``, ``file``), ``theta``, ``inconsistent_links``,

@@ -24,7 +24,7 @@ fn closed_of(loops: &str) -> PyResult<bool> {
 /// The base parameters of `model` identified from motion logs (CSV files with `t`, `q[JOINT]`
 /// or `q_JOINT`, `tau[JOINT]` or `tau_JOINT`), as `ambf-force identify` does (see
 /// docs/identification.md): `friction` is `none`, `all` or a comma list of viscous, coulomb,
-/// offset, spring; `method` `ols` or `wls`; `cutoff` (Hz) low-passes q; `effort_delay` rows
+/// offset, spring; `method` `ols`, `wls` or `consistent` (every link a rigid body); `cutoff` (Hz) low-passes q; `effort_delay` rows
 /// between a command and the step it acts in (1 for `run` logs, 0 for AMBF recordings);
 /// `body_damping` takes the model's uniform damping as the plant's. Returns a dict:
 /// `samples`, `joints`, `condition`, `residual_rms`, `joint_residual_rms`,

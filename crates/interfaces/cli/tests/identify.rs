@@ -95,13 +95,20 @@ fn workflow(robot: &str, loops: &str) {
         let (est, file) = (p["value"].as_f64().unwrap(), p["file"].as_f64().unwrap());
         assert!((est - file).abs() <= 1e-6 * (1e-3 + file.abs()), "{p}");
     }
-    // The parameter file is written whole.
+    // The parameter file is written whole, and the efforts plot beside it.
     let params = dir.join("params.yaml");
     ok(cli()
         .args(["identify", &model_s, "--loops", loops, "--out"])
         .arg(&params)
+        .arg("--plot")
+        .arg(&dir)
         .arg(&log)
         .args(gravity));
+    for ext in ["png", "svg"] {
+        let f = dir.join(format!("identify_efforts.{ext}"));
+        let size = std::fs::metadata(&f).map(|m| m.len()).unwrap_or(0);
+        assert!(size > 10_000, "{}: {size} bytes", f.display());
+    }
     let text = std::fs::read_to_string(&params).unwrap();
     assert!(
         text.contains("links:") && text.contains("base_parameters:"),

@@ -4,6 +4,7 @@ use crate::args::ModelArgs;
 use ambf_identification::{
     identify_files, inconsistent_links, parameter_file, IdentifySettings, MotionLog,
 };
+use ambf_scenario::plot::{color, figure, Panel, Series};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -48,6 +49,10 @@ pub struct Args {
     /// Write the parameter file here (YAML).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Plot measured against predicted efforts per joint (the held-out log if given, else the
+    /// first log) into this folder: `identify_efforts.png` and `.svg`.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
     /// Print one JSON object instead of the report.
     #[arg(long)]
     pub json: bool,
@@ -71,13 +76,72 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
     };
     let (mut ident, opts) = identify_files(model, &a.logs, &settings)?;
     let e = ident.estimate.clone();
-    let holdout = match &a.holdout {
-        Some(p) => {
-            let log = MotionLog::read(p).map_err(|e| e.to_string())?;
-            Some(ident.predict(&log, &opts.preprocessing)?.0)
-        }
+    let holdout_log = match &a.holdout {
+        Some(p) => Some(MotionLog::read(p).map_err(|e| e.to_string())?),
         None => None,
     };
+    let holdout = match &holdout_log {
+        Some(log) => Some(ident.predict(log, &opts.preprocessing)?.0),
+        None => None,
+    };
+    let mut plots = Vec::new();
+    if let Some(dir) = &a.plot {
+        let (log, which) = match &holdout_log {
+            Some(l) => (l.clone(), "held-out log"),
+            None => (
+                MotionLog::read(&a.logs[0]).map_err(|e| e.to_string())?,
+                "fitted log",
+            ),
+        };
+        let (_, series) = ident.predict(&log, &opts.preprocessing)?;
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        let m = ident.model.model();
+        let t: Vec<f64> = (0..series.len()).map(|k| k as f64 * log.dt).collect();
+        let panels: Vec<Panel> = ident
+            .model
+            .driven()
+            .iter()
+            .enumerate()
+            .map(|(j, &k)| {
+                // Per sample: (measured, predicted); index 0 or 1.
+                let column = |which: usize| -> Vec<f64> {
+                    series
+                        .iter()
+                        .map(|(m, p)| if which == 0 { m[j] } else { p[j] })
+                        .collect()
+                };
+                Panel {
+                    title: m.joints[k + 1].name.clone(),
+                    y_label: "effort (N·m or N)".into(),
+                    series: vec![
+                        Series {
+                            label: "measured".into(),
+                            xs: t.clone(),
+                            ys: column(0),
+                            color: color(0),
+                            dashed: false,
+                        },
+                        Series {
+                            label: "predicted".into(),
+                            xs: t.clone(),
+                            ys: column(1),
+                            color: color(1),
+                            dashed: true,
+                        },
+                    ],
+                }
+            })
+            .collect();
+        plots = figure(
+            &dir.join("identify_efforts"),
+            &format!(
+                "{}: measured and predicted efforts, {which} ({})",
+                m.source.display(),
+                log.source.display()
+            ),
+            &panels,
+        )?;
+    }
     let inconsistent = inconsistent_links(&ident);
     let names: Vec<String> = a.logs.iter().map(|p| p.display().to_string()).collect();
     if let Some(path) = &a.out {
@@ -203,6 +267,9 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
         );
     }
     if let Some(p) = &a.out {
+        outln!(out, "wrote {}", p.display());
+    }
+    for p in &plots {
         outln!(out, "wrote {}", p.display());
     }
     Ok(())

@@ -11,6 +11,7 @@
 //!   with standard deviations and the condition number of the base regressor.
 #![warn(missing_docs)]
 
+mod adf_output;
 mod consistent;
 mod estimate;
 mod excitation;
@@ -21,6 +22,7 @@ mod motion_log;
 mod parameter_file;
 mod preprocess;
 
+pub use adf_output::{adf_with_parameters, AdfOutput};
 pub use consistent::{
     consistent_estimate, link_parameters_from_log_cholesky, log_cholesky_of, ConsistentEstimate,
 };

@@ -104,6 +104,41 @@ fn workflow(robot: &str, loops: &str) {
         .arg(&dir)
         .arg(&log)
         .args(gravity));
+    // The ADF file with the estimate in its bodies loads (meshes beside it) and gives the
+    // file's dynamics back (the data came from it).
+    if robot == "kuka" {
+        let adf = dir.join("identified.yaml");
+        ok(cli()
+            .args(["identify", &model_s, "--loops", loops, "--adf"])
+            .arg(&adf)
+            .arg(&log)
+            .args(gravity));
+        #[cfg(unix)]
+        std::os::unix::fs::symlink(model.parent().unwrap().join("meshes"), dir.join("meshes"))
+            .unwrap();
+        let inspect = ok(cli().arg("inspect").arg(&adf));
+        assert!(inspect.contains("given"), "{inspect}");
+        let g = |path: &Path| -> Vec<f64> {
+            let out = ok(cli()
+                .arg("dynamics")
+                .arg(path)
+                .args(["--json", "--q", "[0.3, -0.4, 0.2, 0.5, -0.1, 0.2, 0.1]"])
+                .args(gravity));
+            let v: Value = serde_json::from_str(&out).unwrap();
+            v["g"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect()
+        };
+        for (a, b) in g(&model).iter().zip(g(&adf)) {
+            assert!(
+                (a - b).abs() < 1e-7 * (1.0 + a.abs()),
+                "g from the written ADF: {a} vs {b}"
+            );
+        }
+    }
     for ext in ["png", "svg"] {
         let f = dir.join(format!("identify_efforts.{ext}"));
         let size = std::fs::metadata(&f).map(|m| m.len()).unwrap_or(0);

@@ -2,7 +2,8 @@
 //! `ambf_identification`), a report, and the parameter file.
 use crate::args::ModelArgs;
 use ambf_identification::{
-    identify_files, inconsistent_links, parameter_file, IdentifySettings, MotionLog,
+    adf_with_parameters, identify_files, inconsistent_links, parameter_file, IdentifySettings,
+    MotionLog,
 };
 use ambf_scenario::plot::{color, figure, Panel, Series};
 use serde_json::json;
@@ -49,6 +50,11 @@ pub struct Args {
     /// Write the parameter file here (YAML).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Write the robot's ADF file with the estimate in its bodies (`mass`, `inertia`,
+    /// `inertial offset` position; AMBF takes the inertia diagonal in the file's inertial
+    /// frames, so products of inertia are dropped and reported).
+    #[arg(long)]
+    pub adf: Option<PathBuf>,
     /// Plot measured against predicted efforts per joint (the held-out log if given, else the
     /// first log) into this folder: `identify_efforts.png` and `.svg`.
     #[arg(long)]
@@ -149,6 +155,23 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
             path,
             parameter_file(&ident, &opts, &names).as_bytes(),
         )?;
+    }
+    let mut adf_notes = Vec::new();
+    if let Some(path) = &a.adf {
+        let m = ident.model.model();
+        let text = std::fs::read_to_string(&m.source)
+            .map_err(|e| format!("{}: {e}", m.source.display()))?;
+        let written = adf_with_parameters(m, &ident.theta, &text)?;
+        ambf_scenario::output_file::write_whole(path, written.text.as_bytes())?;
+        for (link, why) in &written.unchanged {
+            adf_notes.push(format!("ADF: link '{link}' left as it was: {why}"));
+        }
+        for (link, p) in &written.products_dropped {
+            adf_notes.push(format!(
+                "ADF: link '{link}': products of inertia up to {p:.3e} kg·m² dropped (AMBF's inertia is diagonal in the inertial frame)"
+            ));
+        }
+        adf_notes.push(format!("wrote {}", path.display()));
     }
     let m = ident.model.model();
     let joints: Vec<String> = ident
@@ -271,6 +294,9 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
     }
     for p in &plots {
         outln!(out, "wrote {}", p.display());
+    }
+    for n in &adf_notes {
+        outln!(out, "{n}");
     }
     Ok(())
 }

@@ -5,21 +5,11 @@
 use ambf_algorithms::*;
 use ambf_model::{EffortApplication, JointKind, LinkPoint, Model};
 use ambf_spatial::Vec3;
+use ambf_test_support::rng::Lcg;
 use nalgebra::DMatrix;
 
 fn load(name: &str) -> Model {
     ambf_test_support::models::shipped(name)
-}
-
-struct Lcg(u64);
-impl Lcg {
-    fn u(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
 }
 
 fn random_q(m: &Model, r: &mut Lcg) -> Vec<f64> {

@@ -5,20 +5,10 @@
 use ambf_algorithms::*;
 use ambf_model::Model;
 use ambf_spatial::Vec3;
+use ambf_test_support::rng::Lcg;
 
 fn load(name: &str) -> Model {
     ambf_test_support::models::shipped(name)
-}
-
-struct Lcg(u64);
-impl Lcg {
-    fn u(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
 }
 
 /// Random actuated coordinates in the middle half of their ranges (passive ones from 0).

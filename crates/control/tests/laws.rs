@@ -7,6 +7,7 @@ use ambf_control::*;
 use ambf_description::LoadOptions;
 use ambf_model::Model;
 use ambf_spatial::{axis_angle, Force, Se3, Vec3, Vec6};
+use ambf_test_support::rng::Lcg;
 use nalgebra::DVector;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -25,18 +26,9 @@ fn kuka() -> Arc<Model> {
     )
 }
 
-struct Lcg(u64);
-impl Lcg {
-    fn u(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
-    }
-    fn v(&mut self, n: usize, s: f64) -> Vec<f64> {
-        (0..n).map(|_| self.u(-s, s)).collect()
-    }
+/// `n` values uniform in [−s, s).
+fn v(r: &mut Lcg, n: usize, s: f64) -> Vec<f64> {
+    (0..n).map(|_| r.range(-s, s)).collect()
 }
 
 fn tool(model: &Model) -> ToolFrame {
@@ -54,8 +46,8 @@ fn gravity_compensation_holds_any_pose() {
     let mut r = Lcg(1);
     let mut tau = vec![0.0; m.nv];
     for _ in 0..20 {
-        let q = r.v(m.nv, 1.5);
-        let qd = r.v(m.nv, 1.0);
+        let q = v(&mut r, m.nv, 1.5);
+        let qd = v(&mut r, m.nv, 1.0);
         let st = c
             .update(
                 &RobotState {
@@ -78,8 +70,8 @@ fn gravity_compensation_holds_any_pose() {
 fn computed_torque_gives_linear_error_dynamics() {
     let m = kuka();
     let mut r = Lcg(2);
-    let q0 = r.v(m.nv, 1.0);
-    let q1 = r.v(m.nv, 1.0);
+    let q0 = v(&mut r, m.nv, 1.0);
+    let q1 = v(&mut r, m.nv, 1.0);
     let traj = JointQuintic {
         q0: q0.clone(),
         q1,
@@ -93,8 +85,8 @@ fn computed_torque_gives_linear_error_dynamics() {
     let mut tau = vec![0.0; m.nv];
     let (mut qd_d, mut q_d, mut qdd_d) = (vec![0.0; m.nv], vec![0.0; m.nv], vec![0.0; m.nv]);
     for t in [0.3, 0.9, 1.4] {
-        let q = r.v(m.nv, 1.0);
-        let qd = r.v(m.nv, 1.0);
+        let q = v(&mut r, m.nv, 1.0);
+        let qd = v(&mut r, m.nv, 1.0);
         c.update(
             &RobotState {
                 t,
@@ -165,8 +157,8 @@ fn cartesian_impedance_realises_the_target_dynamics() {
     let mut d = Data::new(&m);
     for with_posture in [false, true] {
         for with_inertia in [false, true] {
-            let q = r.v(m.nv, 1.0);
-            let qd = r.v(m.nv, 0.5);
+            let q = v(&mut r, m.nv, 1.0);
+            let qd = v(&mut r, m.nv, 0.5);
             // A moving target near the current pose.
             forward_kinematics(&m, &mut d, &q).unwrap();
             let x0 = d.o_m_i[tool.link] * tool.placement;
@@ -392,7 +384,7 @@ fn ik_reaches_reachable_poses_and_reports_unreachable_ones() {
     let mut d = Data::new(&m);
     let mut r = Lcg(9);
     for _ in 0..10 {
-        let q_true = r.v(m.nv, 1.2);
+        let q_true = v(&mut r, m.nv, 1.2);
         forward_kinematics(&m, &mut d, &q_true).unwrap();
         let target = d.o_m_i[tool.link] * tool.placement;
         let q0: Vec<f64> = q_true.iter().map(|x| x + 0.3).collect();

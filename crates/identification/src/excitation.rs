@@ -10,6 +10,7 @@
 //! stacked at evenly spaced times over one period; a (1+1) evolution strategy with the
 //! one-fifth success rule (Rechenberg) searches the coefficients from a seeded start.
 use crate::identify::structural_base_parameters;
+use crate::rng::Lcg;
 use crate::{IdentificationModel, JointTerms};
 use ambf_algorithms::{solve_closure, Data, LoopData};
 use ambf_control::trajectory::{JointFourier, JointTrajectory};
@@ -63,21 +64,6 @@ pub struct Excitation {
     pub initial_condition: f64,
     /// The number of base parameters.
     pub base: usize,
-}
-
-struct Lcg(u64);
-impl Lcg {
-    fn u(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let (a, b) = (self.u().max(1e-300), self.u());
-        (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
-    }
 }
 
 /// The design problem: the identification model, its base columns and the sample times.

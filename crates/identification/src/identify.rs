@@ -14,6 +14,7 @@
 //!    stays at the file's values. It is not checked for physical consistency here.
 use crate::estimate::{ordinary, weighted, Estimate, LeastSquares, NormalEquations, StackedRows};
 use crate::preprocess::{samples, uniform_damping_factor, Preprocessing, Sample};
+use crate::rng::Lcg;
 use crate::{IdentificationModel, JointTerms, MotionLog};
 use ambf_algorithms::{base_parameters_of, solve_closure, BaseParameters, Data, LoopData};
 use ambf_model::Model;
@@ -161,18 +162,6 @@ pub struct Identification {
     /// Per driven joint: the RMS residual the model file's own parameters leave on the same
     /// rows (against the estimate's `joint_residual_rms`: what the identification explains).
     pub prior_residual_rms: Vec<f64>,
-}
-
-/// A deterministic generator for the structural base parameters.
-struct Lcg(u64);
-impl Lcg {
-    fn u(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
 }
 
 /// The base parameters of `id` from random states (see the module documentation).

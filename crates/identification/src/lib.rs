@@ -21,6 +21,7 @@ mod joint_terms;
 mod motion_log;
 mod parameter_file;
 mod preprocess;
+mod rng;
 
 pub use adf_output::{adf_with_parameters, AdfOutput};
 pub use consistent::{

@@ -10,21 +10,8 @@ use ambf_identification::*;
 use ambf_model::Model;
 use ambf_simulation::{LoopMode, SimOptions, Simulator};
 use ambf_spatial::{Inertia, Mat3, Vec3};
+use ambf_test_support::rng::Lcg;
 use std::path::Path;
-
-struct Lcg(u64);
-impl Lcg {
-    fn u(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn sym(&mut self, a: f64) -> f64 {
-        a * (2.0 * self.u() - 1.0)
-    }
-}
 
 /// Every link's mass ×(0.8..1.2), its COM moved up to 1 cm, its inertia scaled (kept
 /// physical); the bodies (damping, slider force points) as in the file.
@@ -284,10 +271,6 @@ fn the_consistent_estimate_keeps_every_link_a_rigid_body() {
     assert!(inconsistent_links(&c).is_empty());
     // Noise on the logged efforts: 5 % of each joint's RMS effort, Gaussian (Box–Muller).
     let mut r = Lcg(17);
-    let mut normal = || {
-        let (a, b) = (r.u().max(1e-300), r.u());
-        (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
-    };
     let rms: Vec<f64> = (0..exact.joints.len())
         .map(|j| {
             (exact.tau.iter().map(|row| row[j] * row[j]).sum::<f64>() / exact.tau.len() as f64)
@@ -297,7 +280,7 @@ fn the_consistent_estimate_keeps_every_link_a_rigid_body() {
     let mut noisy = exact.clone();
     for row in &mut noisy.tau {
         for (j, t) in row.iter_mut().enumerate() {
-            *t += 0.05 * rms[j] * normal();
+            *t += 0.05 * rms[j] * r.normal();
         }
     }
     let ols = identify(

@@ -10,25 +10,7 @@ use ambf_algorithms::{
 use ambf_identification::*;
 use ambf_model::Model;
 use ambf_spatial::{Inertia, Mat3, Vec3};
-
-struct Lcg(u64);
-impl Lcg {
-    fn u(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn sym(&mut self, a: f64) -> f64 {
-        a * (2.0 * self.u() - 1.0)
-    }
-    /// A standard normal deviate (Box–Muller).
-    fn normal(&mut self) -> f64 {
-        let (a, b) = (self.u().max(1e-300), self.u());
-        (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
-    }
-}
+use ambf_test_support::rng::Lcg;
 
 /// The true robot: every link's mass ×(0.7..1.3), its COM moved up to 2 cm, its inertia
 /// scaled and given products of inertia (kept physical).

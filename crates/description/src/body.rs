@@ -445,26 +445,27 @@ fn check_inertia(
             ),
         ));
     }
-    let d = inertia.symmetric_eigenvalues();
-    let tol = 1e-9 * d.iter().map(|x| x.abs()).sum::<f64>();
-    if d.iter().any(|&x| x < -tol) {
-        return Err(ctx.err(
-            at,
-            format!(
-                "principal moments of inertia must not be negative, got ({}, {}, {}) kg m²",
-                d.x, d.y, d.z
-            ),
-        ));
-    }
-    if d.x + d.y < d.z - tol || d.y + d.z < d.x - tol || d.z + d.x < d.y - tol {
-        env.warnings.push(ctx.warn(
-            at,
-            format!(
-                "no rigid body has the principal moments ({}, {}, {}) kg m²: each must be at \
-                 most the sum of the other two (AMBF simulates them anyway)",
-                d.x, d.y, d.z
-            ),
-        ));
+    match ambf_spatial::principal_moments(inertia, 1e-9) {
+        ambf_spatial::PrincipalMoments::Negative(d) => {
+            return Err(ctx.err(
+                at,
+                format!(
+                    "principal moments of inertia must not be negative, got ({}, {}, {}) kg m²",
+                    d.x, d.y, d.z
+                ),
+            ));
+        }
+        ambf_spatial::PrincipalMoments::BreaksTriangle(d) => {
+            env.warnings.push(ctx.warn(
+                at,
+                format!(
+                    "no rigid body has the principal moments ({}, {}, {}) kg m²: each must be at \
+                     most the sum of the other two (AMBF simulates them anyway)",
+                    d.x, d.y, d.z
+                ),
+            ));
+        }
+        ambf_spatial::PrincipalMoments::Physical(_) => {}
     }
     Ok(())
 }

@@ -12,7 +12,7 @@
 //! others are listed and left as they were.
 use ambf_algorithms::{inertia_from_parameters, LINK_PARAMETERS};
 use ambf_model::Model;
-use ambf_spatial::{matrix_to_rpy, Mat3};
+use ambf_spatial::{matrix_to_rpy, principal_moments, Mat3, PrincipalMoments};
 
 /// The rewritten file and what it could not say.
 #[derive(Clone, Debug)]
@@ -69,8 +69,10 @@ pub fn adf_with_parameters(
             .max(inf[(0, 2)].abs())
             .max(inf[(1, 2)].abs());
         let dropped = products > 1e-9 * moments.amax();
-        let tol = 1e-12 * (a.abs() + b.abs() + c.abs());
-        if moments.min() < -tol || a + b < c - tol || b + c < a - tol || a + c < b - tol {
+        if !matches!(
+            principal_moments(&Mat3::from_diagonal(&moments), 1e-12),
+            PrincipalMoments::Physical(_)
+        ) {
             unchanged.push((
                 name.clone(),
                 format!("moments {a:.6e}, {b:.6e}, {c:.6e} kg·m² are not a rigid body's"),

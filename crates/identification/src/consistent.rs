@@ -301,13 +301,8 @@ mod tests {
 
     #[test]
     fn log_cholesky_round_trips_physical_links_and_maps_anything_to_one() {
-        let mut seed = 7u64;
-        let mut u = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = crate::rng::Lcg(7);
+        let mut u = || rng.u() - 0.5;
         for _ in 0..100 {
             // A physical link: a box's principal moments rotated, at an offset COM.
             let (a, b, c) = (0.05 + u().abs(), 0.05 + u().abs(), 0.05 + u().abs());
@@ -330,13 +325,12 @@ mod tests {
             let any: [f64; LINK_PARAMETERS] = std::array::from_fn(|_| 3.0 * u());
             let t = link_parameters_from_log_cholesky(&any);
             assert!(t[0] > 0.0);
-            let ev = inertia_from_parameters(&t)
-                .inertia_at_com()
-                .symmetric_eigen()
-                .eigenvalues;
-            let (x, y, z) = (ev[0], ev[1], ev[2]);
-            let tol = 1e-9 * (x.abs() + y.abs() + z.abs());
-            assert!(ev.min() > -tol && x + y >= z - tol && y + z >= x - tol && x + z >= y - tol);
+            let ic = inertia_from_parameters(&t).inertia_at_com();
+            let moments = ambf_spatial::principal_moments(&ic, 1e-9);
+            assert!(
+                matches!(moments, ambf_spatial::PrincipalMoments::Physical(_)),
+                "{moments:?}"
+            );
         }
         // A massless link has none.
         assert!(log_cholesky_of(&[0.0; LINK_PARAMETERS]).is_none());

@@ -9,6 +9,7 @@
 //! Wensing et al. 2017). Least squares does not enforce it.
 use crate::{Identification, IdentifyOptions, Method};
 use ambf_algorithms::{inertia_from_parameters, LINK_PARAMETERS};
+use ambf_spatial::{principal_moments, PrincipalMoments};
 use std::fmt::Write as _;
 
 /// The links of θ whose parameters no rigid body can have, with the reason.
@@ -26,22 +27,22 @@ pub fn inconsistent_links(ident: &Identification) -> Vec<(String, String)> {
             continue;
         }
         let ic = inertia_from_parameters(&p).inertia_at_com();
-        let ev = ic.symmetric_eigen().eigenvalues;
-        let (a, b, c) = (ev[0], ev[1], ev[2]);
-        let tol = 1e-12 * (a.abs() + b.abs() + c.abs());
-        if ev.min() < -tol {
-            out.push((
+        match principal_moments(&ic, 1e-12) {
+            PrincipalMoments::Negative(d) => out.push((
                 name,
                 format!(
                     "the inertia about the COM has a negative principal moment ({:.6e} kg·m²)",
-                    ev.min()
+                    d.min()
                 ),
-            ));
-        } else if a + b < c - tol || b + c < a - tol || a + c < b - tol {
-            out.push((
+            )),
+            PrincipalMoments::BreaksTriangle(d) => out.push((
                 name,
-                format!("the principal moments {a:.6e}, {b:.6e}, {c:.6e} kg·m² break the triangle inequality"),
-            ));
+                format!(
+                    "the principal moments {:.6e}, {:.6e}, {:.6e} kg·m² break the triangle inequality",
+                    d.x, d.y, d.z
+                ),
+            )),
+            PrincipalMoments::Physical(_) => {}
         }
     }
     out

@@ -9,7 +9,7 @@
 use crate::error::ScenarioError;
 use crate::tree::{parse, Ctx};
 use ambf_model::Model;
-use ambf_spatial::{Inertia, Mat3, Vec3};
+use ambf_spatial::{principal_moments, Inertia, Mat3, PrincipalMoments, Vec3};
 use std::path::Path;
 
 /// `model` with the link inertias of the parameter file at `path` (see the module docs).
@@ -63,10 +63,10 @@ pub fn apply_parameter_file(model: &Model, path: &Path) -> Result<Model, Scenari
             return Err(c.err(v, format!("{what}: mass {mass} kg must be positive")));
         }
         let ic = Mat3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
-        let ev = ic.symmetric_eigen().eigenvalues;
-        let (a, b, d) = (ev[0], ev[1], ev[2]);
-        let tol = 1e-12 * (a.abs() + b.abs() + d.abs());
-        if ev.min() < -tol || a + b < d - tol || b + d < a - tol || a + d < b - tol {
+        if let PrincipalMoments::Negative(m) | PrincipalMoments::BreaksTriangle(m) =
+            principal_moments(&ic, 1e-12)
+        {
+            let (a, b, d) = (m.x, m.y, m.z);
             return Err(c.err(
                 inode,
                 format!(

@@ -167,3 +167,29 @@ mod tests {
         );
     }
 }
+
+/// What the principal moments of a rotational inertia about the COM say of the body.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PrincipalMoments {
+    /// Nonnegative, each at most the sum of the other two: a rigid body can have them.
+    Physical(Vec3),
+    /// A moment is negative.
+    Negative(Vec3),
+    /// Nonnegative, but one exceeds the sum of the other two (the triangle inequality
+    /// `I_x + I_y ≥ I_z` and its permutations): no mass distribution has them.
+    BreaksTriangle(Vec3),
+}
+
+/// The principal moments of `inertia_com` and whether a rigid body can have them, each
+/// comparison within `rel_tol` of the moments' absolute sum.
+pub fn principal_moments(inertia_com: &Mat3, rel_tol: f64) -> PrincipalMoments {
+    let d = inertia_com.symmetric_eigenvalues();
+    let tol = rel_tol * d.iter().map(|x| x.abs()).sum::<f64>();
+    if d.iter().any(|&x| x < -tol) {
+        PrincipalMoments::Negative(d)
+    } else if d.x + d.y < d.z - tol || d.y + d.z < d.x - tol || d.z + d.x < d.y - tol {
+        PrincipalMoments::BreaksTriangle(d)
+    } else {
+        PrincipalMoments::Physical(d)
+    }
+}

@@ -14,7 +14,7 @@ mod rotation;
 mod se3;
 
 pub use force::Force;
-pub use inertia::Inertia;
+pub use inertia::{principal_moments, Inertia, PrincipalMoments};
 pub use motion::Motion;
 pub use padded::{Lanes, PaddedForce, PaddedInertia, PaddedMotion, PaddedSe3};
 pub use rotation::{axis_angle, matrix_to_rpy, rpy_to_matrix, skew};

@@ -60,6 +60,16 @@ fn closed(m: &Model, ld: &mut LoopData, q: &mut [f64]) {
     solve_closure(m, &mut d, ld, q, 1e-14, 50).unwrap();
 }
 
+/// q with coordinate k moved by s, the closure re-solved on a closed arm (`ld`).
+fn moved(m: &Model, ld: &mut Option<LoopData>, q: &[f64], k: usize, s: f64) -> Vec<f64> {
+    let mut qp = q.to_vec();
+    qp[k] += s;
+    if let Some(ld) = ld.as_mut() {
+        closed(m, ld, &mut qp);
+    }
+    qp
+}
+
 /// Virtual work: u_k = f·∂p/∂q_k + n·∂θ/∂q_k by central differences of the tool pose (the
 /// closure re-solved at every perturbed configuration on a closed arm).
 fn virtual_work(m: &Model, q: &[f64], coords: &[usize], tool: &ToolFrame, w: &Vec6) -> Vec<f64> {
@@ -68,14 +78,7 @@ fn virtual_work(m: &Model, q: &[f64], coords: &[usize], tool: &ToolFrame, w: &Ve
     coords
         .iter()
         .map(|&k| {
-            let mut at = |s: f64| {
-                let mut qp = q.to_vec();
-                qp[k] += s;
-                if let Some(ld) = ld.as_mut() {
-                    closed(m, ld, &mut qp);
-                }
-                tool_pose(m, &qp, tool)
-            };
+            let mut at = |s: f64| tool_pose(m, &moved(m, &mut ld, q, k, s), tool);
             let (a, b) = (at(h), at(-h));
             let dp = (a.trans - b.trans) / (2.0 * h);
             let dr = log_so3(&(a.rot * b.rot.transpose())) / (2.0 * h);
@@ -97,11 +100,7 @@ fn command_work(m: &Model, q: &[f64], coords: &[usize], tau: &[f64]) -> Vec<f64>
         .iter()
         .map(|&k| {
             let mut at = |s: f64| {
-                let mut qp = q.to_vec();
-                qp[k] += s;
-                if let Some(ld) = ld.as_mut() {
-                    closed(m, ld, &mut qp);
-                }
+                let qp = moved(m, &mut ld, q, k, s);
                 ambf_algorithms::forward_kinematics(m, &mut d, &qp).unwrap();
                 let point = |p: &LinkPoint| d.o_m_i[p.link].act_point(&p.point);
                 (0..m.nv)

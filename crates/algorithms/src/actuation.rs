@@ -93,6 +93,14 @@ impl ActuationMap {
         }
     }
 
+    /// The map of `model` evaluated at q (`new`, then `update`; allocates: for one-off
+    /// evaluations).
+    pub fn at(model: &Model, data: &mut Data, q: &[f64]) -> Result<Self, DynamicsError> {
+        let mut map = Self::new(model);
+        map.update(model, data, q)?;
+        Ok(map)
+    }
+
     /// Whether B = I (no effort acts other than as its joint's generalized force).
     pub fn is_identity(&self) -> bool {
         self.sliders.is_empty()

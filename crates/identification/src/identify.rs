@@ -85,12 +85,13 @@ pub struct IdentifySettings {
 }
 
 /// Reads the logs (all at one step), takes the plant's damping factor from the model, and
-/// identifies (see [`identify`]); refuses an estimate that is not finite.
+/// identifies (see [`identify`]); refuses an estimate that is not finite. Returns the logs
+/// read, for predictions on them.
 pub fn identify_files(
     model: Model,
     paths: &[std::path::PathBuf],
     s: &IdentifySettings,
-) -> Result<(Identification, IdentifyOptions), String> {
+) -> Result<(Identification, IdentifyOptions, Vec<MotionLog>), String> {
     let logs = paths
         .iter()
         .map(|p| MotionLog::read(p).map_err(|e| e.to_string()))
@@ -142,7 +143,7 @@ pub fn identify_files(
             "the estimate is not finite: the logs do not determine the base parameters".into(),
         );
     }
-    Ok((ident, opts))
+    Ok((ident, opts, logs))
 }
 
 /// The result of [`identify`].

@@ -12,13 +12,8 @@ use pyo3::types::{PyDict, PyList};
 use std::path::PathBuf;
 
 fn closed_of(loops: &str) -> PyResult<bool> {
-    match loops {
-        "closed" => Ok(true),
-        "cut" => Ok(false),
-        other => Err(PyValueError::new_err(format!(
-            "loops must be 'closed' or 'cut', got '{other}'"
-        ))),
-    }
+    let loops: ambf_control::Loops = loops.parse().map_err(PyValueError::new_err)?;
+    Ok(loops == ambf_control::Loops::Closed)
 }
 
 /// The base parameters of `model` identified from motion logs (CSV files with `t`, `q[JOINT]`
@@ -62,7 +57,7 @@ pub fn identify<'py>(
         body_damping,
     };
     let m = (*model.borrow().model).clone();
-    let (mut ident, opts) = py
+    let (mut ident, opts, _) = py
         .detach(|| identify_files(m, &logs, &settings))
         .map_err(err)?;
     let d = PyDict::new(py);

@@ -340,9 +340,7 @@ impl PyClosedLoops {
     ) -> PyResult<Bound<'py, PyUntypedArray>> {
         self.read_q(q)?;
         self.read_a(tau_a, "tau_a", true)?;
-        let mut map = ActuationMap::new(&self.model);
-        map.update(&self.model, &mut self.data, &self.q)
-            .map_err(dyn_err)?;
+        let mut map = ActuationMap::at(&self.model, &mut self.data, &self.q).map_err(dyn_err)?;
         velocity_map(&self.model, &mut self.data, &mut self.ld, &self.q).map_err(dyn_err)?;
         let mut u = vec![0.0; self.ld.actuated.len()];
         map.solve_closed(&self.ld.g_map, &self.ld.actuated, &self.xa, &mut u)

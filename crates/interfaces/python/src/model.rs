@@ -563,9 +563,7 @@ impl PyModel {
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyUntypedArray>> {
         self.read_q(q)?;
-        let mut map = ActuationMap::new(&self.model);
-        map.update(&self.model, &mut self.data, &self.q)
-            .map_err(dyn_err)?;
+        let map = ActuationMap::at(&self.model, &mut self.data, &self.q).map_err(dyn_err)?;
         out_dmat(py, out, &map.matrix(self.model.nv))
     }
 
@@ -581,9 +579,7 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyUntypedArray>> {
         self.read_q(q)?;
         self.read_x(tau, "tau")?;
-        let mut map = ActuationMap::new(&self.model);
-        map.update(&self.model, &mut self.data, &self.q)
-            .map_err(dyn_err)?;
+        let map = ActuationMap::at(&self.model, &mut self.data, &self.q).map_err(dyn_err)?;
         let mut u = vec![0.0; self.model.nv];
         map.solve(&self.x, &mut u).map_err(dyn_err)?;
         out_vec(py, out, &u)

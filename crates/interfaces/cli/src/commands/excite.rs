@@ -44,11 +44,7 @@ pub struct Args {
 
 pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
     let model = a.model.load()?;
-    let closed = match a.loops.as_str() {
-        "closed" => true,
-        "cut" => false,
-        other => return Err(format!("--loops must be 'closed' or 'cut', got '{other}'")),
-    };
+    let closed = a.loops.parse::<ambf_control::Loops>()? == ambf_control::Loops::Closed;
     if !(a.periods > 0.0 && a.periods.is_finite()) {
         return Err(format!("--periods {} must be positive", a.periods));
     }

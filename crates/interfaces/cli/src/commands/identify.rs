@@ -66,11 +66,7 @@ pub struct Args {
 
 pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
     let model = a.model.load()?;
-    let closed = match a.loops.as_str() {
-        "closed" => true,
-        "cut" => false,
-        other => return Err(format!("--loops must be 'closed' or 'cut', got '{other}'")),
-    };
+    let closed = a.loops.parse::<ambf_control::Loops>()? == ambf_control::Loops::Closed;
     let settings = IdentifySettings {
         terms: a.friction.parse()?,
         closed,
@@ -80,26 +76,28 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
         trim: a.trim,
         body_damping: !a.no_body_damping,
     };
-    let (mut ident, opts) = identify_files(model, &a.logs, &settings)?;
+    let (mut ident, opts, logs) = identify_files(model, &a.logs, &settings)?;
     let e = ident.estimate.clone();
+    // The held-out log's prediction (its fits for the report, its series for the plot).
     let holdout_log = match &a.holdout {
         Some(p) => Some(MotionLog::read(p).map_err(|e| e.to_string())?),
         None => None,
     };
-    let holdout = match &holdout_log {
-        Some(log) => Some(ident.predict(log, &opts.preprocessing)?.0),
+    let predicted = match &holdout_log {
+        Some(log) => Some(ident.predict(log, &opts.preprocessing)?),
         None => None,
     };
+    let holdout = predicted.as_ref().map(|(fits, _)| fits.clone());
     let mut plots = Vec::new();
     if let Some(dir) = &a.plot {
-        let (log, which) = match &holdout_log {
-            Some(l) => (l.clone(), "held-out log"),
-            None => (
-                MotionLog::read(&a.logs[0]).map_err(|e| e.to_string())?,
+        let (log, which, series) = match (&holdout_log, predicted) {
+            (Some(l), Some((_, series))) => (l, "held-out log", series),
+            _ => (
+                &logs[0],
                 "fitted log",
+                ident.predict(&logs[0], &opts.preprocessing)?.1,
             ),
         };
-        let (_, series) = ident.predict(&log, &opts.preprocessing)?;
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         let m = ident.model.model();
         let t: Vec<f64> = (0..series.len()).map(|k| k as f64 * log.dt).collect();

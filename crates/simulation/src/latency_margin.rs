@@ -506,19 +506,30 @@ pub fn eigenvalues_of(f: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
         nalgebra::Schur::try_new(m, eps, cap)
             .map(|s| s.complex_eigenvalues().iter().copied().collect::<Vec<_>>())
     };
-    // A fixed, well-conditioned pseudo-random matrix (an LCG), orthogonalised.
-    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
-    let r = DMatrix::from_fn(n, n, |_, _| {
-        state = state
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    });
-    let q = r.qr().q();
-    let rotated = &q * f * q.transpose();
-    [1e-13, 1e-11, 1e-9]
-        .iter()
-        .find_map(|&eps| eig(f.clone(), eps).or_else(|| eig(rotated.clone(), eps)))
+    // A fixed, well-conditioned pseudo-random similarity (an LCG, orthogonalised), built only
+    // when the QR iteration fails on the matrix itself.
+    let rotated = || {
+        let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+        let r = DMatrix::from_fn(n, n, |_, _| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        });
+        let q = r.qr().q();
+        &q * f * q.transpose()
+    };
+    let mut similar: Option<DMatrix<f64>> = None;
+    for eps in [1e-13, 1e-11, 1e-9] {
+        if let Some(e) = eig(f.clone(), eps) {
+            return Some(e);
+        }
+        let m = similar.get_or_insert_with(rotated);
+        if let Some(e) = eig(m.clone(), eps) {
+            return Some(e);
+        }
+    }
+    None
 }
 
 #[cfg(test)]

@@ -15,6 +15,7 @@
 mod error;
 mod latency_check;
 pub mod log;
+pub mod log_storage;
 mod origin;
 pub mod output_file;
 mod parameters;
@@ -28,10 +29,11 @@ pub mod tree;
 pub use error::{LibraryError, ScenarioError};
 pub use latency_check::LatencyCheck;
 pub use log::{Columns, Log};
+pub use log_storage::{IN_MEMORY_LOG_BYTES, MAX_LOG_BYTES};
 pub use parameters::apply_parameter_file;
 pub use runner::{
     build_controller, run_scenario, simulated_plant, Approach, Prepared, RunOptions, RunResult,
-    APPROACH_BANDWIDTH_HZ, MAX_LOG_BYTES, SUMMARY_MAX_LATENCY,
+    APPROACH_BANDWIDTH_HZ, SUMMARY_MAX_LATENCY,
 };
 pub use spec::{Scenario, PLOTS, STIFFNESS_REFERENCE, TOP_KEYS};
 pub use summary::{SteadyState, Summary};

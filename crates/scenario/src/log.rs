@@ -1,5 +1,7 @@
-//! The run log: one row per control step in one preallocated row-major buffer, with named
-//! columns; written as CSV.
+//! The run log: one row per control step in one row-major buffer sized for the run before it
+//! starts (in memory, or streamed to a file for a long run: [`crate::log_storage`]), with
+//! named columns; written as CSV.
+use crate::log_storage::LogStorage;
 use ambf_spatial::{Vec3, Vec6};
 use std::io::Write;
 use std::path::Path;
@@ -136,13 +138,46 @@ pub struct Log {
     pub cols: Columns,
     /// The CSV header: one name per column.
     pub header: Vec<String>,
-    data: Vec<f64>,
+    data: LogStorage,
     rows: usize,
+    /// One row being assembled (the storage takes whole rows).
+    scratch: Vec<f64>,
 }
 
 impl Log {
-    /// A log for `rows` steps of a model with these joint names (all memory allocated here).
-    pub fn new(joint_names: &[String], rows: usize) -> Log {
+    /// An empty log in memory for a model with these joint names.
+    pub fn new(joint_names: &[String]) -> Log {
+        let mut log = Log::header_only(joint_names);
+        log.data = LogStorage::Memory(Vec::new());
+        log
+    }
+
+    /// A log with room for `rows` rows, all of it reserved here: in memory up to
+    /// [`crate::log_storage::IN_MEMORY_LOG_BYTES`], else in a temporary file (an error, before
+    /// anything is allocated, past [`crate::log_storage::MAX_LOG_BYTES`] or without room on
+    /// the disk).
+    pub fn for_rows(joint_names: &[String], rows: usize) -> Result<Log, String> {
+        let mut log = Log::header_only(joint_names);
+        let values = rows
+            .checked_mul(log.width())
+            .ok_or_else(|| format!("the log would hold {rows} rows, more than a run may log"))?;
+        log.data = LogStorage::for_values(values)?;
+        Ok(log)
+    }
+
+    /// The same with the values in `storage` (empty).
+    pub fn with_storage(joint_names: &[String], storage: LogStorage) -> Log {
+        let mut log = Log::header_only(joint_names);
+        log.data = storage;
+        log
+    }
+
+    /// Whether the values are streamed to a file (a long run) rather than held in memory.
+    pub fn is_file_backed(&self) -> bool {
+        self.data.is_file()
+    }
+
+    fn header_only(joint_names: &[String]) -> Log {
         let n = joint_names.len();
         let cols = Columns {
             n,
@@ -192,16 +227,12 @@ impl Log {
         debug_assert_eq!(header.len(), cols.count());
         let width = cols.count();
         Log {
-            data: Vec::with_capacity(rows * width),
+            data: LogStorage::Memory(Vec::new()),
             cols,
             header,
             rows: 0,
+            scratch: Vec::with_capacity(width),
         }
-    }
-
-    /// Reserves room for `rows` more rows.
-    pub fn reserve(&mut self, rows: usize) {
-        self.data.reserve(rows * self.width());
     }
 
     /// The number of columns.
@@ -215,17 +246,16 @@ impl Log {
     /// Row r (panics when r ≥ [`Log::rows`]).
     pub fn row(&self, r: usize) -> &[f64] {
         let w = self.width();
-        &self.data[r * w..(r + 1) * w]
+        &self.data.values()[r * w..(r + 1) * w]
     }
     /// One column as a vector.
     pub fn column(&self, c: usize) -> Vec<f64> {
-        (0..self.rows)
-            .map(|r| self.data[r * self.width() + c])
-            .collect()
+        let w = self.width();
+        self.data.values()[c..].iter().step_by(w).copied().collect()
     }
     /// The value at row r, column c.
     pub fn get(&self, r: usize, c: usize) -> f64 {
-        self.data[r * self.width() + c]
+        self.data.values()[r * self.width() + c]
     }
     /// The logged state of row r: (t, q, q̇), model order (panics when r ≥ [`Log::rows`]).
     pub fn state(&self, r: usize) -> (f64, Vec<f64>, Vec<f64>) {
@@ -239,9 +269,11 @@ impl Log {
         self.header.iter().position(|h| h == name)
     }
 
-    /// Appends one row (no allocation while within the preallocated rows).
-    pub fn push(&mut self, r: Row) {
-        let d = &mut self.data;
+    /// Appends one row (no allocation while within the rows reserved by [`Log::for_rows`]; an
+    /// error only when a file-backed log must grow past them and the disk is full).
+    pub fn push(&mut self, r: Row) -> Result<(), String> {
+        let d = &mut self.scratch;
+        d.clear();
         d.push(r.t);
         d.extend_from_slice(r.q);
         d.extend_from_slice(r.qd);
@@ -266,7 +298,9 @@ impl Log {
         d.extend_from_slice(r.f_task.as_slice());
         d.push(f64::from(u8::from(r.safe)));
         d.push(f64::from(u8::from(r.saturated)));
+        self.data.extend(&self.scratch)?;
         self.rows += 1;
+        Ok(())
     }
 
     /// Writes the log as CSV with a header line, completely or not at all
@@ -278,8 +312,7 @@ impl Log {
     fn csv_into(&self, w: &mut impl Write) -> std::io::Result<()> {
         writeln!(w, "{}", self.header.join(","))?;
         let width = self.width();
-        for r in 0..self.rows {
-            let row = &self.data[r * width..(r + 1) * width];
+        for row in self.data.values().chunks_exact(width) {
             for (k, v) in row.iter().enumerate() {
                 if k > 0 {
                     w.write_all(b",")?;
@@ -293,5 +326,78 @@ impl Log {
             w.write_all(b"\n")?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ambf_spatial::{Vec3, Vec6};
+
+    fn fill(log: &mut Log, rows: usize) {
+        for k in 0..rows {
+            let x = k as f64 * 1e-3;
+            let q = [x, -x, 0.5 * x];
+            let qd = [1.0, 2.0, x.sin()];
+            log.push(Row {
+                t: x,
+                q: &q,
+                qd: &qd,
+                tau: &[x.cos(), 0.0, -1.0],
+                q_des: &[0.0; 3],
+                x_des: Vec3::new(x, 0.0, 1.0),
+                x: Vec3::new(0.0, x, 1.0),
+                v_des: Vec3::zeros(),
+                v: Vec3::new(1.0, 0.0, 0.0),
+                orientation_error: x * x,
+                f_ext: Vec3::zeros(),
+                f_contact: Vec3::new(0.0, 0.0, x),
+                sensor: Vec6::repeat(x),
+                f_task: Vec6::zeros(),
+                safe: k % 7 == 0,
+                saturated: k % 5 == 0,
+            })
+            .expect("room");
+        }
+    }
+
+    /// A log streamed to a file (grown past its reservation) reads and writes exactly as the
+    /// same log in memory.
+    #[test]
+    fn a_file_backed_log_equals_the_same_log_in_memory() {
+        let names: Vec<String> = ["a", "b", "c"].map(String::from).to_vec();
+        let mut memory = Log::new(&names);
+        let storage = LogStorage::in_file(std::env::temp_dir(), 10).expect("a temporary file");
+        let mut file = Log::with_storage(&names, storage);
+        assert!(file.is_file_backed() && !memory.is_file_backed());
+        fill(&mut memory, 500);
+        fill(&mut file, 500);
+        assert_eq!(file.rows(), 500);
+        assert_eq!(file.row(321), memory.row(321));
+        assert_eq!(
+            file.column(file.cols.q_err()),
+            memory.column(memory.cols.q_err())
+        );
+        assert_eq!(file.state(499), memory.state(499));
+        let dir = std::env::temp_dir().join(format!("ambf-log-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        memory.write_csv(&dir.join("memory.csv")).unwrap();
+        file.write_csv(&dir.join("file.csv")).unwrap();
+        let (a, b) = (
+            std::fs::read(dir.join("memory.csv")).unwrap(),
+            std::fs::read(dir.join("file.csv")).unwrap(),
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(a.iter().filter(|&&c| c == b'\n').count(), 501);
+        assert!(a == b, "the two CSVs differ");
+    }
+
+    #[test]
+    fn a_run_too_long_to_log_is_refused_before_allocating() {
+        let names: Vec<String> = ["a"].map(String::from).to_vec();
+        let e = Log::for_rows(&names, 1 << 40).unwrap_err();
+        assert!(e.contains("more than the 256 GB a run may log"), "{e}");
+        let e = Log::for_rows(&names, usize::MAX / 2).unwrap_err();
+        assert!(e.contains("more than a run may log"), "{e}");
     }
 }

@@ -110,9 +110,30 @@ fn write_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<(), String> {
     crate::output_file::write_whole(path, &bytes)
 }
 
-/// At most ~3000 points per curve.
+/// The points a curve is drawn with: about this many at most (every k-th, and the last).
+const MAX_POINTS: usize = 3000;
+
+fn stride(len: usize) -> usize {
+    (len / MAX_POINTS).max(1)
+}
+
+/// The rows of a log a curve is drawn from (every [`stride`]-th and the last), so that a long
+/// run's curves are built at the resolution they are drawn at.
+fn plotted_rows(log: &Log) -> impl Iterator<Item = usize> + '_ {
+    let rows = log.rows();
+    (0..rows).step_by(stride(rows)).chain(
+        (rows > 0 && !(rows - 1).is_multiple_of(stride(rows))).then_some(rows.wrapping_sub(1)),
+    )
+}
+
+/// Column `c` of the plotted rows.
+fn sampled(log: &Log, c: usize) -> Vec<f64> {
+    plotted_rows(log).map(|r| log.get(r, c)).collect()
+}
+
+/// At most about [`MAX_POINTS`] points per curve.
 fn points(s: &Series) -> Vec<(f64, f64)> {
-    let stride = (s.xs.len() / 3000).max(1);
+    let stride = stride(s.xs.len());
     let mut p: Vec<(f64, f64)> =
         s.xs.iter()
             .zip(&s.ys)
@@ -222,15 +243,15 @@ fn format_tick(v: f64) -> String {
 fn series(log: &Log, col: usize, label: &str, color: RGBColor, dashed: bool) -> Series {
     Series {
         label: label.into(),
-        xs: log.column(0),
-        ys: log.column(col),
+        xs: sampled(log, 0),
+        ys: sampled(log, col),
         color,
         dashed,
     }
 }
 
 fn norm_series(log: &Log, c0: usize, label: &str, color: RGBColor) -> Series {
-    let ys = (0..log.rows())
+    let ys = plotted_rows(log)
         .map(|r| {
             (0..3)
                 .map(|a| log.get(r, c0 + a).powi(2))
@@ -240,7 +261,7 @@ fn norm_series(log: &Log, c0: usize, label: &str, color: RGBColor) -> Series {
         .collect();
     Series {
         label: label.into(),
-        xs: log.column(0),
+        xs: sampled(log, 0),
         ys,
         color,
         dashed: false,
@@ -367,7 +388,7 @@ pub fn plot_sweep(
             .enumerate()
             .map(|(k, (label, log))| Series {
                 label: label.clone(),
-                xs: log.column(0),
+                xs: sampled(log, 0),
                 ys: col(log),
                 color: color(k),
                 dashed: false,
@@ -376,7 +397,7 @@ pub fn plot_sweep(
     };
     let norm = |c0: usize| {
         move |log: &Log| -> Vec<f64> {
-            (0..log.rows())
+            plotted_rows(log)
                 .map(|r| {
                     (0..3)
                         .map(|a| log.get(r, c0 + a).powi(2))
@@ -395,7 +416,7 @@ pub fn plot_sweep(
                     (c.v_des(a), c.v(a))
                 };
                 let mut s = vec![series(first, des, "desired", RGBColor(0, 0, 0), true)];
-                s.extend(per_run(&|l: &Log| l.column(act)));
+                s.extend(per_run(&|l: &Log| sampled(l, act)));
                 Panel {
                     title: format!("tool {kind} {}", axes[a]),
                     y_label: format!("{} ({unit})", axes[a]),
@@ -435,7 +456,7 @@ pub fn plot_sweep(
     )?);
     let n = c.n;
     let effort_norm = move |log: &Log| -> Vec<f64> {
-        (0..log.rows())
+        plotted_rows(log)
             .map(|r| {
                 (0..n)
                     .map(|k| log.get(r, log.cols.tau(k)).powi(2))
@@ -448,12 +469,12 @@ pub fn plot_sweep(
         Panel {
             title: "tool position error |x_des − x|".into(),
             y_label: "m".into(),
-            series: per_run(&|l: &Log| l.column(c.pos_err())),
+            series: per_run(&|l: &Log| sampled(l, c.pos_err())),
         },
         Panel {
             title: "joint error max |q_des − q|".into(),
             y_label: "rad or m".into(),
-            series: per_run(&|l: &Log| l.column(c.q_err())),
+            series: per_run(&|l: &Log| sampled(l, c.q_err())),
         },
         Panel {
             title: "‖τ‖".into(),

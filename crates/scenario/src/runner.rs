@@ -140,9 +140,6 @@ pub struct RunResult {
 /// How far (steps) a run's summary searches the law's latency margin.
 pub const SUMMARY_MAX_LATENCY: usize = 10;
 
-/// The most memory a run's log may take (it is kept whole for the summary and the plots).
-pub const MAX_LOG_BYTES: usize = 4 << 30;
-
 /// Wraps the law as the scenario's `latency_compensation` says, for a plant with `latency`
 /// periods of `period` s (nothing without latency or with it off): the predictor, or the
 /// gain-scaled law. Returns the law and how the summary names what wrapped it.
@@ -199,7 +196,7 @@ impl<P: Plant> Prepared<P> {
         plant: P,
         opts: &RunOptions,
     ) -> Result<Self, ScenarioError> {
-        let s = scenario;
+        let mut s = scenario;
         let pm = plant.model();
         if pm.nv != s.model.nv || !pm.joint_names().eq(s.model.joint_names()) {
             return Err(ScenarioError::file(
@@ -242,21 +239,16 @@ impl<P: Plant> Prepared<P> {
         let duration = opts.duration.unwrap_or(s.duration);
         let steps = (duration / plant.period()).round().max(1.0) as usize;
         let names: Vec<String> = s.model.joint_names().map(str::to_string).collect();
-        let mut log = Log::new(&names, 0);
-        let bytes = (steps as f64) * (log.width() as f64) * 8.0;
-        if bytes > MAX_LOG_BYTES as f64 {
-            return Err(ScenarioError::file(
-                &s.path,
-                format!(
-                    "the run's log would hold {steps} rows of {} columns ({:.1} GB, more than \
-                     the {} GB a run may log in memory): shorten `duration` or lengthen `dt`",
-                    log.width(),
-                    bytes / 1e9,
-                    MAX_LOG_BYTES >> 30
-                ),
+        let log = Log::for_rows(&names, steps)
+            .map_err(|e| ScenarioError::file(&s.path, format!("a run of {steps} steps: {e}")))?;
+        if log.is_file_backed() {
+            s.warnings.push(format!(
+                "the log ({steps} rows, {:.1} MB) is streamed to a temporary file in {} \
+                 (AMBF_FORCE_LOG_DIR), not kept in memory",
+                (steps * log.width() * 8) as f64 / 1e6,
+                crate::log_storage::log_dir().display()
             ));
         }
-        log.reserve(steps);
         let idle = (0..n).filter(|k| !plant.actuated().contains(k)).collect();
         Ok(Prepared {
             latency,
@@ -281,6 +273,16 @@ impl<P: Plant> Prepared<P> {
     /// The number of control periods the run takes.
     pub fn steps(&self) -> usize {
         self.steps
+    }
+
+    /// The scenario being run (with the warnings preparing it added).
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The run's log (empty before the run; reserved for [`Prepared::steps`] rows).
+    pub fn log(&self) -> &Log {
+        &self.log
     }
 
     /// Reads the plant's measurement into `self.q`, `self.qd` (unmeasured joints completed
@@ -564,7 +566,7 @@ impl<P: Plant> Prepared<P> {
                     wrench = Some(sensor);
                 }
             }
-            self.log.push(crate::log::Row {
+            let logged = self.log.push(crate::log::Row {
                 t,
                 q: &self.q,
                 qd: &self.qd,
@@ -582,6 +584,8 @@ impl<P: Plant> Prepared<P> {
                 safe: status.safe.is_some(),
                 saturated: status.saturated,
             });
+            logged
+                .map_err(|e| ScenarioError::file(&path, format!("at t = {}: {e}", Seconds(t))))?;
             if let Some(b) = bar {
                 if k % 200 == 199 {
                     b.inc(200);

@@ -433,19 +433,31 @@ fn absurd_latency_is_refused_before_allocating() {
     assert!(Scenario::from_str_with(&ok, &path(), &[]).is_ok());
 }
 
-/// A run whose in-memory log would be absurd (20 million steps of the KUKA's ~80 columns,
-/// 13 GB) is refused before anything is allocated, with the numbers.
+/// A run of more steps than a run may take is refused by the loader, before anything is
+/// allocated (the log's own bound, 256 GB, is checked in the log's unit tests).
 #[test]
-fn a_log_too_large_for_memory_is_refused_before_allocating() {
-    let s = Scenario::from_str_with(&with_line(4, "duration: 20000"), &path(), &[]).unwrap();
-    let e = match ambf_scenario::Prepared::new(s, &ambf_scenario::RunOptions::default()) {
-        Ok(_) => panic!("a 20 million step run was prepared"),
-        Err(e) => e.to_string(),
-    };
-    assert!(
-        e.contains("20000000 rows") && e.contains("shorten `duration`"),
-        "{e}"
-    );
+fn a_run_of_absurd_length_is_refused_before_allocating() {
+    let e = err(&with_line(4, "duration: 60000"));
+    assert!(e.to_string().contains("more than 50 million steps"), "{e}");
+}
+
+/// A run whose log passes the in-memory bound (1.2 million steps of the KUKA, 614 MB) is
+/// prepared with its log in a temporary file, its blocks reserved up front.
+#[test]
+fn a_long_run_logs_to_a_file() {
+    let s = Scenario::from_str_with(&with_line(4, "duration: 1200"), &path(), &[]).unwrap();
+    let p = ambf_scenario::Prepared::new(s, &ambf_scenario::RunOptions::default()).unwrap();
+    assert_eq!(p.steps(), 1_200_000);
+    assert!(p.log().is_file_backed());
+    assert!(p
+        .scenario()
+        .warnings
+        .iter()
+        .any(|w| w.contains("614.4 MB") && w.contains("file")));
+    assert!(1_200_000 * p.log().width() * 8 > ambf_scenario::IN_MEMORY_LOG_BYTES);
+    let s = Scenario::from_str_with(&with_line(4, "duration: 2"), &path(), &[]).unwrap();
+    let p = ambf_scenario::Prepared::new(s, &ambf_scenario::RunOptions::default()).unwrap();
+    assert!(!p.log().is_file_backed());
 }
 
 /// A gain that takes a number, a list or a mapping says so when given a string.

@@ -37,6 +37,7 @@ mod servo;
 mod servo_arm;
 mod spec;
 mod status;
+pub mod teleoperation;
 pub mod trajectory;
 mod velocity_filter;
 mod view;

@@ -182,6 +182,18 @@ impl Simulator {
         Ok(())
     }
 
+    /// Replaces the wrench of disturbance `k` (in the order added): a force that changes every
+    /// step, such as an operator's hand on a handle.
+    pub fn set_disturbance_wrench(&mut self, k: usize, wrench: Force) -> Result<(), SimError> {
+        check_finite("disturbance wrench", wrench.to_vec6().as_slice())?;
+        let count = self.dynamics.disturbances.len();
+        let d = self.dynamics.disturbances.get_mut(k).ok_or_else(|| {
+            SimError::InvalidValue(format!("no disturbance {k} (there are {count})"))
+        })?;
+        d.wrench = wrench;
+        Ok(())
+    }
+
     /// Removes all disturbances.
     pub fn clear_disturbances(&mut self) {
         self.dynamics.disturbances.clear();

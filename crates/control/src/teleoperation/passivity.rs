@@ -16,18 +16,24 @@
 //! on arrival; a tank above its cap discards the excess (dissipation). The energy in the two
 //! tanks, in transit and discarded is then exactly Σ E_in − Σ E_out: while no tank is below
 //! zero, the two-port is passive, for any delays. A port whose output this step would pass
-//! its level, (f·v) dt > H, adds a damping along its robot's velocity, f' = f − α v with
-//! α = (f·v − H/dt)/|v|², which leaves exactly the power H/dt (the passivity controller); its
-//! magnitude is at most that of f's component along v. Energy a side took in stays on that
-//! side until it is sent, so a spring that returns what the operator put into it is not cut
-//! off (as it is when each side may spend only what the other sent).
+//! its level, (f·v) dt > H, scales its force down, f' = β f with β = H / (f·v dt), which
+//! leaves exactly the power H/dt (the passivity controller). Hannaford & Ryu's controller adds
+//! a damping along the velocity instead, f' = f − α v; at a plant with command latency the
+//! force acts a step or more after v was measured, and once the velocity has turned that
+//! damping pushes energy in, while a scaled force does β times the work whatever the velocity
+//! then is. Energy a side took in stays on that side until it is sent, so a spring that
+//! returns what the operator put into it is not cut off (as it is when each side may spend
+//! only what the other sent).
 //!
-//! The power is booked as the work the force did: the force held over a step is booked at the
-//! next update with the velocity the step produced, f_{k−1}·v_k dt, the exact work of a held
-//! force under the built-in simulator's semi-implicit Euler (x_k − x_{k−1} = v_k dt). The
-//! controller limits f_k with the prediction v_{k+1} ≈ v_k; what the prediction misses can
-//! take the level below zero, and the controller then lets no output through until input or
-//! a packet has refilled it.
+//! The power is booked as the work the force did: the force that acted over the last step is
+//! booked with the velocity the step produced, f·v_k dt, the exact work of a held force under
+//! the built-in simulator's semi-implicit Euler (x_k − x_{k−1} = v_k dt). A plant with L steps
+//! of command latency (AMBF's lock-step has one) applies the force commanded at step j over
+//! step j + L, so the tank books the force commanded L + 1 updates ago, and reserves, before
+//! it admits a new force, the work the L forces still in flight will do at the present
+//! velocity. The controller limits f_k with the prediction that the velocity stays v_k; what
+//! the prediction misses can take the level below zero, a debt: the controller then lets no
+//! force through at all, whatever its predicted sign, until a packet has repaid it.
 
 /// Input and output energy of one port (J).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -71,14 +77,23 @@ pub struct EnergyTank {
     pub sent: f64,
     /// The energy received in packets (J).
     pub received: f64,
-    /// The damping of the last update (0 when the controller was idle).
-    pub damping: f64,
-    held: [f64; 6],
+    /// The factor the controller scaled the last force by (1 when it was idle).
+    pub scale: f64,
+    /// The forces commanded in the last L + 1 updates, oldest first in ring order.
+    held: Vec<[f64; 6]>,
+    /// The ring's next slot (the oldest force).
+    next: usize,
 }
 
 impl EnergyTank {
-    /// An empty tank that discards above `cap` and sends `share` of its level each step.
+    /// An empty tank that discards above `cap` and sends `share` of its level each step, at a
+    /// port whose plant applies each command at once.
     pub fn new(cap: f64, share: f64) -> EnergyTank {
+        EnergyTank::with_latency(cap, share, 0)
+    }
+
+    /// The same at a plant that applies each command `latency` steps late.
+    pub fn with_latency(cap: f64, share: f64, latency: usize) -> EnergyTank {
         EnergyTank {
             energy: PortEnergy::default(),
             level: 0.0,
@@ -87,37 +102,54 @@ impl EnergyTank {
             dissipated: 0.0,
             sent: 0.0,
             received: 0.0,
-            damping: 0.0,
-            held: [0.0; 6],
+            scale: 1.0,
+            held: vec![[0.0; 6]; latency + 1],
+            next: 0,
         }
     }
 
     /// One step: adds the packet that `arrived` from the other side, books the work of the
-    /// force held since the last update at the velocity `v` it produced, limits the new force
-    /// `f` (in place; at most 6 components) to what the tank holds, and returns the packet to
-    /// send the other side and the damping α added: (packet, α).
+    /// force that acted over the last step at the velocity `v` it produced, limits the new
+    /// force `f` (in place; at most 6 components) to what the tank holds, and returns the
+    /// packet to send the other side and the factor β the force was scaled by: (packet, β).
     pub fn update(&mut self, f: &mut [f64], v: &[f64], arrived: f64, dt: f64) -> (f64, f64) {
         if arrived.is_finite() && arrived > 0.0 {
             self.level += arrived;
             self.received += arrived;
         }
-        // The work of the force held over the last step, with the velocity it produced.
-        let p_held: f64 = self.held.iter().zip(v).map(|(a, b)| a * b).sum();
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        // The work of the force that acted over the last step, with the velocity it produced.
+        let p_held = dot(&self.held[self.next], v);
         self.energy.book(p_held, dt);
         self.level -= p_held * dt;
-        let p: f64 = f.iter().zip(v).map(|(a, b)| a * b).sum();
-        let allowed = self.level.max(0.0) / dt;
-        let vv: f64 = v.iter().map(|x| x * x).sum();
-        self.damping = 0.0;
-        if p > allowed && vv > 0.0 && p.is_finite() && vv.is_finite() {
-            let alpha = (p - allowed) / vv;
-            for (fi, vi) in f.iter_mut().zip(v) {
-                *fi -= alpha * vi;
+        // What the forces still in flight will take at the present velocity.
+        let in_flight: f64 = (1..self.held.len())
+            .map(|i| dot(&self.held[(self.next + i) % self.held.len()], v).max(0.0) * dt)
+            .sum();
+        let p = dot(f, v);
+        let allowed = (self.level - in_flight).max(0.0) / dt;
+        self.scale = 1.0;
+        // Round-off of the books is not a debt.
+        let round_off = 1e-12 * (self.energy.input + self.received) + 1e-18;
+        if self.level - in_flight < -round_off {
+            // In debt (a force did more work than predicted): nothing passes until the debt
+            // is repaid, whatever the force's predicted sign.
+            self.scale = 0.0;
+            self.dissipated += p.max(0.0) * dt;
+            f.iter_mut().for_each(|x| *x = 0.0);
+        } else if p > allowed && p.is_finite() {
+            // Scale the force down to the allowed power: whatever the velocity turns out to
+            // be when it acts, a force scaled by β does β times the work.
+            self.scale = allowed / p;
+            for fi in f.iter_mut() {
+                *fi *= self.scale;
             }
-            self.damping = alpha;
-            self.dissipated += alpha * vv * dt;
+            self.dissipated += (p - allowed) * dt;
         }
-        self.held[..f.len()].copy_from_slice(f);
+        let slot = &mut self.held[self.next];
+        *slot = [0.0; 6];
+        slot[..f.len()].copy_from_slice(f);
+        self.next = (self.next + 1) % self.held.len();
         if self.level > self.cap {
             self.dissipated += self.level - self.cap;
             self.level = self.cap;
@@ -125,7 +157,7 @@ impl EnergyTank {
         let packet = self.share * self.level.max(0.0);
         self.level -= packet;
         self.sent += packet;
-        (packet, self.damping)
+        (packet, self.scale)
     }
 }
 
@@ -133,31 +165,26 @@ impl EnergyTank {
 mod tests {
     use super::*;
 
-    /// A port asked to give more than its tank holds gives exactly the level, and the damping
-    /// it adds acts along the velocity only; the force's work is booked at the next update.
+    /// A port asked to give more than its tank holds gives exactly the level, its force
+    /// scaled; the force's work is booked at the next update.
     #[test]
     fn the_controller_leaves_exactly_what_the_tank_holds() {
         let dt = 1e-3;
         let mut tank = EnergyTank::new(1.0, 0.0);
         let v = [0.2, -0.1, 0.05];
-        let mut f = [3.0, 1.0, -2.0];
+        let f0 = [3.0, 1.0, -2.0];
+        let mut f = f0;
         let p: f64 = f.iter().zip(&v).map(|(a, b)| a * b).sum();
         assert!(p > 0.0);
         let arrived = 0.1 * p * dt;
-        let (_, alpha) = tank.update(&mut f, &v, arrived, dt);
-        assert!(alpha > 0.0);
-        let p2: f64 = f.iter().zip(&v).map(|(a, b)| a * b).sum();
-        assert!((p2 * dt - arrived).abs() < 1e-15, "{p2}");
-        let d = [3.0 - f[0], 1.0 - f[1], -2.0 - f[2]];
-        let cross = [
-            d[1] * v[2] - d[2] * v[1],
-            d[2] * v[0] - d[0] * v[2],
-            d[0] * v[1] - d[1] * v[0],
-        ];
-        assert!(cross.iter().all(|c| c.abs() < 1e-14), "{cross:?}");
+        let (_, beta) = tank.update(&mut f, &v, arrived, dt);
+        assert!((beta - 0.1).abs() < 1e-12, "{beta}");
+        for (a, b) in f.iter().zip(&f0) {
+            assert!((a - 0.1 * b).abs() < 1e-15);
+        }
         assert_eq!(tank.energy.output, 0.0);
-        let (_, alpha) = tank.update(&mut [0.0; 3], &v, 0.0, dt);
-        assert_eq!(alpha, 0.0);
+        let (_, beta) = tank.update(&mut [0.0; 3], &v, 0.0, dt);
+        assert_eq!(beta, 1.0);
         assert!(tank.level.abs() < 1e-15);
         assert!((tank.energy.output - arrived).abs() < 1e-15);
     }
@@ -169,8 +196,8 @@ mod tests {
         let dt = 1e-3;
         let mut tank = EnergyTank::new(2e-3, 0.25);
         let mut f = [-2.0];
-        let (_, alpha) = tank.update(&mut f, &[0.5], 0.0, dt);
-        assert_eq!((f, alpha), ([-2.0], 0.0));
+        let (_, beta) = tank.update(&mut f, &[0.5], 0.0, dt);
+        assert_eq!((f, beta), ([-2.0], 1.0));
         let (packet, _) = tank.update(&mut [-2.0], &[0.5], 0.0, dt);
         assert!((tank.energy.input - 1e-3).abs() < 1e-15);
         assert!((packet - 0.25e-3).abs() < 1e-15);
@@ -180,10 +207,32 @@ mod tests {
         }
         assert!(tank.level <= 2e-3);
         let mut f = [1.0];
-        let (_, alpha) = tank.update(&mut f, &[0.5], 0.0, dt);
-        assert_eq!((f, alpha), ([1.0], 0.0));
+        let (_, beta) = tank.update(&mut f, &[0.5], 0.0, dt);
+        assert_eq!((f, beta), ([1.0], 1.0));
         let books = tank.energy.input - tank.energy.output;
         let held = tank.level + tank.sent + tank.dissipated - tank.received;
         assert!((books - held).abs() < 1e-15, "{books} vs {held}");
+    }
+
+    /// At a plant with one step of latency the force is booked when it has acted, and the
+    /// forces in flight are reserved before a new one is admitted.
+    #[test]
+    fn with_latency_the_force_in_flight_is_reserved() {
+        let dt = 1e-3;
+        let mut tank = EnergyTank::with_latency(1.0, 0.0, 1);
+        let v = [1.0];
+        // 1 mJ arrives; the first force would take 1 mJ at this velocity.
+        let mut f = [1.0];
+        let (_, beta) = tank.update(&mut f, &v, 1e-3, dt);
+        assert_eq!(beta, 1.0);
+        // The second must wait: the first is still in flight and takes the whole level.
+        let mut f = [1.0];
+        let (_, beta) = tank.update(&mut f, &v, 0.0, dt);
+        assert_eq!((f, beta), ([0.0], 0.0));
+        assert_eq!(tank.energy.output, 0.0);
+        // The first acted over the step just ended.
+        tank.update(&mut [0.0], &v, 0.0, dt);
+        assert!((tank.energy.output - 1e-3).abs() < 1e-15);
+        assert!(tank.level.abs() < 1e-15);
     }
 }

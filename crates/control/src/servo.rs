@@ -272,6 +272,13 @@ pub trait ServoCommands: Controller {
     /// The tool's world pose at the tree configuration `q` (on a closed arm the passive
     /// entries are closed from the actuated ones).
     fn tool_pose(&mut self, q: &[f64]) -> Result<Se3, ControlError>;
+    /// The tool's world pose and twist `[v; ω] = J q̇` at the tree state (q, q̇) (on a
+    /// closed arm the passive entries follow from the closure).
+    fn tool_state(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+    ) -> Result<crate::teleoperation::ToolState, ControlError>;
     /// The joint positions `servo_jp` holds (model order).
     fn joint_setpoint(&self) -> &[f64];
     /// The joint efforts `servo_jf` commands (model order).
@@ -369,6 +376,18 @@ impl<V: DynamicsView> ServoCommands for Servo<V> {
         };
         self.mode = ServoMode::Wrench;
         Ok(())
+    }
+
+    fn tool_state(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+    ) -> Result<crate::teleoperation::ToolState, ControlError> {
+        check_len("q", q, self.effort.len())?;
+        check_len("qd", qd, self.effort.len())?;
+        let tool = self.tool;
+        crate::teleoperation::tool_state(&mut self.view, &tool, q, qd)
+            .map_err(|e| ControlError::Config(format!("the tool state at (q, qd): {e}")))
     }
 
     /// The tool's world pose at the tree configuration `q` (passive joints closed on a closed

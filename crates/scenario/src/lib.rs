@@ -24,6 +24,7 @@ mod runner;
 mod spec;
 mod summary;
 mod sweep;
+pub mod teleop;
 pub mod tree;
 
 pub use error::{LibraryError, ScenarioError};
@@ -40,4 +41,8 @@ pub use summary::{SteadyState, Summary};
 pub use sweep::{
     execute, execute_sweep, execute_variants, execute_with, parse_sweep, parse_variant, Outcome,
     Sweep, Variant,
+};
+pub use teleop::{
+    execute_teleoperation, is_teleoperation, run_teleoperation, TeleopOutcome, TeleopResult,
+    TeleopScenario, TeleopSummary,
 };

@@ -34,6 +34,7 @@ mod disturbance;
 mod dynamics;
 mod error;
 mod external;
+mod hand;
 mod latency;
 mod latency_compensator;
 mod latency_margin;
@@ -49,6 +50,7 @@ pub use contact::{ContactReport, Obstacle, Probe};
 pub use damping::BodyDamping;
 pub use disturbance::Disturbance;
 pub use error::SimError;
+pub use hand::Hand;
 pub use latency_compensator::{
     LatencyCompensation, LatencyCompensator, PredictorOptions, DEFAULT_OBSERVER_HZ,
     GAIN_SCALING_MARGIN,

@@ -44,6 +44,14 @@ pub enum Architecture {
 impl Architecture {
     /// Every spelling [`Architecture::from_str`](std::str::FromStr) accepts.
     pub const NAMES: [&'static str; 2] = ["position_position", "force_reflecting"];
+
+    /// The keyword.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::PositionPosition => Self::NAMES[0],
+            Self::ForceReflecting => Self::NAMES[1],
+        }
+    }
 }
 
 impl std::str::FromStr for Architecture {

@@ -19,4 +19,4 @@ pub use bilateral::{
 };
 pub use delay::DelayLine;
 pub use mapping::{Clutch, EngageRefused, TeleopMapping};
-pub use passivity::{EnergyTank, PortEnergy};
+pub use passivity::{EnergyTank, PortEnergy, PortEnergyMeter};

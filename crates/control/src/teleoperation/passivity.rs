@@ -35,6 +35,8 @@
 //! the prediction misses can take the level below zero, a debt: the controller then lets no
 //! force through at all, whatever its predicted sign, until a packet has repaid it.
 
+use ambf_spatial::Vec6;
+
 /// Input and output energy of one port (J).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PortEnergy {
@@ -158,6 +160,85 @@ impl EnergyTank {
         self.level -= packet;
         self.sent += packet;
         (packet, self.scale)
+    }
+}
+
+/// The passivity observer of a two-port alone (no controller): books, at each port, the work
+/// the wrench that acted over a period did with the twist that period produced. A plant that
+/// applies each command `latency` periods late applies the one commanded that many periods
+/// before; the master's port is booked in the slave's units (its power times `to_slave`,
+/// s / k_f). For logs and checks of any architecture.
+#[derive(Clone, Debug)]
+pub struct PortEnergyMeter {
+    /// The master's and the slave's books.
+    pub ports: (PortEnergy, PortEnergy),
+    queues: (Vec<Vec6>, Vec<Vec6>),
+    heads: (usize, usize),
+    to_slave: f64,
+    worst: f64,
+    exchanged: f64,
+}
+
+impl PortEnergyMeter {
+    /// A meter for plants of `latency` (master, slave) periods.
+    pub fn new(latency: (usize, usize), to_slave: f64) -> PortEnergyMeter {
+        PortEnergyMeter {
+            ports: (PortEnergy::default(), PortEnergy::default()),
+            queues: (
+                vec![Vec6::zeros(); latency.0 + 1],
+                vec![Vec6::zeros(); latency.1 + 1],
+            ),
+            heads: (0, 0),
+            to_slave,
+            worst: 0.0,
+            exchanged: 0.0,
+        }
+    }
+
+    /// One period: the wrenches commanded now, and the twists at the end of the period.
+    pub fn record(
+        &mut self,
+        master: &Vec6,
+        master_twist: &Vec6,
+        slave: &Vec6,
+        slave_twist: &Vec6,
+        dt: f64,
+    ) {
+        fn acted(queue: &mut [Vec6], head: &mut usize, now: &Vec6) -> Vec6 {
+            // The ring holds the last L + 1 commands; the one L periods old acts now.
+            queue[*head] = *now;
+            let acting = queue[(*head + 1) % queue.len()];
+            *head = (*head + 1) % queue.len();
+            acting
+        }
+        let fm = acted(&mut self.queues.0, &mut self.heads.0, master);
+        let fs = acted(&mut self.queues.1, &mut self.heads.1, slave);
+        let pm = fm.dot(master_twist) * self.to_slave;
+        let ps = fs.dot(slave_twist);
+        self.ports.0.book(pm, dt);
+        self.ports.1.book(ps, dt);
+        self.exchanged += (pm.abs() + ps.abs()) * dt;
+        self.worst = self.worst.max(self.net_output());
+    }
+
+    /// The net energy the two-port has given out so far (J).
+    pub fn net_output(&self) -> f64 {
+        self.ports.0.net_output() + self.ports.1.net_output()
+    }
+
+    /// The largest net output so far (J).
+    pub fn worst_net_output(&self) -> f64 {
+        self.worst
+    }
+
+    /// The energy through the two ports so far (J).
+    pub fn exchanged(&self) -> f64 {
+        self.exchanged
+    }
+
+    /// The two ports' books.
+    pub fn energy(&self) -> (PortEnergy, PortEnergy) {
+        self.ports
     }
 }
 

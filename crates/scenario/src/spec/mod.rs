@@ -139,21 +139,38 @@ impl Scenario {
         path: &Path,
         overrides: &[(String, String)],
     ) -> Result<Scenario, ScenarioError> {
-        let mut root = tree::parse(text, path)?;
-        for (key, value) in overrides {
-            let origin = format!("{key}={value}");
-            let v = tree::parse_value(value, &origin).map_err(|e| ScenarioError::file(path, e))?;
-            root.set_path(key, v)
-                .map_err(|e| ScenarioError::file(path, format!("{origin}: {e}")))?;
+        let root = parse_with_overrides(text, path, overrides)?;
+        if root.get("teleoperation").is_some() {
+            return Err(ScenarioError::file(
+                path,
+                "this is a teleoperation scenario (two robots): run it with `ambf-force run`, or \
+                 load it with TeleopScenario",
+            ));
         }
         read(&root, path)
     }
 }
 
+/// The file's tree with the overrides `(dotted.key, YAML value)` applied.
+pub(crate) fn parse_with_overrides(
+    text: &str,
+    path: &Path,
+    overrides: &[(String, String)],
+) -> Result<Node, ScenarioError> {
+    let mut root = tree::parse(text, path)?;
+    for (key, value) in overrides {
+        let origin = format!("{key}={value}");
+        let v = tree::parse_value(value, &origin).map_err(|e| ScenarioError::file(path, e))?;
+        root.set_path(key, v)
+            .map_err(|e| ScenarioError::file(path, format!("{origin}: {e}")))?;
+    }
+    Ok(root)
+}
+
 /// The file top-down: the model, how it is stepped, the tool and the controller, the
 /// reference as written, the initial state (which may need the reference's start), the
 /// reference resolved from it, then what the robot meets and what is measured.
-fn read(root: &Node, path: &Path) -> Result<Scenario, ScenarioError> {
+pub(crate) fn read(root: &Node, path: &Path) -> Result<Scenario, ScenarioError> {
     let top = Ctx {
         file: path,
         object: "scenario",

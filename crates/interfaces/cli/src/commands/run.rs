@@ -127,6 +127,11 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(stem));
+    let text = ambf_description::input_file::read_input_text(&a.scenario)
+        .map_err(|e| format!("{}: cannot read the scenario: {e}", a.scenario.display()))?;
+    if ambf_scenario::is_teleoperation(&text, &a.scenario).map_err(|e| e.to_string())? {
+        return run_teleoperation(a, &overrides, &out_dir, &opts, out);
+    }
     if a.plant == PlantArg::Crtk {
         let ambf_only = [(a.lockstep, "--lockstep"), (a.reset, "--reset")];
         if let Some((_, flag)) = ambf_only.iter().find(|(given, _)| *given) {
@@ -206,6 +211,52 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
             Ok(())
         }
     }
+}
+
+/// A teleoperation scenario (two robots) in the built-in simulator.
+fn run_teleoperation(
+    a: &Args,
+    overrides: &[(String, String)],
+    out_dir: &std::path::Path,
+    opts: &RunOptions,
+    out: &mut String,
+) -> Result<(), String> {
+    let unsupported = [
+        (a.sweep.is_some(), "--sweep"),
+        (!a.compare.is_empty(), "--compare"),
+        (a.plant != PlantArg::Builtin, "--plant"),
+        (a.realtime, "--realtime"),
+        (a.strict, "--strict"),
+        (a.velocity_filter.is_some(), "--velocity-filter"),
+        (a.ns.is_some(), "--ns"),
+        (a.lockstep, "--lockstep"),
+        (a.reset, "--reset"),
+        (a.latency_steps.is_some(), "--latency-steps"),
+        (a.plant_gravity.is_some(), "--plant-gravity"),
+        (a.approach.is_some(), "--approach"),
+        (a.master.is_some(), "--master"),
+    ];
+    if let Some((_, flag)) = unsupported.iter().find(|(given, _)| *given) {
+        return Err(format!(
+            "{}: a teleoperation scenario runs in the built-in simulator with --out, --set, \
+             --duration and --quiet; {flag} is not supported for it",
+            a.scenario.display()
+        ));
+    }
+    let o = ambf_scenario::execute_teleoperation(&a.scenario, overrides, out_dir, opts)
+        .map_err(|e| e.to_string())?;
+    out!(out, "{}", o.result.summary);
+    outln!(
+        out,
+        "  wall-clock                 {:.3} s ({:.2} µs/step for the pair)",
+        o.result.elapsed.as_secs_f64(),
+        o.result.elapsed.as_secs_f64() * 1e6 / o.result.summary.steps.max(1) as f64
+    );
+    outln!(out, "wrote {}", files(&o.files));
+    if !o.replaced.is_empty() {
+        outln!(out, "replaced {}", files(&o.replaced));
+    }
+    Ok(())
 }
 
 /// The scenario on a real plant: the approach to its initial state when asked, then the run.

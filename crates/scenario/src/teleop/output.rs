@@ -1,0 +1,175 @@
+//! A teleoperation run into a folder: `teleop.csv` (the pair's log), `summary.txt` and the
+//! pair's plots (`position`, `force`, `energy`), and each robot's `log.csv` with its joint
+//! and effort plots in a folder of its name.
+use super::run::{run_teleoperation, PairLog, TeleopResult};
+use super::spec::TeleopScenario;
+use crate::error::ScenarioError;
+use crate::plot::{color, figure, Panel, Series};
+use crate::runner::RunOptions;
+use std::path::{Path, PathBuf};
+
+/// What a teleoperation run wrote.
+pub struct TeleopOutcome {
+    /// The folder it wrote into.
+    pub dir: PathBuf,
+    /// The run.
+    pub result: TeleopResult,
+    /// The files written.
+    pub files: Vec<PathBuf>,
+    /// Files of an earlier run that this one overwrote.
+    pub replaced: Vec<PathBuf>,
+}
+
+fn series(pair: &PairLog, t: &[f64], name: &str, label: &str, k: usize, dashed: bool) -> Series {
+    Series {
+        label: label.into(),
+        xs: t.to_vec(),
+        ys: pair.column(name),
+        color: color(k),
+        dashed,
+    }
+}
+
+/// The pair's plots into `dir`.
+fn plot_pair(s: &TeleopScenario, pair: &PairLog, dir: &Path) -> Result<Vec<PathBuf>, String> {
+    let t = pair.column("t");
+    let mut files = Vec::new();
+    for kind in &s.plots {
+        let panels = match kind.as_str() {
+            "position" => ["x", "y", "z"]
+                .iter()
+                .map(|a| Panel {
+                    title: format!(
+                        "tracking error {a}: slave motion − scale × master motion (camera frame)"
+                    ),
+                    y_label: "m".into(),
+                    series: vec![series(pair, &t, &format!("track_{a}"), a, 0, false)],
+                })
+                .collect::<Vec<_>>(),
+            "force" => ["x", "y", "z"]
+                .iter()
+                .map(|a| {
+                    let scaled: Vec<f64> = pair
+                        .column(&format!("contact_{a}"))
+                        .iter()
+                        .map(|f| f * s.force_scale)
+                        .collect();
+                    Panel {
+                        title: format!("force {a} (camera frame)"),
+                        y_label: "N".into(),
+                        series: vec![
+                            Series {
+                                label: "force scale × contact on the slave".into(),
+                                xs: t.clone(),
+                                ys: scaled,
+                                color: color(0),
+                                dashed: true,
+                            },
+                            series(
+                                pair,
+                                &t,
+                                &format!("felt_{a}"),
+                                "felt at the handle",
+                                1,
+                                false,
+                            ),
+                        ],
+                    }
+                })
+                .collect(),
+            "energy" => {
+                let mut p = vec![
+                    Panel {
+                        title: "two-port net energy output (≤ 0: passive)".into(),
+                        y_label: "J".into(),
+                        series: vec![series(pair, &t, "net_output", "net output", 0, false)],
+                    },
+                    Panel {
+                        title: "energy at the ports (slave units)".into(),
+                        y_label: "J".into(),
+                        series: vec![
+                            series(pair, &t, "master_in", "master in", 0, false),
+                            series(pair, &t, "master_out", "master out", 0, true),
+                            series(pair, &t, "slave_in", "slave in", 1, false),
+                            series(pair, &t, "slave_out", "slave out", 1, true),
+                        ],
+                    },
+                ];
+                if s.passivity.is_some() {
+                    p.push(Panel {
+                        title: "passivity tanks".into(),
+                        y_label: "J".into(),
+                        series: vec![
+                            series(pair, &t, "tank_master", "master", 0, false),
+                            series(pair, &t, "tank_slave", "slave", 1, false),
+                        ],
+                    });
+                }
+                p
+            }
+            _ => continue,
+        };
+        files.extend(figure(
+            &dir.join(kind),
+            &format!("{}: {kind}", s.name),
+            &panels,
+        )?);
+    }
+    Ok(files)
+}
+
+/// Loads `path` with `overrides`, runs it and writes its outputs into `out`.
+pub fn execute_teleoperation(
+    path: &Path,
+    overrides: &[(String, String)],
+    out: &Path,
+    opts: &RunOptions,
+) -> Result<TeleopOutcome, ScenarioError> {
+    let s = TeleopScenario::load_with(path, overrides)?;
+    // Everything runs before the output folder is touched.
+    let result = run_teleoperation(&s, opts)?;
+    let io = |e: String| ScenarioError::file(path, e);
+    let mk = |d: &Path| std::fs::create_dir_all(d).map_err(|e| io(format!("{}: {e}", d.display())));
+    // What an earlier run left in the folders this one writes (to report what is replaced).
+    let before: Vec<PathBuf> = [
+        out.to_path_buf(),
+        out.join(&s.master_name),
+        out.join(&s.slave_name),
+    ]
+    .iter()
+    .filter_map(|d| std::fs::read_dir(d).ok())
+    .flat_map(|entries| entries.filter_map(|e| e.ok().map(|e| e.path())))
+    .filter(|p| p.is_file())
+    .collect();
+    mk(out)?;
+    let mut files = Vec::new();
+    let csv = out.join("teleop.csv");
+    result.pair.write_csv(&csv).map_err(io)?;
+    let summary = out.join("summary.txt");
+    crate::output_file::write_whole(&summary, result.summary.to_string().as_bytes()).map_err(io)?;
+    files.extend([csv, summary]);
+    files.extend(plot_pair(&s, &result.pair, out).map_err(io)?);
+    let robot_plots = ["joints".to_string(), "efforts".to_string()];
+    for (name, log) in [
+        (&s.master_name, &result.master_log),
+        (&s.slave_name, &result.slave_log),
+    ] {
+        let dir = out.join(name);
+        mk(&dir)?;
+        let csv = dir.join("log.csv");
+        log.write_csv(&csv).map_err(io)?;
+        files.push(csv);
+        files.extend(crate::plot::plot_run(log, &dir, name, &robot_plots).map_err(io)?);
+    }
+    let replaced = files
+        .iter()
+        .filter(|f| before.contains(f))
+        .cloned()
+        .collect();
+    Ok(TeleopOutcome {
+        dir: out.to_path_buf(),
+        result,
+        files,
+        replaced,
+    })
+}

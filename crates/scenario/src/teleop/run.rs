@@ -1,0 +1,524 @@
+//! Running a teleoperation scenario in the built-in simulator: the two robots stepped
+//! together, each behind its own servo (`servo_cf` with gravity compensation) applying the
+//! wrench of `ambf_control::teleoperation::Bilateral`, the operator's hand on the master.
+//!
+//! Besides each robot's log, the pair's log holds what the experiment is about, in the
+//! camera frame: the tracking error `Δp_s − s Δp_m`, the force felt at the handle (the
+//! handle's push on the hand) and the environment's force on the slave tool, the wrenches the
+//! channel commands, and the energy at the two ports — measured as the work the wrenches that
+//! acted did with the twists they produced (a plant applies a command `latency_steps` periods
+//! after it is sent), in the slave's units (the master's times s / k_f) — beside the passivity
+//! tanks' levels.
+use super::spec::{EnvironmentWrench, TeleopScenario};
+use crate::error::ScenarioError;
+use crate::log::{Log, Row};
+use crate::log_storage::LogStorage;
+use crate::runner::{simulated_plant, RunOptions};
+use ambf_control::teleoperation::{
+    Bilateral, BilateralSettings, PortEnergyMeter, TeleopMapping, ToolState,
+};
+use ambf_control::{
+    ClosedView, Loops, RobotState, Servo, ServoCommands, ServoGains, TreeView, WrenchFrame,
+};
+use ambf_simulation::{Disturbance, Hand, Simulator};
+use ambf_spatial::{Mat3, Vec3, Vec6};
+use std::fmt;
+use std::time::{Duration, Instant};
+
+/// The columns of the pair's log.
+pub const PAIR_COLUMNS: &[&str] = &[
+    "t",
+    "track_x",
+    "track_y",
+    "track_z",
+    "track",
+    "felt_x",
+    "felt_y",
+    "felt_z",
+    "contact_x",
+    "contact_y",
+    "contact_z",
+    "master_fx",
+    "master_fy",
+    "master_fz",
+    "slave_fx",
+    "slave_fy",
+    "slave_fz",
+    "master_in",
+    "master_out",
+    "slave_in",
+    "slave_out",
+    "net_output",
+    "tank_master",
+    "tank_slave",
+];
+
+/// The pair's log (see the module documentation).
+pub struct PairLog {
+    /// The column names ([`PAIR_COLUMNS`]).
+    pub header: Vec<String>,
+    data: LogStorage,
+    rows: usize,
+}
+
+impl PairLog {
+    fn width() -> usize {
+        PAIR_COLUMNS.len()
+    }
+    /// The number of rows.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+    /// The value at row r, column `name`.
+    pub fn get(&self, r: usize, name: &str) -> Option<f64> {
+        let c = PAIR_COLUMNS.iter().position(|h| *h == name)?;
+        self.data.values().get(r * Self::width() + c).copied()
+    }
+    /// Column `name`, every row.
+    pub fn column(&self, name: &str) -> Vec<f64> {
+        (0..self.rows).filter_map(|r| self.get(r, name)).collect()
+    }
+    /// Writes the log as CSV, completely or not at all.
+    pub fn write_csv(&self, path: &std::path::Path) -> Result<(), String> {
+        use std::io::Write;
+        crate::output_file::write_with(path, |w| {
+            writeln!(w, "{}", self.header.join(","))?;
+            for row in self.data.values().chunks_exact(Self::width()) {
+                let line: Vec<String> = row.iter().map(|v| format!("{v:e}")).collect();
+                writeln!(w, "{}", line.join(","))?;
+            }
+            Ok(())
+        })
+    }
+}
+
+/// The figures of a teleoperation run.
+#[derive(Clone, Debug, Default)]
+pub struct TeleopSummary {
+    /// The scenario's name.
+    pub name: String,
+    /// `architecture`, delays, passivity, scales, as a line.
+    pub setup: String,
+    /// Periods run.
+    pub steps: usize,
+    /// Simulated time (s).
+    pub duration: f64,
+    /// RMS and largest |Δp_s − s Δp_m| (m, camera frame).
+    pub tracking_rms: f64,
+    /// The largest tracking error (m).
+    pub tracking_max: f64,
+    /// How far the slave tool moved from its start (m).
+    pub slave_travel: f64,
+    /// The environment's force on the slave tool, averaged over the last 0.3 s (N).
+    pub contact_force: f64,
+    /// The force felt at the handle, averaged over the last 0.3 s (N).
+    pub felt_force: f64,
+    /// felt / (k_f · contact) when in contact.
+    pub force_ratio: Option<f64>,
+    /// The largest net energy the two-port gave out (J, slave units).
+    pub worst_net_output: f64,
+    /// The energy through the two ports (J).
+    pub exchanged: f64,
+    /// The largest |p_s − p_s,end| over the last 0.5 s (m).
+    pub late_swing: f64,
+    /// The energy the passivity layer dissipated (J).
+    pub dissipated: f64,
+    /// Both robots' loader warnings.
+    pub warnings: Vec<String>,
+}
+
+impl fmt::Display for TeleopSummary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "{}: teleoperation for {:.3} s ({} steps) in the built-in simulator",
+            self.name, self.duration, self.steps
+        )?;
+        writeln!(f, "  setup                      {}", self.setup)?;
+        writeln!(
+            f,
+            "  tracking (camera frame)    RMS {:.3e} m, max {:.3e} m; slave moved {:.4} m",
+            self.tracking_rms, self.tracking_max, self.slave_travel
+        )?;
+        if let Some(r) = self.force_ratio {
+            writeln!(
+                f,
+                "  contact                    {:.4} N on the slave, {:.4} N felt at the handle \
+                 (felt / (force scale x contact) = {r:.4})",
+                self.contact_force, self.felt_force
+            )?;
+        }
+        writeln!(
+            f,
+            "  two-port energy            worst net output {:+.3e} J of {:.3e} J exchanged; \
+             passivity layer dissipated {:.3e} J",
+            self.worst_net_output, self.exchanged, self.dissipated
+        )?;
+        writeln!(f, "  slave swing, last 0.5 s    {:.3e} m", self.late_swing)?;
+        for w in &self.warnings {
+            writeln!(f, "  warning: {w}")?;
+        }
+        Ok(())
+    }
+}
+
+/// What a teleoperation run produced.
+pub struct TeleopResult {
+    /// The master's log.
+    pub master_log: Log,
+    /// The slave's log.
+    pub slave_log: Log,
+    /// The pair's log.
+    pub pair: PairLog,
+    /// The figures.
+    pub summary: TeleopSummary,
+    /// Wall-clock time of the stepping loop.
+    pub elapsed: Duration,
+}
+
+/// One robot: its simulator, its servo, and its buffers.
+struct Arm {
+    sim: Simulator,
+    servo: Box<dyn ServoCommands>,
+    tau: Vec<f64>,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+}
+
+fn arm(s: &crate::spec::Scenario) -> Result<Arm, ScenarioError> {
+    let fail = |e: String| ScenarioError::file(&s.path, format!("robot `{}`: {e}", s.name));
+    let sim = simulated_plant(s)?;
+    let model = s.controller_model.clone();
+    let closed = s.controller_loops == Loops::Closed && !model.loops.is_empty();
+    // Servo gains matter only for the position servos; the wrench servo ignores them.
+    let gains = if closed {
+        let mut v = ClosedView::new(model.clone()).map_err(|e| fail(e.to_string()))?;
+        ServoGains::with_bandwidth(&mut v, &s.tool, &s.q0, 1.0)
+    } else {
+        ServoGains::with_bandwidth(&mut TreeView::new(model.clone()), &s.tool, &s.q0, 1.0)
+    }
+    .map_err(|e| fail(e.to_string()))?;
+    let mut servo: Box<dyn ServoCommands> = if closed {
+        Box::new(Servo::closed(model, s.tool, gains).map_err(|e| fail(e.to_string()))?)
+    } else {
+        Box::new(Servo::new(model, s.tool, gains).map_err(|e| fail(e.to_string()))?)
+    };
+    servo.set_gravity_compensation(true);
+    let n = s.model.nv;
+    Ok(Arm {
+        sim,
+        servo,
+        tau: vec![0.0; n],
+        q: s.q0.clone(),
+        qd: s.qd0.clone(),
+    })
+}
+
+impl Arm {
+    fn measure(&mut self) -> Result<ToolState, String> {
+        self.q.copy_from_slice(self.sim.q());
+        self.qd.copy_from_slice(self.sim.qd());
+        self.servo
+            .tool_state(&self.q, &self.qd)
+            .map_err(|e| e.to_string())
+    }
+
+    /// Commands `wrench` at the tool (gravity compensation added) for the state measured.
+    fn command(&mut self, wrench: &Vec6, t: f64) -> Result<ambf_control::ControlStatus, String> {
+        self.servo
+            .servo_cf(*wrench, WrenchFrame::Spatial, &self.q)
+            .map_err(|e| e.to_string())?;
+        let state = RobotState {
+            t,
+            q: &self.q,
+            qd: &self.qd,
+            wrench_ext: None,
+        };
+        self.servo
+            .update(&state, &mut self.tau)
+            .map_err(|e| e.to_string())
+    }
+}
+
+fn v3(v: &Vec6) -> Vec3 {
+    Vec3::new(v[0], v[1], v[2])
+}
+
+/// Runs the scenario (for `opts.duration` if given) in the built-in simulator.
+pub fn run_teleoperation(
+    s: &TeleopScenario,
+    opts: &RunOptions,
+) -> Result<TeleopResult, ScenarioError> {
+    let path = &s.path;
+    let err = |e: String| ScenarioError::file(path, e);
+    let (mut m, mut sl) = (arm(&s.master)?, arm(&s.slave)?);
+    let dt = s.master.sim.dt;
+    let duration = opts.duration.unwrap_or(s.duration);
+    let steps = (duration / dt).round().max(1.0) as usize;
+    let (m0, s0) = (m.measure().map_err(&err)?, sl.measure().map_err(&err)?);
+    // The camera is the slave's world frame; the console's is turned so that the two tools
+    // are aligned in it at the start (the dVRK aligns the master before it engages).
+    let camera_from_slave = Mat3::identity();
+    let camera_from_master = camera_from_slave * s0.pose.rot * m0.pose.rot.transpose();
+    let mapping = TeleopMapping {
+        camera_from_master,
+        camera_from_slave,
+        motion_scale: s.motion_scale,
+        force_scale: s.force_scale,
+        alignment_tolerance: 1e-6,
+    };
+    let latency = (s.master.sim.latency_steps, s.slave.sim.latency_steps);
+    let settings = BilateralSettings {
+        mapping,
+        architecture: s.architecture,
+        coupling: s.coupling,
+        passivity: s.passivity,
+        delay_master_to_slave: s.delays.0,
+        delay_slave_to_master: s.delays.1,
+        plant_latency: latency,
+    };
+    let mut tele = Bilateral::new(settings, &m0, &s0);
+    tele.engage(&m0.pose, &s0.pose)
+        .map_err(|e| err(e.to_string()))?;
+    // The hand on the master's handle (its tool), moving in the camera frame.
+    let hand = Hand::moving(
+        m0.pose,
+        camera_from_master.transpose() * s.hand.offset,
+        s.hand.start,
+        s.hand.duration,
+        s.hand.stiffness,
+        s.hand.damping,
+    );
+    let tool_m = s.master.tool;
+    let hand_index = s.master.disturbances.len();
+    m.sim
+        .add_disturbance(Disturbance::force(
+            tool_m.link,
+            tool_m.placement.trans,
+            Vec3::zeros(),
+            0.0,
+            f64::INFINITY,
+        ))
+        .map_err(|e| err(e.to_string()))?;
+    for (a, sc) in [(&mut m, &s.master), (&mut sl, &s.slave)] {
+        a.command(&Vec6::zeros(), 0.0).map_err(&err)?;
+        a.sim
+            .hold_command(&a.tau)
+            .map_err(|e| ScenarioError::file(&sc.path, e.to_string()))?;
+    }
+    let names = |sc: &crate::spec::Scenario| -> Vec<String> {
+        sc.model.joint_names().map(str::to_string).collect()
+    };
+    let mut master_log = Log::for_rows(&names(&s.master), steps).map_err(&err)?;
+    let mut slave_log = Log::for_rows(&names(&s.slave), steps).map_err(&err)?;
+    let mut pair = PairLog {
+        header: PAIR_COLUMNS.iter().map(|c| c.to_string()).collect(),
+        data: LogStorage::for_values(steps.saturating_mul(PairLog::width())).map_err(&err)?,
+        rows: 0,
+    };
+    let ratio = s.motion_scale / s.force_scale;
+    let mut meter = PortEnergyMeter::new(latency, ratio);
+    let (mut sq, mut worst_track) = (0.0, 0.0f64);
+    let (mut felt_sum, mut contact_sum, mut tail) = (Vec3::zeros(), Vec3::zeros(), 0usize);
+    let mut late: Vec<Vec3> = Vec::with_capacity(500.min(steps));
+    let mut last_slave = s0.pose.trans;
+    let mut row = vec![0.0; PairLog::width()];
+    let start = Instant::now();
+    let mut done = 0;
+    let mut previous: Option<(Vec6, Vec6)> = None;
+    let (mut ms, mut ss) = (m0, s0);
+    for k in 0..steps {
+        let t = k as f64 * dt;
+        if k > 0 {
+            (ms, ss) = (m.measure().map_err(&err)?, sl.measure().map_err(&err)?);
+        }
+        // The last period's wrenches, with the twists they produced.
+        if let Some((fm, fs)) = previous {
+            meter.record(&fm, &ms.twist, &fs, &ss.twist, dt);
+        }
+        let contact: Vec3 = sl.sim.contact_reports().iter().map(|c| c.force).sum();
+        let env = Vec6::new(contact.x, contact.y, contact.z, 0.0, 0.0, 0.0);
+        let measured = (s.environment == EnvironmentWrench::Measured).then_some(&env);
+        let out = tele.step(&ms, &ss, measured, dt);
+        let hw = hand.wrench(t, &ms.pose, &ms.twist);
+        m.sim
+            .set_disturbance_wrench(hand_index, hw)
+            .map_err(|e| err(e.to_string()))?;
+        let st_m = m.command(&out.master, t).map_err(&err)?;
+        let st_s = sl.command(&out.slave, t).map_err(&err)?;
+        let fail = |who: &str, e: ambf_simulation::SimError| {
+            err(format!("the {who} failed at t = {t:.4} s: {e}"))
+        };
+        m.sim.step(&m.tau).map_err(|e| fail("master", e))?;
+        sl.sim.step(&sl.tau).map_err(|e| fail("slave", e))?;
+        previous = Some((out.master, out.slave));
+        // The logs.
+        let dm = camera_from_master * (ms.pose.trans - m0.pose.trans);
+        let ds = camera_from_slave * (ss.pose.trans - s0.pose.trans);
+        let track = ds - s.motion_scale * dm;
+        sq += track.norm_squared();
+        worst_track = worst_track.max(track.norm());
+        let felt = -(camera_from_master * hw.lin);
+        let contact_cam = camera_from_slave * contact;
+        let x_des = out.slave_target.map_or(ss.pose.trans, |p| p.trans);
+        let hand_target = hand.target(t);
+        for (log, a, st, tool, f_task, f_ext, f_contact, xd, sc) in [
+            (
+                &mut master_log,
+                &m,
+                st_m,
+                &ms,
+                out.master,
+                hw.lin,
+                Vec3::zeros(),
+                hand_target.trans,
+                &s.master,
+            ),
+            (
+                &mut slave_log,
+                &sl,
+                st_s,
+                &ss,
+                out.slave,
+                Vec3::zeros(),
+                contact,
+                x_des,
+                &s.slave,
+            ),
+        ] {
+            log.push(Row {
+                t,
+                q: &a.q,
+                qd: &a.qd,
+                tau: &a.tau,
+                q_des: &sc.q0,
+                x_des: xd,
+                x: tool.pose.trans,
+                v_des: Vec3::zeros(),
+                v: v3(&tool.twist),
+                orientation_error: 0.0,
+                f_ext,
+                f_contact,
+                sensor: ambf_spatial::Vec6::zeros(),
+                f_task,
+                safe: st.safe.is_some(),
+                saturated: st.saturated,
+            })
+            .map_err(&err)?;
+        }
+        let e = meter.energy();
+        let fm = camera_from_master * v3(&out.master);
+        let fs = camera_from_slave * v3(&out.slave);
+        let values = [
+            t,
+            track.x,
+            track.y,
+            track.z,
+            track.norm(),
+            felt.x,
+            felt.y,
+            felt.z,
+            contact_cam.x,
+            contact_cam.y,
+            contact_cam.z,
+            fm.x,
+            fm.y,
+            fm.z,
+            fs.x,
+            fs.y,
+            fs.z,
+            e.0.input,
+            e.0.output,
+            e.1.input,
+            e.1.output,
+            meter.net_output(),
+            tele.master_tank.level,
+            tele.slave_tank.level,
+        ];
+        row.copy_from_slice(&values);
+        pair.data.extend(&row).map_err(&err)?;
+        pair.rows += 1;
+        if k + 300 >= steps {
+            felt_sum += felt;
+            contact_sum += contact_cam;
+            tail += 1;
+        }
+        last_slave = ss.pose.trans;
+        if k + late.capacity() >= steps {
+            late.push(ss.pose.trans);
+        }
+        done = k + 1;
+        if !ss
+            .pose
+            .trans
+            .iter()
+            .chain(ms.pose.trans.iter())
+            .all(|x| x.is_finite())
+        {
+            return Err(err(format!("the state became non-finite at t = {t:.4} s")));
+        }
+    }
+    if let Some((fm, fs)) = previous {
+        let (ms, ss) = (m.measure().map_err(&err)?, sl.measure().map_err(&err)?);
+        meter.record(&fm, &ms.twist, &fs, &ss.twist, dt);
+    }
+    let elapsed = start.elapsed();
+    let tail = tail.max(1) as f64;
+    let contact_force = (contact_sum / tail).norm();
+    let felt_force = (felt_sum / tail).norm();
+    let mut warnings: Vec<String> = s
+        .master
+        .warnings
+        .iter()
+        .map(|w| format!("{}: {w}", s.master_name))
+        .collect();
+    warnings.extend(
+        s.slave
+            .warnings
+            .iter()
+            .map(|w| format!("{}: {w}", s.slave_name)),
+    );
+    let summary = TeleopSummary {
+        name: s.name.clone(),
+        setup: format!(
+            "{} ({} = master, {} = slave), motion scale {}, force scale {}, delay {}/{} steps, \
+             plant latency {}/{} steps, passivity {}",
+            s.architecture.name(),
+            s.master_name,
+            s.slave_name,
+            s.motion_scale,
+            s.force_scale,
+            s.delays.0,
+            s.delays.1,
+            latency.0,
+            latency.1,
+            s.passivity.map_or("off".to_string(), |p| format!(
+                "tanks (cap {} J, share {})",
+                p.cap, p.share
+            ))
+        ),
+        steps: done,
+        duration: done as f64 * dt,
+        tracking_rms: (sq / done.max(1) as f64).sqrt(),
+        tracking_max: worst_track,
+        slave_travel: (last_slave - s0.pose.trans).norm(),
+        contact_force,
+        felt_force,
+        force_ratio: (contact_force > 1e-6).then(|| felt_force / (s.force_scale * contact_force)),
+        worst_net_output: meter.worst_net_output(),
+        exchanged: meter.exchanged(),
+        late_swing: late
+            .iter()
+            .map(|p| (p - last_slave).norm())
+            .fold(0.0, f64::max),
+        dissipated: tele.master_tank.dissipated + tele.slave_tank.dissipated,
+        warnings,
+    };
+    Ok(TeleopResult {
+        master_log,
+        slave_log,
+        pair,
+        summary,
+        elapsed,
+    })
+}

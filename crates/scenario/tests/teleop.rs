@@ -1,0 +1,119 @@
+//! The shipped teleoperation scenarios (the closed MTM driving the closed PSM) run as their
+//! files say, and a malformed one is an error that names its line.
+use ambf_scenario::{run_teleoperation, RunOptions, TeleopScenario};
+use std::path::{Path, PathBuf};
+
+fn shipped(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenarios/teleoperation/{name}.yaml"))
+}
+
+fn run(name: &str, overrides: &[(&str, &str)]) -> ambf_scenario::TeleopSummary {
+    let o: Vec<(String, String)> = overrides
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    let s = TeleopScenario::load_with(&shipped(name), &o).unwrap_or_else(|e| panic!("{e}"));
+    let r = run_teleoperation(&s, &RunOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    eprintln!("{}", r.summary);
+    assert_eq!(r.master_log.rows(), r.summary.steps);
+    assert_eq!(r.slave_log.rows(), r.summary.steps);
+    assert_eq!(r.pair.rows(), r.summary.steps);
+    r.summary
+}
+
+#[test]
+fn free_motion_tracks_the_scaled_master_and_stays_passive() {
+    let s = run("free_motion", &[]);
+    assert!(s.slave_travel > 0.019, "{}", s.slave_travel);
+    assert!(s.tracking_rms < 2e-3, "{}", s.tracking_rms);
+    assert!(
+        s.worst_net_output <= 1e-9 * s.exchanged,
+        "{}",
+        s.worst_net_output
+    );
+    assert!(s.force_ratio.is_none(), "no contact in free motion");
+}
+
+#[test]
+fn in_contact_the_handle_renders_the_block_force_times_the_force_scale() {
+    let s = run("block_contact", &[]);
+    assert!(s.contact_force > 1.0, "{}", s.contact_force);
+    let ratio = s.force_ratio.expect("in contact");
+    assert!((ratio - 1.0).abs() < 0.02, "{ratio}");
+    assert!(
+        s.worst_net_output <= 1e-9 * s.exchanged,
+        "{}",
+        s.worst_net_output
+    );
+}
+
+/// The negative control: the stiff wall with 5 steps of delay and no passivity layer swings
+/// and the two-port gives out joules; with the layer it is still.
+#[test]
+fn the_stiff_wall_goes_unstable_without_the_passivity_layer() {
+    let plain = run("stiff_wall", &[("teleoperation.passivity", "off")]);
+    assert!(plain.late_swing > 1e-3, "{}", plain.late_swing);
+    assert!(plain.worst_net_output > 1.0, "{}", plain.worst_net_output);
+    let layered = run("stiff_wall", &[]);
+    assert!(layered.late_swing < 1e-4, "{}", layered.late_swing);
+    assert!(
+        layered.worst_net_output < 1e-2 * plain.worst_net_output,
+        "{}",
+        layered.worst_net_output
+    );
+}
+
+fn load_err(replace: (&str, &str)) -> ambf_scenario::ScenarioError {
+    let text = std::fs::read_to_string(shipped("free_motion")).unwrap();
+    assert!(text.contains(replace.0), "{}", replace.0);
+    let text = text.replacen(replace.0, replace.1, 1);
+    match TeleopScenario::from_str_with(&text, &shipped("free_motion"), &[]) {
+        Ok(_) => panic!("loaded with {replace:?}"),
+        Err(e) => e,
+    }
+}
+
+#[test]
+fn a_malformed_teleoperation_file_names_the_line_and_the_key() {
+    let e = load_err(("  slave: psm", "  slave: ecm"));
+    assert!(
+        e.line > 0
+            && e.to_string()
+                .contains("'ecm', which is not one of `robots` (mtm, psm)"),
+        "{e}"
+    );
+    let e = load_err((
+        "    loops: closed\n    initial:\n      q: {baselink",
+        "    loops: closed\n    initail:\n      q: {baselink",
+    ));
+    assert!(e.line > 0 && e.to_string().contains("initail"), "{e}");
+    let e = load_err(("  delay_steps: 5", "  delay_steps: 100000"));
+    assert!(e.to_string().contains("more than 10000 steps"), "{e}");
+    let e = load_err((
+        "  passivity: {cap: 0.05, share: 0.1}",
+        "  passivity: {cap: 0.05, share: 2}",
+    ));
+    assert!(e.to_string().contains("`share` must be at most 1"), "{e}");
+    let e = load_err((
+        "    damping: [200, 200, 200, 0.003, 0.003, 0.003]",
+        "    damping: [200, 200]",
+    ));
+    assert!(
+        e.to_string().contains("`damping` must have 6 numbers"),
+        "{e}"
+    );
+    let e = load_err((
+        "  architecture: position_position",
+        "  architecture: position-position",
+    ));
+    assert!(
+        e.to_string()
+            .contains("valid values: position_position, force_reflecting"),
+        "{e}"
+    );
+    // A teleoperation file is not a single-robot scenario.
+    let e = ambf_scenario::Scenario::load(&shipped("free_motion"))
+        .err()
+        .expect("refused");
+    assert!(e.to_string().contains("teleoperation scenario"), "{e}");
+}

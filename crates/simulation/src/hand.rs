@@ -1,0 +1,104 @@
+//! The operator's hand on a handle (the MTM's), for repeatable teleoperation experiments: a
+//! 6-D spring–damper from the handle to a scripted pose, the hand's own impedance,
+//!
+//!   f = K_t (p_a − p) + D_t (v_a − v),   n = K_r log(R_a Rᵀ) + D_r (ω_a − ω),
+//!
+//! world axes, at the handle's origin; the hand's mass is lumped into the handle's. Applied
+//! to a simulator as a disturbance whose wrench is replaced each step
+//! ([`crate::Simulator::set_disturbance_wrench`]).
+use ambf_control::log_so3;
+use ambf_control::trajectory::{CartesianTrajectory, MinimumJerk};
+use ambf_spatial::{Force, Se3, Vec3, Vec6};
+
+/// A hand holding a handle and moving it along a scripted motion.
+#[derive(Clone, Copy, Debug)]
+pub struct Hand {
+    /// Where the hand moves (its pose, world frame).
+    pub motion: MinimumJerk,
+    /// Translational and rotational stiffness (N/m, N·m/rad).
+    pub stiffness: (f64, f64),
+    /// Translational and rotational damping (N·s/m, N·m·s/rad).
+    pub damping: (f64, f64),
+}
+
+impl Hand {
+    /// A hand that grips the handle at `start` and moves it by `offset` (world axes, m),
+    /// orientation held, along a minimum-jerk motion from `t0` lasting `duration` s.
+    pub fn moving(
+        start: Se3,
+        offset: Vec3,
+        t0: f64,
+        duration: f64,
+        stiffness: (f64, f64),
+        damping: (f64, f64),
+    ) -> Hand {
+        let mut end = start;
+        end.trans += offset;
+        Hand {
+            motion: MinimumJerk {
+                start,
+                end,
+                t0,
+                duration,
+            },
+            stiffness,
+            damping,
+        }
+    }
+
+    /// The hand's wrench on the handle at time `t`, the handle at `pose` moving at `twist`
+    /// ([v; ω], world axes, at its origin).
+    pub fn wrench(&self, t: f64, pose: &Se3, twist: &Vec6) -> Force {
+        let a = self.motion.sample(t);
+        let (kt, kr) = self.stiffness;
+        let (dt, dr) = self.damping;
+        let f = (a.pose.trans - pose.trans) * kt + (a.vel.lin - twist.fixed_rows::<3>(0)) * dt;
+        let n = log_so3(&(a.pose.rot * pose.rot.transpose())) * kr
+            + (a.vel.ang - twist.fixed_rows::<3>(3)) * dr;
+        Force::new(f, n)
+    }
+
+    /// The pose the hand holds at `t`.
+    pub fn target(&self, t: f64) -> Se3 {
+        self.motion.sample(t).pose
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ambf_spatial::rpy_to_matrix;
+
+    /// At the scripted pose and velocity the hand pushes nothing; a displacement and a turn
+    /// give the spring's force and moment.
+    #[test]
+    fn the_hand_is_a_spring_damper_to_its_scripted_pose() {
+        let start = Se3::new(rpy_to_matrix(0.1, 0.2, 0.3), Vec3::new(0.1, 0.2, 0.3));
+        let hand = Hand::moving(
+            start,
+            Vec3::new(0.0, 0.05, 0.0),
+            0.5,
+            1.0,
+            (300.0, 2.0),
+            (15.0, 0.05),
+        );
+        let a = hand.motion.sample(1.0);
+        let at = Vec6::new(a.vel.lin.x, a.vel.lin.y, a.vel.lin.z, 0.0, 0.0, 0.0);
+        let w = hand.wrench(1.0, &a.pose, &at);
+        assert!(w.to_vec6().norm() < 1e-12, "{:?}", w);
+        let mut off = hand.target(2.0);
+        off.trans.x += 0.01;
+        off.rot = rpy_to_matrix(0.0, 0.0, 0.02) * off.rot;
+        let w = hand.wrench(2.0, &off, &Vec6::zeros());
+        assert!(
+            (w.lin - Vec3::new(-3.0, 0.0, 0.0)).norm() < 1e-12,
+            "{:?}",
+            w.lin
+        );
+        assert!(
+            (w.ang - Vec3::new(0.0, 0.0, -0.04)).norm() < 1e-12,
+            "{:?}",
+            w.ang
+        );
+    }
+}

@@ -465,6 +465,24 @@ def run_scenario(
     the initial state) and ``latency_margin_final`` (at the last logged state, with its
     ``t``), each a :class:`LatencyMarginInfo` or None."""
 
+def run_teleoperation(
+    path: str,
+    overrides: Optional[Dict[str, Any]] = None,
+    *,
+    duration: Optional[float] = None,
+    out: Optional[str] = None,
+) -> Dict[str, Any]:
+    """Runs a teleoperation scenario file (two robots: a master driving a slave, see
+    docs/teleoperation.md) as ``ambf-force run`` does, and returns a dict: ``name``,
+    ``summary`` (``tracking_rms``/``tracking_max``/``slave_travel`` in m, ``contact_force``
+    and ``felt_force`` in N and their ``force_ratio`` (felt / (force scale x contact), None
+    out of contact), ``worst_net_output`` and ``exchanged`` in J, ``late_swing`` in m,
+    ``dissipated``, ``setup``, ``text``), ``columns`` and ``pair`` (float64 array: t, the
+    tracking error, felt and contact force in the camera frame, commanded forces, port
+    energies, tank levels), ``master`` and ``slave`` (each ``columns`` and ``log``),
+    ``elapsed_s`` and ``files`` (with ``out``). ValueError names the file, line and key of a
+    bad file."""
+
 def identify(
     model: Model,
     logs: Sequence[str],

@@ -1,7 +1,8 @@
 //! One control step of the Cartesian impedance law on the KUKA (target < 3 µs), one
 //! simulated second of the KUKA under Cartesian impedance at 1 kHz (target < 5 ms), and one
 //! step of the latency compensator around the law (KUKA and full MTM, L = 1 and 5; the
-//! 1 kHz budget is 1 ms).
+//! 1 kHz budget is 1 ms), and one simulated second of teleoperation (the closed MTM driving the
+//! closed PSM).
 use ambf_control::{Controller, RobotState};
 use ambf_scenario::{build_controller, Scenario};
 use ambf_simulation::{LatencyCompensator, PredictorOptions, Simulator, DEFAULT_OBSERVER_HZ};
@@ -136,6 +137,33 @@ fn benches(c: &mut Criterion) {
             });
         }
     }
+    group.finish();
+
+    // Teleoperation: the closed MTM driving the closed PSM (both arms' exact loops, servos,
+    // the channel with its passivity tanks, the hand, and the logs), one simulated second;
+    // the 1 kHz real-time budget is 1 s, the target 20 ms (50x real time).
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios/teleoperation/free_motion.yaml");
+    let tele = ambf_scenario::TeleopScenario::load_with(&path, &[]).expect("it loads");
+    let opts = ambf_scenario::RunOptions {
+        duration: Some(1.0),
+        ..ambf_scenario::RunOptions::default()
+    };
+    let mut group = c.benchmark_group("teleoperation");
+    group.sample_size(10);
+    group.bench_function(
+        "closed MTM + closed PSM: one simulated second at 1 kHz",
+        |b| {
+            b.iter(|| {
+                black_box(
+                    ambf_scenario::run_teleoperation(&tele, &opts)
+                        .unwrap()
+                        .summary
+                        .steps,
+                )
+            })
+        },
+    );
     group.finish();
 }
 

@@ -38,6 +38,7 @@ fn ambf_force(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<ros::PyCrtkPlant>()?;
     m.add_function(wrap_pyfunction!(control::solve_ik, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::run_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(scenario::run_teleoperation, m)?)?;
     m.add_function(wrap_pyfunction!(identification::identify, m)?)?;
     m.add_function(wrap_pyfunction!(identification::excite, m)?)?;
     Ok(())

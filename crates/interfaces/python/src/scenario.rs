@@ -150,3 +150,112 @@ pub fn run_scenario<'py>(
     )?;
     Ok(d)
 }
+
+/// A robot's log as a dict: `columns` and `log` (float64 array, one row per step).
+fn log_dict<'py>(py: Python<'py>, log: &ambf_scenario::Log) -> PyResult<Bound<'py, PyDict>> {
+    let (rows, width) = (log.rows(), log.header.len());
+    let mut flat = Vec::with_capacity(rows * width);
+    for r in 0..rows {
+        flat.extend_from_slice(log.row(r));
+    }
+    let d = PyDict::new(py);
+    d.set_item("columns", log.header.clone())?;
+    d.set_item("log", PyArray1::from_vec(py, flat).reshape([rows, width])?)?;
+    Ok(d)
+}
+
+/// Runs the teleoperation scenario file `path` (two robots, see docs/teleoperation.md) in the
+/// built-in simulator, as `ambf-force run` does, and returns a dict: `name`, `summary`
+/// (tracking RMS and max in m, slave travel in m, contact and felt force in N and their
+/// ratio, worst net energy output and energy exchanged in J, late swing in m), `columns` and
+/// `pair` (the pair's log: time, tracking error, felt and contact force in the camera frame,
+/// commanded forces, port energies, tank levels), `master` and `slave` (each robot's
+/// `columns` and `log`), `elapsed_s`, and with `out` the `files` written there.
+/// `overrides` and `duration` as for [`run_scenario`]. Bad files raise ValueError naming the
+/// file, line and key.
+#[pyfunction]
+#[pyo3(signature = (path, overrides=None, *, duration=None, out=None))]
+pub fn run_teleoperation<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    overrides: Option<&Bound<'py, PyDict>>,
+    duration: Option<f64>,
+    out: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut kv: Vec<(String, String)> = Vec::new();
+    if let Some(d) = overrides {
+        for (k, v) in d.iter() {
+            let key: String = k.extract().map_err(|_| {
+                PyValueError::new_err(
+                    "overrides: keys must be strings like \"teleoperation.delay_steps\"",
+                )
+            })?;
+            kv.push((key, v.str()?.to_string()));
+        }
+    }
+    if let Some(d) = duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "duration must be positive and finite, got {d}"
+            )));
+        }
+    }
+    let opts = ambf_scenario::RunOptions {
+        duration,
+        ..Default::default()
+    };
+    let err = |e: ambf_scenario::ScenarioError| PyValueError::new_err(e.to_string());
+    let (result, files) = py
+        .detach(|| match &out {
+            Some(dir) => ambf_scenario::execute_teleoperation(&path, &kv, dir, &opts)
+                .map(|o| (o.result, o.files)),
+            None => ambf_scenario::TeleopScenario::load_with(&path, &kv)
+                .and_then(|s| ambf_scenario::run_teleoperation(&s, &opts))
+                .map(|r| (r, Vec::new())),
+        })
+        .map_err(err)?;
+    let s = &result.summary;
+    let summary = PyDict::new(py);
+    summary.set_item("setup", &s.setup)?;
+    summary.set_item("steps", s.steps)?;
+    summary.set_item("duration", s.duration)?;
+    summary.set_item("tracking_rms", s.tracking_rms)?;
+    summary.set_item("tracking_max", s.tracking_max)?;
+    summary.set_item("slave_travel", s.slave_travel)?;
+    summary.set_item("contact_force", s.contact_force)?;
+    summary.set_item("felt_force", s.felt_force)?;
+    summary.set_item("force_ratio", s.force_ratio)?;
+    summary.set_item("worst_net_output", s.worst_net_output)?;
+    summary.set_item("exchanged", s.exchanged)?;
+    summary.set_item("late_swing", s.late_swing)?;
+    summary.set_item("dissipated", s.dissipated)?;
+    summary.set_item("warnings", s.warnings.clone())?;
+    summary.set_item("text", s.to_string())?;
+    let pair = &result.pair;
+    let width = pair.header.len();
+    let mut flat = Vec::with_capacity(pair.rows() * width);
+    for r in 0..pair.rows() {
+        for c in &pair.header {
+            flat.push(pair.get(r, c).unwrap_or(f64::NAN));
+        }
+    }
+    let d = PyDict::new(py);
+    d.set_item("name", &s.name)?;
+    d.set_item("summary", summary)?;
+    d.set_item("columns", pair.header.clone())?;
+    d.set_item(
+        "pair",
+        PyArray1::from_vec(py, flat).reshape([pair.rows(), width])?,
+    )?;
+    d.set_item("master", log_dict(py, &result.master_log)?)?;
+    d.set_item("slave", log_dict(py, &result.slave_log)?)?;
+    d.set_item("elapsed_s", result.elapsed.as_secs_f64())?;
+    d.set_item(
+        "files",
+        files
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>(),
+    )?;
+    Ok(d)
+}

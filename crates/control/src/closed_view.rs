@@ -21,12 +21,12 @@ use crate::view::{DynamicsView, TaskTerms};
 use crate::ToolFrame;
 use ambf_algorithms::linalg::{cholesky_in_place, forward_substitute};
 use ambf_algorithms::{
-    actuated_gravity, closed_inverse_dynamics, closed_motion, crba, frame_acceleration_bias,
-    frame_jacobian_from_kinematics, rnea, solve_closure, velocity_map, ActuationMap, Data,
-    DynamicsError, LoopData, LoopError, ReferenceFrame,
+    actuated_gravity, closed_inverse_dynamics, closed_motion, crba, forward_kinematics,
+    frame_acceleration_bias, frame_jacobian_from_kinematics, rnea, solve_closure, velocity_map,
+    ActuationMap, Data, DynamicsError, LoopData, LoopError, ReferenceFrame,
 };
 use ambf_model::Model;
-use ambf_spatial::{Mat6, Vec6};
+use ambf_spatial::{Mat6, Se3, Vec6};
 use nalgebra::{DMatrix, DVector, Matrix6xX};
 use std::sync::Arc;
 
@@ -293,6 +293,32 @@ impl DynamicsView for ClosedView {
             q: &self.qa,
             qd: &self.qda,
         })
+    }
+    fn tool_jacobian(
+        &mut self,
+        tool: &ToolFrame,
+    ) -> Result<(Se3, &Matrix6xX<f64>, &[f64]), LoopError> {
+        let (model, d, ld) = (&*self.model, &mut self.data, &mut self.loops);
+        // G at the closed configuration, then the tree's J there: J_a = J G.
+        velocity_map(model, d, ld, &self.q_tree)?;
+        forward_kinematics(model, d, &self.q_tree)?;
+        let pose = d.o_m_i[tool.link] * tool.placement;
+        let j = frame_jacobian_from_kinematics(
+            model,
+            d,
+            tool.link,
+            &tool.placement,
+            ReferenceFrame::LocalWorldAligned,
+        )?;
+        let (n, na) = (model.nv, ld.actuated.len());
+        for c in 0..na {
+            let mut col = Vec6::zeros();
+            for k in 0..n {
+                col += j.column(k) * ld.g_map[(k, c)];
+            }
+            self.j_a.column_mut(c).copy_from(&col);
+        }
+        Ok((pose, &self.j_a, &self.qda))
     }
     /// The actuated commands `u_a` with `Gᵀ B(q) S_a u_a = u` (B = I: `u` itself).
     fn commands(&mut self, u: &[f64], tau: &mut [f64]) -> Result<(), LoopError> {

@@ -462,10 +462,15 @@ impl<V: DynamicsView> Controller for Servo<V> {
                         impedance_law(t, coords, g, TaskMode::Pose, &sample, None, u, tmp, tau0);
                     }
                     ServoMode::Wrench => {
-                        let t = v.task(&tool, false)?;
-                        for c in 0..u.len() {
-                            let g = if gc { t.h[c] } else { 0.0 };
-                            u[c] = t.jacobian.column(c).dot(&wrench) + g;
+                        // u = Jᵀ F (+ g): the kinematics alone, no mass matrix.
+                        if gc {
+                            u.copy_from_slice(v.gravity()?.as_slice());
+                        } else {
+                            u.fill(0.0);
+                        }
+                        let (_, j, _) = v.tool_jacobian(&tool)?;
+                        for (c, uc) in u.iter_mut().enumerate() {
+                            *uc += j.column(c).dot(&wrench);
                         }
                     }
                 }

@@ -11,8 +11,9 @@ use crate::safety::Safety;
 use crate::status::{ControlStatus, SafeReason};
 use crate::ToolFrame;
 use ambf_algorithms::{
-    crba, frame_acceleration_bias, gravity, nonlinear_effects, rnea,
-    task_space_inverse_inertia_from_kinematics, ActuationMap, Data, LoopError, ReferenceFrame,
+    crba, forward_kinematics, frame_acceleration_bias, frame_jacobian_from_kinematics, gravity,
+    nonlinear_effects, rnea, task_space_inverse_inertia_from_kinematics, ActuationMap, Data,
+    LoopError, ReferenceFrame,
 };
 use ambf_model::Model;
 use ambf_spatial::{Mat6, Se3, Vec6};
@@ -66,6 +67,14 @@ pub trait DynamicsView: Send {
     fn inverse_dynamics(&mut self, qdd: &[f64]) -> Result<&DVector<f64>, LoopError>;
     /// The task-space terms of a tool frame; `coriolis`: h = C q̇ + g, else h = g.
     fn task(&mut self, tool: &ToolFrame, coriolis: bool) -> Result<TaskTerms<'_>, LoopError>;
+    /// The kinematic part of [`DynamicsView::task`] alone, at the last `set_state`: the tool's
+    /// world pose, its Jacobian J (6 × m, `[v; ω] = J q̇` in the view's coordinates) and the
+    /// coordinate velocities q̇, without the dynamics.
+    #[allow(clippy::type_complexity)]
+    fn tool_jacobian(
+        &mut self,
+        tool: &ToolFrame,
+    ) -> Result<(Se3, &Matrix6xX<f64>, &[f64]), LoopError>;
     /// The joint commands whose generalized forces are the coordinate efforts `u` (length m),
     /// into the tree efforts `tau` (zero on the joints that are not coordinates), at the last
     /// `set_state`: `u` itself where every effort is its joint's generalized force, else
@@ -221,6 +230,22 @@ impl DynamicsView for TreeView {
             q: &self.q,
             qd: &self.qd,
         })
+    }
+    fn tool_jacobian(
+        &mut self,
+        tool: &ToolFrame,
+    ) -> Result<(Se3, &Matrix6xX<f64>, &[f64]), LoopError> {
+        let (model, d) = (&*self.model, &mut self.data);
+        forward_kinematics(model, d, &self.q)?;
+        let pose = d.o_m_i[tool.link] * tool.placement;
+        let j = frame_jacobian_from_kinematics(
+            model,
+            d,
+            tool.link,
+            &tool.placement,
+            ReferenceFrame::LocalWorldAligned,
+        )?;
+        Ok((pose, j, &self.qd))
     }
     fn safe_output(
         &mut self,

@@ -339,20 +339,17 @@ impl Bilateral {
 
 /// The pose and twist of `tool` at the state (q, q̇) of `view`'s coordinates' tree state:
 /// `[v; ω] = J q̇_c` (world axes, at the tool origin).
-pub fn tool_state<V: crate::DynamicsView>(
+pub fn tool_state<V: crate::DynamicsView + ?Sized>(
     view: &mut V,
     tool: &crate::ToolFrame,
     q: &[f64],
     qd: &[f64],
 ) -> Result<ToolState, ambf_algorithms::LoopError> {
     view.set_state(q, qd)?;
-    let t = view.task(tool, false)?;
+    let (pose, j, qd_c) = view.tool_jacobian(tool)?;
     let mut twist = Vec6::zeros();
-    for (c, &v) in t.qd.iter().enumerate() {
-        twist += t.jacobian.column(c) * v;
+    for (c, &v) in qd_c.iter().enumerate() {
+        twist += j.column(c) * v;
     }
-    Ok(ToolState {
-        pose: t.pose,
-        twist,
-    })
+    Ok(ToolState { pose, twist })
 }

@@ -24,28 +24,7 @@ pub fn run_scenario<'py>(
     duration: Option<f64>,
     out: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let mut kv: Vec<(String, String)> = Vec::new();
-    if let Some(d) = overrides {
-        for (k, v) in d.iter() {
-            let key: String = k.extract().map_err(|_| {
-                PyValueError::new_err(
-                    "overrides: keys must be strings like \"controller.stiffness_scale\"",
-                )
-            })?;
-            kv.push((key, v.str()?.to_string()));
-        }
-    }
-    if let Some(d) = duration {
-        if !(d.is_finite() && d > 0.0) {
-            return Err(PyValueError::new_err(format!(
-                "duration must be positive and finite, got {d}"
-            )));
-        }
-    }
-    let opts = ambf_scenario::RunOptions {
-        duration,
-        ..Default::default()
-    };
+    let (kv, opts) = overrides_and_options(overrides, duration)?;
     let err = |e: ambf_scenario::ScenarioError| PyValueError::new_err(e.to_string());
     let (result, files) = py
         .detach(|| match &out {
@@ -128,18 +107,9 @@ pub fn run_scenario<'py>(
         }
         None => summary.set_item("latency_margin_final", py.None())?,
     }
-    let log = &result.log;
-    let (rows, width) = (log.rows(), log.header.len());
-    let mut flat = Vec::with_capacity(rows * width);
-    for r in 0..rows {
-        flat.extend_from_slice(log.row(r));
-    }
-    let array = PyArray1::from_vec(py, flat).reshape([rows, width])?;
-    let d = PyDict::new(py);
+    let d = log_dict(py, &result.log)?;
     d.set_item("name", &s.name)?;
     d.set_item("summary", summary)?;
-    d.set_item("columns", log.header.clone())?;
-    d.set_item("log", array)?;
     d.set_item("elapsed_s", result.elapsed.as_secs_f64())?;
     d.set_item(
         "files",
@@ -182,28 +152,7 @@ pub fn run_teleoperation<'py>(
     duration: Option<f64>,
     out: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let mut kv: Vec<(String, String)> = Vec::new();
-    if let Some(d) = overrides {
-        for (k, v) in d.iter() {
-            let key: String = k.extract().map_err(|_| {
-                PyValueError::new_err(
-                    "overrides: keys must be strings like \"teleoperation.delay_steps\"",
-                )
-            })?;
-            kv.push((key, v.str()?.to_string()));
-        }
-    }
-    if let Some(d) = duration {
-        if !(d.is_finite() && d > 0.0) {
-            return Err(PyValueError::new_err(format!(
-                "duration must be positive and finite, got {d}"
-            )));
-        }
-    }
-    let opts = ambf_scenario::RunOptions {
-        duration,
-        ..Default::default()
-    };
+    let (kv, opts) = overrides_and_options(overrides, duration)?;
     let err = |e: ambf_scenario::ScenarioError| PyValueError::new_err(e.to_string());
     let (result, files) = py
         .detach(|| match &out {
@@ -258,4 +207,35 @@ pub fn run_teleoperation<'py>(
             .collect::<Vec<_>>(),
     )?;
     Ok(d)
+}
+
+/// The `overrides` dict as `(dotted.key, YAML value)` pairs and the run options of `duration`
+/// (positive and finite when given).
+fn overrides_and_options(
+    overrides: Option<&Bound<'_, PyDict>>,
+    duration: Option<f64>,
+) -> PyResult<(Vec<(String, String)>, ambf_scenario::RunOptions)> {
+    let mut kv: Vec<(String, String)> = Vec::new();
+    if let Some(d) = overrides {
+        for (k, v) in d.iter() {
+            let key: String = k.extract().map_err(|_| {
+                PyValueError::new_err(
+                    "overrides: keys must be strings like \"controller.stiffness_scale\"",
+                )
+            })?;
+            kv.push((key, v.str()?.to_string()));
+        }
+    }
+    if let Some(d) = duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "duration must be positive and finite, got {d}"
+            )));
+        }
+    }
+    let opts = ambf_scenario::RunOptions {
+        duration,
+        ..Default::default()
+    };
+    Ok((kv, opts))
 }

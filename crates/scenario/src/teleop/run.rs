@@ -320,7 +320,8 @@ pub fn run_teleoperation(
     let mut meter = PortEnergyMeter::new(latency, ratio);
     let (mut sq, mut worst_track) = (0.0, 0.0f64);
     let (mut felt_sum, mut contact_sum, mut tail) = (Vec3::zeros(), Vec3::zeros(), 0usize);
-    let mut late: Vec<Vec3> = Vec::with_capacity(500.min(steps));
+    let late_window = 500.min(steps);
+    let mut late: Vec<Vec3> = Vec::with_capacity(late_window);
     let mut last_slave = s0.pose.trans;
     let mut row = vec![0.0; PairLog::width()];
     let start = Instant::now();
@@ -444,7 +445,7 @@ pub fn run_teleoperation(
             tail += 1;
         }
         last_slave = ss.pose.trans;
-        if k + late.capacity() >= steps {
+        if k + late_window >= steps {
             late.push(ss.pose.trans);
         }
         done = k + 1;

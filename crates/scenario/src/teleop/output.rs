@@ -38,12 +38,29 @@ fn plot_pair(s: &TeleopScenario, pair: &PairLog, dir: &Path) -> Result<Vec<PathB
         let panels = match kind.as_str() {
             "position" => ["x", "y", "z"]
                 .iter()
-                .map(|a| Panel {
-                    title: format!(
-                        "tracking error {a}: slave motion − scale × master motion (camera frame)"
-                    ),
-                    y_label: "m".into(),
-                    series: vec![series(pair, &t, &format!("track_{a}"), a, 0, false)],
+                .flat_map(|a| {
+                    [
+                        Panel {
+                            title: format!("tool motion {a} from the start (camera frame)"),
+                            y_label: "m".into(),
+                            series: vec![
+                                series(
+                                    pair,
+                                    &t,
+                                    &format!("master_scaled_d{a}"),
+                                    "motion scale × master",
+                                    0,
+                                    true,
+                                ),
+                                series(pair, &t, &format!("slave_d{a}"), "slave", 1, false),
+                            ],
+                        },
+                        Panel {
+                            title: format!("tracking error {a}: slave − scale × master"),
+                            y_label: "m".into(),
+                            series: vec![series(pair, &t, &format!("track_{a}"), a, 2, false)],
+                        },
+                    ]
                 })
                 .collect::<Vec<_>>(),
             "force" => ["x", "y", "z"]

@@ -3,7 +3,8 @@
 //! wrench of `ambf_control::teleoperation::Bilateral`, the operator's hand on the master.
 //!
 //! Besides each robot's log, the pair's log holds what the experiment is about, in the
-//! camera frame: the tracking error `Δp_s − s Δp_m`, the force felt at the handle (the
+//! camera frame: the slave tool's motion Δp_s and the scaled master's s Δp_m from their
+//! starts, the tracking error `Δp_s − s Δp_m`, the force felt at the handle (the
 //! handle's push on the hand) and the environment's force on the slave tool, the wrenches the
 //! channel commands, and the energy at the two ports — measured as the work the wrenches that
 //! acted did with the twists they produced (a plant applies a command `latency_steps` periods
@@ -28,6 +29,12 @@ use std::time::{Duration, Instant};
 /// The columns of the pair's log.
 pub const PAIR_COLUMNS: &[&str] = &[
     "t",
+    "slave_dx",
+    "slave_dy",
+    "slave_dz",
+    "master_scaled_dx",
+    "master_scaled_dy",
+    "master_scaled_dz",
     "track_x",
     "track_y",
     "track_z",
@@ -410,8 +417,15 @@ pub fn run_teleoperation(
         let e = meter.energy();
         let fm = camera_from_master * v3(&out.master);
         let fs = camera_from_slave * v3(&out.slave);
+        let dm_scaled = s.motion_scale * dm;
         let values = [
             t,
+            ds.x,
+            ds.y,
+            ds.z,
+            dm_scaled.x,
+            dm_scaled.y,
+            dm_scaled.z,
             track.x,
             track.y,
             track.z,

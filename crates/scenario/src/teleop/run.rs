@@ -187,6 +187,10 @@ pub struct TeleopResult {
 struct Arm {
     sim: Simulator,
     servo: Box<dyn ServoCommands>,
+    /// The tree's kinematics, for the tool state: the simulator's state is the whole tree's,
+    /// passive joints and loops closed included, so no closure is solved to read it.
+    kinematics: TreeView,
+    tool: ambf_control::ToolFrame,
     tau: Vec<f64>,
     q: Vec<f64>,
     qd: Vec<f64>,
@@ -215,6 +219,8 @@ fn arm(s: &crate::spec::Scenario) -> Result<Arm, ScenarioError> {
     Ok(Arm {
         sim,
         servo,
+        kinematics: TreeView::new(s.model.clone()),
+        tool: s.tool,
         tau: vec![0.0; n],
         q: s.q0.clone(),
         qd: s.qd0.clone(),
@@ -225,8 +231,7 @@ impl Arm {
     fn measure(&mut self) -> Result<ToolState, String> {
         self.q.copy_from_slice(self.sim.q());
         self.qd.copy_from_slice(self.sim.qd());
-        self.servo
-            .tool_state(&self.q, &self.qd)
+        ambf_control::teleoperation::tool_state(&mut self.kinematics, &self.tool, &self.q, &self.qd)
             .map_err(|e| e.to_string())
     }
 

@@ -101,4 +101,32 @@ mod tests {
             w.ang
         );
     }
+
+    /// The hand acts through a disturbance whose wrench is replaced each step; a disturbance
+    /// that does not exist is an error, not a panic.
+    #[test]
+    fn a_hand_on_a_simulator_is_a_replaced_disturbance() {
+        use crate::{Disturbance, SimOptions, Simulator};
+        let model = ambf_model::Model::from_adf(
+            &std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join("../../models/blender-kuka.yaml"),
+            &Default::default(),
+        )
+        .unwrap();
+        let mut sim = Simulator::new(model, SimOptions::default());
+        let push = Force::new(Vec3::new(1.0, 2.0, 3.0), Vec3::zeros());
+        assert!(sim.set_disturbance_wrench(0, push).is_err());
+        sim.add_disturbance(Disturbance::force(
+            7,
+            Vec3::zeros(),
+            Vec3::zeros(),
+            0.0,
+            f64::INFINITY,
+        ))
+        .unwrap();
+        sim.set_disturbance_wrench(0, push).unwrap();
+        assert_eq!(sim.disturbances()[0].wrench.lin, push.lin);
+        let bad = Force::new(Vec3::new(f64::NAN, 0.0, 0.0), Vec3::zeros());
+        assert!(sim.set_disturbance_wrench(0, bad).is_err());
+    }
 }

@@ -316,4 +316,25 @@ mod tests {
         assert!((tank.energy.output - 1e-3).abs() < 1e-15);
         assert!(tank.level.abs() < 1e-15);
     }
+
+    /// The meter books the wrench that acted: at a plant of one period's latency, the one
+    /// commanded the period before, with the twist at the end of the period; the master's in
+    /// slave units.
+    #[test]
+    fn the_meter_books_the_command_that_acted() {
+        let dt = 1e-3;
+        let mut meter = PortEnergyMeter::new((1, 0), 0.5);
+        let v = Vec6::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let f = |x: f64| Vec6::new(x, 0.0, 0.0, 0.0, 0.0, 0.0);
+        // Period 1: the master's first command has not acted yet; the slave's acts at once.
+        meter.record(&f(2.0), &v, &f(-3.0), &v, dt);
+        assert_eq!(meter.ports.0, PortEnergy::default());
+        assert!((meter.ports.1.input - 3e-3).abs() < 1e-15);
+        // Period 2: the master's first command (2 N) acts, booked × 0.5.
+        meter.record(&f(5.0), &v, &f(0.0), &v, dt);
+        assert!((meter.ports.0.output - 1e-3).abs() < 1e-15);
+        assert!((meter.net_output() - (1e-3 - 3e-3)).abs() < 1e-15);
+        assert!((meter.exchanged() - 4e-3).abs() < 1e-15);
+        assert_eq!(meter.worst_net_output(), 0.0);
+    }
 }

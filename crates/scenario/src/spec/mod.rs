@@ -128,9 +128,7 @@ impl Scenario {
         path: &Path,
         overrides: &[(String, String)],
     ) -> Result<Scenario, ScenarioError> {
-        let text = ambf_description::input_file::read_input_text(path)
-            .map_err(|e| ScenarioError::file(path, format!("cannot read the scenario: {e}")))?;
-        Self::from_str_with(&text, path, overrides)
+        Self::from_str_with(&read_text(path)?, path, overrides)
     }
 
     /// Reads a scenario from text; `path` names it and anchors the model path.
@@ -149,6 +147,32 @@ impl Scenario {
         }
         read(&root, path)
     }
+}
+
+/// A scenario file's text (any kind of scenario), or an error naming the file.
+pub(crate) fn read_text(path: &Path) -> Result<String, ScenarioError> {
+    ambf_description::input_file::read_input_text(path)
+        .map_err(|e| ScenarioError::file(path, format!("cannot read the scenario: {e}")))
+}
+
+/// `name` (default: the file stem) and `description` (default: empty) of any scenario.
+pub(crate) fn read_name_description(
+    top: &Ctx,
+    root: &Node,
+    path: &Path,
+) -> Result<(String, String), ScenarioError> {
+    let name = match root.get("name") {
+        Some(n) => top.str(n, "name")?.to_string(),
+        None => path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+    };
+    let description = match root.get("description") {
+        Some(n) => top.str(n, "description")?.to_string(),
+        None => String::new(),
+    };
+    Ok((name, description))
 }
 
 /// The file's tree with the overrides `(dotted.key, YAML value)` applied.
@@ -182,17 +206,7 @@ pub(crate) fn read(root: &Node, path: &Path) -> Result<Scenario, ScenarioError> 
         ));
     }
     top.map(root, "scenario", TOP_KEYS)?;
-    let name = match root.get("name") {
-        Some(n) => top.str(n, "name")?.to_string(),
-        None => path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default(),
-    };
-    let description = match root.get("description") {
-        Some(n) => top.str(n, "description")?.to_string(),
-        None => String::new(),
-    };
+    let (name, description) = read_name_description(&top, root, path)?;
     let (model_path, model) = model::read_model(&top, root, path)?;
     let duration = top.positive(top.require(root, "duration", "scenario")?, "duration")?;
     let (sim, controller_loops, mut warnings) =

@@ -119,31 +119,30 @@ pub struct TeleopScenario {
     pub plots: Vec<String>,
 }
 
-/// Whether the file's text is a teleoperation scenario (has a `teleoperation` key).
-pub fn is_teleoperation(text: &str, path: &Path) -> Result<bool, ScenarioError> {
-    let root = tree::parse(text, path)?;
+/// Whether the scenario file is a teleoperation scenario (has a `teleoperation` key).
+pub fn is_teleoperation(path: &Path) -> Result<bool, ScenarioError> {
+    let root = tree::parse(&crate::spec::read_text(path)?, path)?;
     Ok(root.get("teleoperation").is_some())
 }
 
-fn six(c: &Ctx, n: &Node, what: &str) -> Result<Vec6, ScenarioError> {
-    let v = c.numbers(n, what, 6)?;
+/// `len` numbers, none negative (gains).
+fn gains(c: &Ctx, n: &Node, what: &str, len: usize) -> Result<Vec<f64>, ScenarioError> {
+    let v = c.numbers(n, what, len)?;
     if let Some(k) = v.iter().position(|x| *x < 0.0) {
         return Err(c.err(
             n,
             format!("`{what}[{k}]` must not be negative, got {}", v[k]),
         ));
     }
-    Ok(Vec6::from_column_slice(&v))
+    Ok(v)
+}
+
+fn six(c: &Ctx, n: &Node, what: &str) -> Result<Vec6, ScenarioError> {
+    Ok(Vec6::from_column_slice(&gains(c, n, what, 6)?))
 }
 
 fn pair(c: &Ctx, n: &Node, what: &str) -> Result<(f64, f64), ScenarioError> {
-    let v = c.numbers(n, what, 2)?;
-    if let Some(k) = v.iter().position(|x| *x < 0.0) {
-        return Err(c.err(
-            n,
-            format!("`{what}[{k}]` must not be negative, got {}", v[k]),
-        ));
-    }
+    let v = gains(c, n, what, 2)?;
     Ok((v[0], v[1]))
 }
 
@@ -154,17 +153,7 @@ pub(crate) fn read_teleop(root: &Node, path: &Path) -> Result<TeleopScenario, Sc
         object: "scenario",
     };
     top.map(root, "scenario", TELEOP_TOP_KEYS)?;
-    let name = match root.get("name") {
-        Some(n) => top.str(n, "name")?.to_string(),
-        None => path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default(),
-    };
-    let description = match root.get("description") {
-        Some(n) => top.str(n, "description")?.to_string(),
-        None => String::new(),
-    };
+    let (name, description) = crate::spec::read_name_description(&top, root, path)?;
     let duration = top.positive(top.require(root, "duration", "scenario")?, "duration")?;
 
     // The robots, each read as a scenario of its own.
@@ -400,9 +389,7 @@ impl TeleopScenario {
         path: &Path,
         overrides: &[(String, String)],
     ) -> Result<TeleopScenario, ScenarioError> {
-        let text = ambf_description::input_file::read_input_text(path)
-            .map_err(|e| ScenarioError::file(path, format!("cannot read the scenario: {e}")))?;
-        Self::from_str_with(&text, path, overrides)
+        Self::from_str_with(&crate::spec::read_text(path)?, path, overrides)
     }
 
     /// The same from text.

@@ -127,9 +127,7 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(stem));
-    let text = ambf_description::input_file::read_input_text(&a.scenario)
-        .map_err(|e| format!("{}: cannot read the scenario: {e}", a.scenario.display()))?;
-    if ambf_scenario::is_teleoperation(&text, &a.scenario).map_err(|e| e.to_string())? {
+    if ambf_scenario::is_teleoperation(&a.scenario).map_err(|e| e.to_string())? {
         return run_teleoperation(a, &overrides, &out_dir, &opts, out);
     }
     if a.plant == PlantArg::Crtk {

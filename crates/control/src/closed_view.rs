@@ -21,9 +21,9 @@ use crate::view::{DynamicsView, TaskTerms};
 use crate::ToolFrame;
 use ambf_algorithms::linalg::{cholesky_in_place, forward_substitute};
 use ambf_algorithms::{
-    actuated_gravity, closed_inverse_dynamics, closed_motion, crba, forward_kinematics,
-    frame_acceleration_bias, frame_jacobian_from_kinematics, rnea, solve_closure, velocity_map,
-    ActuationMap, Data, DynamicsError, LoopData, LoopError, ReferenceFrame,
+    actuated_gravity, closed_inverse_dynamics, closed_motion, crba, frame_acceleration_bias,
+    frame_jacobian_from_kinematics, rnea, solve_closure, velocity_map, ActuationMap, Data,
+    DynamicsError, LoopData, LoopError, ReferenceFrame,
 };
 use ambf_model::Model;
 use ambf_spatial::{Mat6, Se3, Vec6};
@@ -301,15 +301,7 @@ impl DynamicsView for ClosedView {
         let (model, d, ld) = (&*self.model, &mut self.data, &mut self.loops);
         // G at the closed configuration, then the tree's J there: J_a = J G.
         velocity_map(model, d, ld, &self.q_tree)?;
-        forward_kinematics(model, d, &self.q_tree)?;
-        let pose = d.o_m_i[tool.link] * tool.placement;
-        let j = frame_jacobian_from_kinematics(
-            model,
-            d,
-            tool.link,
-            &tool.placement,
-            ReferenceFrame::LocalWorldAligned,
-        )?;
+        let (pose, j) = crate::view::tool_pose_jacobian(model, d, &self.q_tree, tool)?;
         let (n, na) = (model.nv, ld.actuated.len());
         for c in 0..na {
             let mut col = Vec6::zeros();

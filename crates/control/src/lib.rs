@@ -57,7 +57,7 @@ pub use joint_law::{
 pub use loops::Loops;
 pub use pose_error::{log_so3, pose_error};
 pub use safety::Safety;
-pub use servo::{Servo, ServoCommands, ServoGains, ServoMode, WrenchFrame};
+pub use servo::{servo_for, Servo, ServoCommands, ServoGains, ServoMode, WrenchFrame};
 pub use servo_arm::{
     OperatingState, ServoArm, ServoRefused, StateCommand, HOME_TOLERANCE, HOME_VELOCITY_TOLERANCE,
     HOMING_SPEED, HOMING_TIMEOUT,

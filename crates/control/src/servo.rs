@@ -134,6 +134,42 @@ impl ServoGains {
     }
 }
 
+impl ServoGains {
+    /// [`ServoGains::with_bandwidth`] on the view `loops` selects: a closed arm's actuated
+    /// joints for `Loops::Closed` on a model with loops, else the tree.
+    pub fn for_loops(
+        model: &Arc<Model>,
+        loops: crate::Loops,
+        tool: &ToolFrame,
+        q: &[f64],
+        hz: f64,
+    ) -> Result<Self, ControlError> {
+        if loops == crate::Loops::Closed && !model.loops.is_empty() {
+            let mut view = ClosedView::new(model.clone())?;
+            Self::with_bandwidth(&mut view, tool, q, hz)
+        } else {
+            Self::with_bandwidth(&mut TreeView::new(model.clone()), tool, q, hz)
+        }
+    }
+}
+
+/// The servo of `model` on the view `loops` selects (as [`ServoGains::for_loops`]), starting
+/// off.
+pub fn servo_for(
+    model: Arc<Model>,
+    loops: crate::Loops,
+    tool: ToolFrame,
+    gains: ServoGains,
+) -> Result<Box<dyn ServoCommands>, ControlError> {
+    Ok(
+        if loops == crate::Loops::Closed && !model.loops.is_empty() {
+            Box::new(Servo::closed(model, tool, gains)?)
+        } else {
+            Box::new(Servo::new(model, tool, gains)?)
+        },
+    )
+}
+
 /// An arm's servo commands over a [`DynamicsView`] (see the module documentation).
 pub struct Servo<V: DynamicsView = TreeView> {
     view: V,

@@ -17,7 +17,7 @@ use crate::controller::{Controller, RobotState};
 use crate::error::ControlError;
 use crate::loops::Loops;
 use crate::safety::Safety;
-use crate::servo::{Servo, ServoCommands, ServoGains, ServoMode, WrenchFrame};
+use crate::servo::{ServoCommands, ServoGains, ServoMode, WrenchFrame};
 use crate::status::{ControlStatus, SafeReason};
 use crate::trajectory::{JointQuintic, JointTrajectory};
 use crate::ToolFrame;
@@ -181,12 +181,7 @@ impl ServoArm {
                 model.upper[k]
             )));
         }
-        let servo: Box<dyn ServoCommands> = match loops {
-            Loops::Closed if !model.loops.is_empty() => {
-                Box::new(Servo::closed(model, tool, gains)?)
-            }
-            _ => Box::new(Servo::new(model, tool, gains)?),
-        };
+        let servo = crate::servo::servo_for(model, loops, tool, gains)?;
         Ok(Self {
             servo,
             state: OperatingState::Disabled,

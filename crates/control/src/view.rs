@@ -91,6 +91,26 @@ pub trait DynamicsView: Send {
     ) -> ControlStatus;
 }
 
+/// The tool's world pose and tree Jacobian (local-world-aligned) at the tree configuration
+/// `q`: forward kinematics, then J from them (both views' [`DynamicsView::tool_jacobian`]).
+pub(crate) fn tool_pose_jacobian<'d>(
+    model: &Model,
+    d: &'d mut Data,
+    q: &[f64],
+    tool: &ToolFrame,
+) -> Result<(Se3, &'d Matrix6xX<f64>), ambf_algorithms::DynamicsError> {
+    forward_kinematics(model, d, q)?;
+    let pose = d.o_m_i[tool.link] * tool.placement;
+    let j = frame_jacobian_from_kinematics(
+        model,
+        d,
+        tool.link,
+        &tool.placement,
+        ReferenceFrame::LocalWorldAligned,
+    )?;
+    Ok((pose, j))
+}
+
 /// Runs a law over a view behind the safety layer: the state is checked, the view evaluated,
 /// the law writes the generalised efforts into `u` (length m), and these go to their joints
 /// in `tau` (zero elsewhere), clamped. A failing view, a failing law or a non-finite effort
@@ -235,16 +255,7 @@ impl DynamicsView for TreeView {
         &mut self,
         tool: &ToolFrame,
     ) -> Result<(Se3, &Matrix6xX<f64>, &[f64]), LoopError> {
-        let (model, d) = (&*self.model, &mut self.data);
-        forward_kinematics(model, d, &self.q)?;
-        let pose = d.o_m_i[tool.link] * tool.placement;
-        let j = frame_jacobian_from_kinematics(
-            model,
-            d,
-            tool.link,
-            &tool.placement,
-            ReferenceFrame::LocalWorldAligned,
-        )?;
+        let (pose, j) = tool_pose_jacobian(&self.model, &mut self.data, &self.q, tool)?;
         Ok((pose, j, &self.qd))
     }
     fn safe_output(

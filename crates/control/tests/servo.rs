@@ -119,12 +119,7 @@ fn command_work(m: &Model, q: &[f64], coords: &[usize], tau: &[f64]) -> Vec<f64>
 
 fn ready_arm(m: &Arc<Model>, loops: Loops, q: &[f64]) -> ServoArm {
     let tool = last_body_tool(m);
-    let gains = if loops == Loops::Closed {
-        let mut v = ClosedView::new(m.clone()).unwrap();
-        ServoGains::with_bandwidth(&mut v, &tool, q, 5.0).unwrap()
-    } else {
-        ServoGains::with_bandwidth(&mut TreeView::new(m.clone()), &tool, q, 5.0).unwrap()
-    };
+    let gains = ServoGains::for_loops(m, loops, &tool, q, 5.0).unwrap();
     let mut arm = ServoArm::new(m.clone(), loops, tool, gains, q.to_vec()).unwrap();
     arm.set_gravity_compensation(true);
     arm.command(StateCommand::Home, q);

@@ -24,12 +24,7 @@ fn the_servo_arm_does_not_allocate_per_step() {
             placement: b.body_placement,
         };
         let home = m.neutral();
-        let gains = if loops == Loops::Closed {
-            let mut v = ClosedView::new(m.clone()).unwrap();
-            ServoGains::with_bandwidth(&mut v, &tool, &home, 5.0).unwrap()
-        } else {
-            ServoGains::with_bandwidth(&mut TreeView::new(m.clone()), &tool, &home, 5.0).unwrap()
-        };
+        let gains = ServoGains::for_loops(&m, loops, &tool, &home, 5.0).unwrap();
         let mut arm = ServoArm::new(m.clone(), loops, tool, gains, home.clone()).unwrap();
         arm.set_gravity_compensation(true);
         let q: Vec<f64> = (0..n).map(|k| home[k] + 0.01 * (k as f64).sin()).collect();

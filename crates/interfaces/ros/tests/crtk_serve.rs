@@ -11,7 +11,7 @@
 mod common;
 
 use ambf_algorithms::{solve_closure, Data, LoopData};
-use ambf_control::{Loops, ServoArm, ServoGains, ToolFrame, TreeView};
+use ambf_control::{Loops, ServoArm, ServoGains, ToolFrame};
 use ambf_force_ros::{
     serve, serve_crtk, AmbfOptions, AmbfPlant, CrtkOptions, CrtkPlant, CrtkServeOptions,
     CrtkServeReport, Ros, ServeOptions, ServeReport,
@@ -104,15 +104,12 @@ impl ServedArm {
                 link: b.link,
                 placement: b.body_placement,
             };
-            let closed = !model.loops.is_empty();
-            let gains = if closed {
-                let mut v = ambf_control::ClosedView::new(model.clone()).unwrap();
-                ServoGains::with_bandwidth(&mut v, &tool, &home, 5.0)
+            let loops = if model.loops.is_empty() {
+                Loops::Cut
             } else {
-                ServoGains::with_bandwidth(&mut TreeView::new(model.clone()), &tool, &home, 5.0)
-            }
-            .unwrap();
-            let loops = if closed { Loops::Closed } else { Loops::Cut };
+                Loops::Closed
+            };
+            let gains = ServoGains::for_loops(&model, loops, &tool, &home, 5.0).unwrap();
             let arm = ServoArm::new(model.clone(), loops, tool, gains, home).unwrap();
             let stop = ros.interrupt_flag();
             let opts = CrtkServeOptions {

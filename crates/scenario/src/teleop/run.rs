@@ -18,9 +18,7 @@ use crate::runner::{simulated_plant, RunOptions};
 use ambf_control::teleoperation::{
     Bilateral, BilateralSettings, PortEnergyMeter, TeleopMapping, ToolState,
 };
-use ambf_control::{
-    ClosedView, Loops, RobotState, Servo, ServoCommands, ServoGains, TreeView, WrenchFrame,
-};
+use ambf_control::{servo_for, RobotState, ServoCommands, ServoGains, TreeView, WrenchFrame};
 use ambf_simulation::{Disturbance, Hand, Simulator};
 use ambf_spatial::{Mat3, Vec3, Vec6};
 use std::fmt;
@@ -200,20 +198,11 @@ fn arm(s: &crate::spec::Scenario) -> Result<Arm, ScenarioError> {
     let fail = |e: String| ScenarioError::file(&s.path, format!("robot `{}`: {e}", s.name));
     let sim = simulated_plant(s)?;
     let model = s.controller_model.clone();
-    let closed = s.controller_loops == Loops::Closed && !model.loops.is_empty();
     // Servo gains matter only for the position servos; the wrench servo ignores them.
-    let gains = if closed {
-        let mut v = ClosedView::new(model.clone()).map_err(|e| fail(e.to_string()))?;
-        ServoGains::with_bandwidth(&mut v, &s.tool, &s.q0, 1.0)
-    } else {
-        ServoGains::with_bandwidth(&mut TreeView::new(model.clone()), &s.tool, &s.q0, 1.0)
-    }
-    .map_err(|e| fail(e.to_string()))?;
-    let mut servo: Box<dyn ServoCommands> = if closed {
-        Box::new(Servo::closed(model, s.tool, gains).map_err(|e| fail(e.to_string()))?)
-    } else {
-        Box::new(Servo::new(model, s.tool, gains).map_err(|e| fail(e.to_string()))?)
-    };
+    let gains = ServoGains::for_loops(&model, s.controller_loops, &s.tool, &s.q0, 1.0)
+        .map_err(|e| fail(e.to_string()))?;
+    let mut servo =
+        servo_for(model, s.controller_loops, s.tool, gains).map_err(|e| fail(e.to_string()))?;
     servo.set_gravity_compensation(true);
     let n = s.model.nv;
     Ok(Arm {

@@ -3,7 +3,7 @@
 //! `--crtk NS`, an arm under CRTK's topics (the dVRK's), simulated or, with `--plant ambf`,
 //! in AMBF.
 use crate::args::ModelArgs;
-use ambf_control::{Loops, ServoArm, ServoGains, ToolFrame, TreeView};
+use ambf_control::{Loops, ServoArm, ServoGains, ToolFrame};
 use ambf_force_ros::{serve, serve_crtk, AmbfOptions, AmbfPlant, CrtkServeOptions, ServeOptions};
 use ambf_model::Model;
 use ambf_simulation::{LoopMode, Paced, Plant, SimOptions, Simulator};
@@ -165,19 +165,9 @@ fn crtk(
     let home = plant.measure().map_err(|e| e.to_string())?.q.to_vec();
     let closed = !model.loops.is_empty() && loops == LoopMode::Exact;
     let model = Arc::new(model);
-    let gains = if closed {
-        let mut view = ambf_control::ClosedView::new(model.clone()).map_err(|e| e.to_string())?;
-        ServoGains::with_bandwidth(&mut view, &tool, &home, a.servo_bandwidth)
-    } else {
-        ServoGains::with_bandwidth(
-            &mut TreeView::new(model.clone()),
-            &tool,
-            &home,
-            a.servo_bandwidth,
-        )
-    }
-    .map_err(|e| e.to_string())?;
     let treatment = if closed { Loops::Closed } else { Loops::Cut };
+    let gains = ServoGains::for_loops(&model, treatment, &tool, &home, a.servo_bandwidth)
+        .map_err(|e| e.to_string())?;
     let arm =
         ServoArm::new(model.clone(), treatment, tool, gains, home).map_err(|e| e.to_string())?;
     let opts = CrtkServeOptions {

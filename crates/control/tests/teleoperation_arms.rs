@@ -20,12 +20,11 @@ use ambf_control::teleoperation::{
     ToolState,
 };
 use ambf_control::{
-    log_so3, ClosedView, Controller, RobotState, Servo, ServoCommands, ServoGains, ToolFrame,
-    WrenchFrame,
+    ClosedView, Controller, RobotState, Servo, ServoCommands, ServoGains, ToolFrame, WrenchFrame,
 };
 use ambf_model::Model;
-use ambf_simulation::{Disturbance, LoopMode, Obstacle, SimOptions, Simulator};
-use ambf_spatial::{Force, Se3, Vec3, Vec6};
+use ambf_simulation::{Disturbance, Hand, LoopMode, Obstacle, SimOptions, Simulator};
+use ambf_spatial::{Se3, Vec3, Vec6};
 use ambf_test_support::models::shipped_arc;
 use std::sync::Arc;
 
@@ -146,37 +145,6 @@ fn coupling(k: f64, d: f64) -> Coupling {
     )
 }
 
-/// The operator's hand: a 6-D spring–damper from the handle to a pose that moves by
-/// `offset(t)` (master world axes) from where the handle started.
-struct Hand {
-    start: Se3,
-    stiffness: (f64, f64),
-    damping: (f64, f64),
-}
-
-impl Hand {
-    fn wrench(&self, handle: &ToolState, offset: Vec3, velocity: Vec3) -> Vec6 {
-        let p = self.start.trans + offset;
-        let f = (p - handle.pose.trans) * self.stiffness.0
-            + (velocity - handle.twist.fixed_rows::<3>(0)) * self.damping.0;
-        let r = log_so3(&(self.start.rot * handle.pose.rot.transpose()));
-        let n = r * self.stiffness.1 - handle.twist.fixed_rows::<3>(3) * self.damping.1;
-        Vec6::new(f.x, f.y, f.z, n.x, n.y, n.z)
-    }
-}
-
-/// A quintic from 0 to 1 over `t_end`.
-fn quintic(t: f64, t_end: f64) -> (f64, f64) {
-    let s = (t / t_end).clamp(0.0, 1.0);
-    let p = 10.0 * s.powi(3) - 15.0 * s.powi(4) + 6.0 * s.powi(5);
-    let dp = if t < t_end {
-        (30.0 * s.powi(2) - 60.0 * s.powi(3) + 30.0 * s.powi(4)) / t_end
-    } else {
-        0.0
-    };
-    (p, dp)
-}
-
 struct Run {
     /// RMS and max over the run of |Δp_s − s R Δp_m| in the camera frame (m).
     tracking_rms: f64,
@@ -272,11 +240,15 @@ fn run(setup: &Setup) -> Run {
         .with_probe(s.tool.link, s.tool.placement.trans);
         s.sim.add_obstacle(block).unwrap();
     }
-    let hand = Hand {
-        start: m0.pose,
-        stiffness: (300.0, 2.0),
-        damping: (setup.hand_damping, 0.05),
-    };
+    let travel_master = camera_from_master.transpose() * setup.travel;
+    let hand = Hand::moving(
+        m0.pose,
+        travel_master,
+        0.0,
+        0.5 * setup.seconds,
+        (300.0, 2.0),
+        (setup.hand_damping, 0.05),
+    );
     m.sim
         .add_disturbance(Disturbance::force(
             m.tool.link,
@@ -286,7 +258,6 @@ fn run(setup: &Setup) -> Run {
             f64::INFINITY,
         ))
         .unwrap();
-    let travel_master = camera_from_master.transpose() * setup.travel;
     let steps = (setup.seconds / DT).round() as usize;
     let (mut sq, mut worst_track, mut n_track) = (0.0, 0.0f64, 0usize);
     let (mut hand_sum, mut contact_sum, mut tail) = (Vec3::zeros(), Vec3::zeros(), 0usize);
@@ -314,14 +285,8 @@ fn run(setup: &Setup) -> Run {
         exchanged +=
             DT * ((out.master.dot(&ms.twist) * ratio).abs() + out.slave.dot(&ss.twist).abs());
         worst = worst.max(energy);
-        let (p, dp) = quintic(t, 0.5 * setup.seconds);
-        let wh = hand.wrench(&ms, travel_master * p, travel_master * dp);
-        m.sim
-            .set_disturbance_wrench(
-                0,
-                Force::new(wh.fixed_rows::<3>(0).into(), wh.fixed_rows::<3>(3).into()),
-            )
-            .unwrap();
+        let wh = hand.wrench(t, &ms.pose, &ms.twist);
+        m.sim.set_disturbance_wrench(0, wh).unwrap();
         m.step(&out.master);
         s.step(&out.slave);
         // The work the wrenches that acted over the step did (commanded `latency` steps
@@ -355,7 +320,7 @@ fn run(setup: &Setup) -> Run {
             break;
         }
         if k + 300 >= steps {
-            hand_sum += camera_from_master * wh.fixed_rows::<3>(0);
+            hand_sum += camera_from_master * wh.lin;
             contact_sum += camera_from_slave * contact.unwrap_or_default();
             tail += 1;
         }

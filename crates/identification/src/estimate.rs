@@ -162,6 +162,20 @@ impl StackedRows {
     }
 }
 
+impl StackedRows {
+    /// The rows and efforts, row r scaled by √w of its joint (r mod joints).
+    fn weighted(&self, w: &[f64]) -> (DMatrix<f64>, DVector<f64>) {
+        let mut ws = self.wb.clone();
+        let mut ts = self.tau.clone();
+        for r in 0..ws.nrows() {
+            let s = w[r % self.joints].sqrt();
+            ws.row_mut(r).scale_mut(s);
+            ts[r] *= s;
+        }
+        (ws, ts)
+    }
+}
+
 impl LeastSquares for StackedRows {
     fn base(&self) -> usize {
         self.wb.ncols()
@@ -190,13 +204,7 @@ impl LeastSquares for StackedRows {
             .sum()
     }
     fn square_root(&self, w: &[f64]) -> Option<(DMatrix<f64>, DVector<f64>)> {
-        let mut ws = self.wb.clone();
-        let mut ts = self.tau.clone();
-        for r in 0..ws.nrows() {
-            let s = w[r % self.joints].sqrt();
-            ws.row_mut(r).scale_mut(s);
-            ts[r] *= s;
-        }
+        let (ws, mut ts) = self.weighted(w);
         let r = ws.ncols();
         if ws.nrows() < r {
             return None;
@@ -206,13 +214,7 @@ impl LeastSquares for StackedRows {
         Some((qr.r(), ts.rows(0, r).into_owned()))
     }
     fn solve(&self, w: &[f64]) -> Option<Solution> {
-        let mut ws = self.wb.clone();
-        let mut ts = self.tau.clone();
-        for r in 0..ws.nrows() {
-            let s = w[r % self.joints].sqrt();
-            ws.row_mut(r).scale_mut(s);
-            ts[r] *= s;
-        }
+        let (ws, ts) = self.weighted(w);
         let svd = ws.svd(true, true);
         let (s_max, s_min) = (svd.singular_values.max(), svd.singular_values.min());
         if s_min.is_nan() || s_min <= 0.0 {

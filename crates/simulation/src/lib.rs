@@ -35,7 +35,6 @@ mod dynamics;
 mod error;
 mod external;
 mod hand;
-mod latency;
 mod latency_compensator;
 mod latency_margin;
 mod limits;

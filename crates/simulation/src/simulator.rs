@@ -5,11 +5,11 @@ use crate::damping::BodyDamping;
 use crate::disturbance::Disturbance;
 use crate::dynamics::Dynamics;
 use crate::error::{check_finite, check_len, SimError};
-use crate::latency::CommandQueue;
 use crate::limits;
 use crate::options::{Integrator, SimOptions};
 use crate::report::StepReport;
 use ambf_algorithms::{kinetic_energy, potential_energy};
+use ambf_control::teleoperation::DelayLine;
 use ambf_model::Model;
 use ambf_spatial::{Force, Se3};
 
@@ -27,7 +27,8 @@ pub struct Simulator {
     dynamics: Dynamics,
     opts: SimOptions,
     damping: BodyDamping,
-    queue: CommandQueue,
+    /// The command latency: what acts during a step was commanded `latency_steps` before.
+    queue: DelayLine,
     q: Vec<f64>,
     qd: Vec<f64>,
     t: f64,
@@ -92,7 +93,7 @@ impl Simulator {
             actuated,
             opts,
             damping,
-            queue: CommandQueue::new(opts.latency_steps, n),
+            queue: DelayLine::new(opts.latency_steps, &vec![0.0; n]),
             q,
             qd: vec![0.0; n],
             t: 0.0,
@@ -164,8 +165,8 @@ impl Simulator {
         self.qd.copy_from_slice(&self.qd_new);
         self.t = 0.0;
         self.t_step = 0.0;
-        self.queue.clear();
         self.applied.fill(0.0);
+        self.queue.fill(&self.applied);
         self.limits_hit.fill(false);
         self.dynamics.reports.fill(ContactReport::default());
         self.dynamics.ext.wrench_world.fill(Force::zero());
@@ -289,7 +290,7 @@ impl Simulator {
     pub fn step(&mut self, tau: &[f64]) -> Result<StepReport<'_>, SimError> {
         let n = self.dynamics.model.nv;
         check_len("tau", tau, n)?;
-        self.queue.push(tau, &mut self.applied);
+        self.applied.copy_from_slice(self.queue.transmit(tau));
         let dt = self.opts.dt;
         for (i, &k) in self.ind.iter().enumerate() {
             self.u[i] = self.q[k];

@@ -1,5 +1,6 @@
-//! A communication channel of fixed delay: what is sent at step k arrives at step k + d.
-//! Preallocated; sending and receiving allocate nothing.
+//! A line of fixed delay: what is sent at step k arrives at step k + d — a teleoperation
+//! channel, a plant's command latency (the simulator's), the commands a meter books when they
+//! act. Preallocated; sending and receiving allocate nothing.
 
 /// A delay line of `d` steps carrying fixed-length messages of f64.
 #[derive(Clone, Debug)]
@@ -27,6 +28,14 @@ impl DelayLine {
         }
     }
 
+    /// Fills the line with `message`: what has been sent at every step before (a command
+    /// that was acting all along, or zeros for a fresh start).
+    pub fn fill(&mut self, message: &[f64]) {
+        for slot in self.slots.chunks_exact_mut(self.width) {
+            slot.copy_from_slice(message);
+        }
+    }
+
     /// The delay (steps).
     pub fn delay(&self) -> usize {
         self.delay
@@ -48,6 +57,15 @@ impl DelayLine {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_filled_line_delivers_the_fill_until_the_first_message_arrives() {
+        let mut line = DelayLine::new(2, &[0.0]);
+        line.fill(&[7.0]);
+        assert_eq!(line.transmit(&[1.0]), &[7.0]);
+        assert_eq!(line.transmit(&[2.0]), &[7.0]);
+        assert_eq!(line.transmit(&[3.0]), &[1.0]);
+    }
 
     #[test]
     fn a_message_arrives_after_the_delay() {

@@ -35,6 +35,7 @@
 //! the prediction misses can take the level below zero, a debt: the controller then lets no
 //! force through at all, whatever its predicted sign, until a packet has repaid it.
 
+use super::delay::DelayLine;
 use ambf_spatial::Vec6;
 
 /// Input and output energy of one port (J).
@@ -172,8 +173,8 @@ impl EnergyTank {
 pub struct PortEnergyMeter {
     /// The master's and the slave's books.
     pub ports: (PortEnergy, PortEnergy),
-    queues: (Vec<Vec6>, Vec<Vec6>),
-    heads: (usize, usize),
+    /// The commands on their way to the two plants.
+    lines: (DelayLine, DelayLine),
     to_slave: f64,
     worst: f64,
     exchanged: f64,
@@ -184,11 +185,10 @@ impl PortEnergyMeter {
     pub fn new(latency: (usize, usize), to_slave: f64) -> PortEnergyMeter {
         PortEnergyMeter {
             ports: (PortEnergy::default(), PortEnergy::default()),
-            queues: (
-                vec![Vec6::zeros(); latency.0 + 1],
-                vec![Vec6::zeros(); latency.1 + 1],
+            lines: (
+                DelayLine::new(latency.0, &[0.0; 6]),
+                DelayLine::new(latency.1, &[0.0; 6]),
             ),
-            heads: (0, 0),
             to_slave,
             worst: 0.0,
             exchanged: 0.0,
@@ -204,15 +204,9 @@ impl PortEnergyMeter {
         slave_twist: &Vec6,
         dt: f64,
     ) {
-        fn acted(queue: &mut [Vec6], head: &mut usize, now: &Vec6) -> Vec6 {
-            // The ring holds the last L + 1 commands; the one L periods old acts now.
-            queue[*head] = *now;
-            let acting = queue[(*head + 1) % queue.len()];
-            *head = (*head + 1) % queue.len();
-            acting
-        }
-        let fm = acted(&mut self.queues.0, &mut self.heads.0, master);
-        let fs = acted(&mut self.queues.1, &mut self.heads.1, slave);
+        // The commands that act now were sent `latency` periods ago.
+        let fm = Vec6::from_column_slice(self.lines.0.transmit(master.as_slice()));
+        let fs = Vec6::from_column_slice(self.lines.1.transmit(slave.as_slice()));
         let pm = fm.dot(master_twist) * self.to_slave;
         let ps = fs.dot(slave_twist);
         self.ports.0.book(pm, dt);

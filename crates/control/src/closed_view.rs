@@ -43,6 +43,9 @@ pub struct ClosedView {
     actuation: ActuationMap,
     u_a: Vec<f64>,
     g_a: Vec<f64>,
+    /// Tree-length scratch: the actuated commands, and their generalized forces.
+    commands_tree: Vec<f64>,
+    forces_tree: Vec<f64>,
     /// The closed tree configuration of the last state (the warm start of the next).
     q_tree: Vec<f64>,
     solved: bool,
@@ -97,6 +100,8 @@ impl ClosedView {
             actuation: ActuationMap::new(&model),
             u_a: vec![0.0; na],
             g_a: vec![0.0; na],
+            commands_tree: vec![0.0; model.nv],
+            forces_tree: vec![0.0; model.nv],
             guess: q.clone(),
             neutral: model.neutral(),
             q_tree: q,
@@ -326,6 +331,31 @@ impl DynamicsView for ClosedView {
         }
         for (c, &k) in self.loops.actuated.iter().enumerate() {
             tau[k] = self.u_a[c];
+        }
+        Ok(())
+    }
+    fn generalized_forces(&mut self, tau: &[f64], u: &mut [f64]) -> Result<(), LoopError> {
+        let (model, data, loops) = (&*self.model, &mut self.data, &mut self.loops);
+        // Only the actuated joints have motors: S_a τ_a.
+        self.commands_tree.fill(0.0);
+        for &k in &loops.actuated {
+            self.commands_tree[k] = tau[k];
+        }
+        if self.actuation.is_identity() {
+            self.forces_tree.copy_from_slice(&self.commands_tree);
+        } else {
+            self.actuation.update(model, data, &self.q_tree)?;
+            self.actuation
+                .apply(&self.commands_tree, &mut self.forces_tree);
+        }
+        let g = velocity_map(model, data, loops, &self.q_tree)?;
+        for (c, uc) in u.iter_mut().enumerate() {
+            *uc = g
+                .column(c)
+                .iter()
+                .zip(&self.forces_tree)
+                .map(|(a, b)| a * b)
+                .sum();
         }
         Ok(())
     }

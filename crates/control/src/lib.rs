@@ -41,6 +41,7 @@ pub mod teleoperation;
 pub mod trajectory;
 mod velocity_filter;
 mod view;
+mod wrench_estimate;
 
 pub use cartesian_impedance::{CartesianImpedance, CartesianImpedanceGains, TaskMode};
 pub use closed_gravity::ClosedGravityCompensation;
@@ -66,6 +67,7 @@ pub use spec::{ControllerSpec, JointLawKind};
 pub use status::{ControlStatus, SafeReason};
 pub use velocity_filter::{VelocityFilter, VelocityFilterState};
 pub use view::{DynamicsView, TaskTerms, TreeView};
+pub use wrench_estimate::{PlantStep, WrenchEstimator};
 
 /// The laws on the actuated joints of a closed-loop model (see [`ClosedView`]).
 pub type ClosedJointPd = JointPd<ClosedView>;

@@ -28,6 +28,7 @@ use crate::safety::Safety;
 use crate::status::ControlStatus;
 use crate::trajectory::CartesianSample;
 use crate::view::{guarded, guarded_accessors, DynamicsView, TreeView};
+use crate::wrench_estimate::{PlantStep, WrenchEstimator};
 use crate::ToolFrame;
 use ambf_algorithms::LoopError;
 use ambf_model::Model;
@@ -191,6 +192,7 @@ pub struct Servo<V: DynamicsView = TreeView> {
     acc: Vec<f64>,
     tmp: DVector<f64>,
     tau0: DVector<f64>,
+    estimator: WrenchEstimator,
 }
 
 impl Servo {
@@ -262,6 +264,7 @@ impl<V: DynamicsView> Servo<V> {
             acc: vec![0.0; m],
             tmp: DVector::zeros(m),
             tau0: DVector::zeros(m),
+            estimator: WrenchEstimator::new(view.model().nv, m),
             mode: ServoMode::Off,
             gravity_compensation: false,
             view,
@@ -315,6 +318,18 @@ pub trait ServoCommands: Controller {
         q: &[f64],
         qd: &[f64],
     ) -> Result<crate::teleoperation::ToolState, ControlError>;
+    /// The wrench the environment applies at the tool (`[f; n]`, world axes, about the tool
+    /// origin), estimated from the joint commands `tau` that acted over the last period
+    /// (model order) at the tree state (q, q̇): [`crate::WrenchEstimator`] through the servo's
+    /// own view (the closed arm's actuated coordinates on a closed arm); `step` takes the
+    /// inertial term from the last call's velocities, `None` is quasi-static.
+    fn estimate_tool_wrench(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        step: Option<PlantStep>,
+    ) -> Result<Vec6, ControlError>;
     /// The joint positions `servo_jp` holds (model order).
     fn joint_setpoint(&self) -> &[f64];
     /// The joint efforts `servo_jf` commands (model order).
@@ -424,6 +439,23 @@ impl<V: DynamicsView> ServoCommands for Servo<V> {
         let tool = self.tool;
         crate::teleoperation::tool_state(&mut self.view, &tool, q, qd)
             .map_err(|e| ControlError::Config(format!("the tool state at (q, qd): {e}")))
+    }
+
+    fn estimate_tool_wrench(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        step: Option<PlantStep>,
+    ) -> Result<Vec6, ControlError> {
+        let n = self.effort.len();
+        check_len("q", q, n)?;
+        check_len("qd", qd, n)?;
+        check_len("tau", tau, n)?;
+        let tool = self.tool;
+        self.estimator
+            .estimate(&mut self.view, &tool, q, qd, tau, step)
+            .map_err(|e| ControlError::Config(format!("the tool wrench estimate: {e}")))
     }
 
     /// The tool's world pose at the tree configuration `q` (passive joints closed on a closed

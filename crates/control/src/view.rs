@@ -81,6 +81,11 @@ pub trait DynamicsView: Send {
     /// `B(q)⁻¹` of AMBF's actuation (`ambf_algorithms::ActuationMap`: a slider pushes at its
     /// two bodies' COMs, so its effort also turns the joints that carry both).
     fn commands(&mut self, u: &[f64], tau: &mut [f64]) -> Result<(), LoopError>;
+    /// The inverse of [`DynamicsView::commands`]: the coordinate efforts `u` (length m) that
+    /// the tree's joint commands `tau` (length nv, model order; entries on joints that are
+    /// not coordinates, such as a closed arm's passive joints, are ignored) produce at the
+    /// last `set_state` — `B(q) τ` on a tree, `Gᵀ B(q) S_a τ_a` on a closed arm.
+    fn generalized_forces(&mut self, tau: &[f64], u: &mut [f64]) -> Result<(), LoopError>;
     /// The safe output (gravity compensation where possible, else zero), clamped.
     fn safe_output(
         &mut self,
@@ -288,5 +293,15 @@ impl DynamicsView for TreeView {
         self.actuation
             .update(&self.model, &mut self.data, &self.q)?;
         Ok(self.actuation.solve(u, tau)?)
+    }
+    fn generalized_forces(&mut self, tau: &[f64], u: &mut [f64]) -> Result<(), LoopError> {
+        if self.actuation.is_identity() {
+            u.copy_from_slice(tau);
+            return Ok(());
+        }
+        self.actuation
+            .update(&self.model, &mut self.data, &self.q)?;
+        self.actuation.apply(tau, u);
+        Ok(())
     }
 }

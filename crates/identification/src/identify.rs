@@ -13,7 +13,7 @@
 //!    `θ̂ = θ₀ + Kᵀ(K Kᵀ)⁻¹(β̂ − K θ₀)` (K the base combination): what is not identifiable
 //!    stays at the file's values. It is not checked for physical consistency here.
 use crate::estimate::{ordinary, weighted, Estimate, LeastSquares, NormalEquations, StackedRows};
-use crate::preprocess::{samples, uniform_damping_factor, Preprocessing, Sample};
+use crate::preprocess::{samples, Preprocessing, Sample};
 use crate::rng::Lcg;
 use crate::{IdentificationModel, JointTerms, MotionLog};
 use ambf_algorithms::{base_parameters_of, solve_closure, BaseParameters, Data, LoopData};
@@ -109,7 +109,7 @@ pub fn identify_files(
         ));
     }
     let damping_factor = if s.body_damping {
-        uniform_damping_factor(&model, dt).map_err(|e| {
+        model.uniform_body_damping_factor(dt).map_err(|e| {
             format!(
                 "{}: {e} (or identify without body damping)",
                 model.source.display()

@@ -40,4 +40,4 @@ pub use identify::{
 pub use joint_terms::{JointFriction, JointTerms};
 pub use motion_log::{LogError, MotionLog, MAX_LOG_BYTES};
 pub use parameter_file::{inconsistent_links, parameter_file};
-pub use preprocess::{samples, uniform_damping_factor, zero_phase_lowpass, Preprocessing, Sample};
+pub use preprocess::{samples, zero_phase_lowpass, Preprocessing, Sample};

@@ -41,30 +41,6 @@ impl Default for Preprocessing {
     }
 }
 
-/// The per-step body-damping factor of `model` with step `dt`, `(1 − d)^dt`, when every
-/// moving body has the same linear and angular damping d (`Ok(1.0)` without damping);
-/// otherwise the bodies that differ.
-pub fn uniform_damping_factor(model: &Model, dt: f64) -> Result<f64, String> {
-    let moving: Vec<_> = model.bodies.iter().filter(|b| b.link != 0).collect();
-    let Some(first) = moving.first() else {
-        return Ok(1.0);
-    };
-    let d = first.damping_linear;
-    let odd: Vec<&str> = moving
-        .iter()
-        .filter(|b| b.damping_linear != d || b.damping_angular != d)
-        .map(|b| b.name.as_str())
-        .collect();
-    if !odd.is_empty() {
-        return Err(format!(
-            "body damping differs between bodies ({} differ from {}'s {d}): only a uniform damping can be identified through",
-            odd.join(", "),
-            first.name
-        ));
-    }
-    Ok((1.0 - d.clamp(0.0, 1.0)).powf(dt))
-}
-
 /// One identification sample in model order: the state the step starts from and the effort
 /// commands acting over it (entries of joints the log does not have are 0).
 #[derive(Clone, Debug, PartialEq)]

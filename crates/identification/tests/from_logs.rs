@@ -149,7 +149,7 @@ fn run(name: &str, loops: LoopMode) {
     let pre = Preprocessing {
         cutoff_hz: None,
         effort_delay: 1,
-        damping_factor: uniform_damping_factor(&nominal, fit.dt).unwrap(),
+        damping_factor: nominal.uniform_body_damping_factor(fit.dt).unwrap(),
         trim: 0,
     };
     let opts = IdentifyOptions {
@@ -241,7 +241,7 @@ fn the_consistent_estimate_keeps_every_link_a_rigid_body() {
     let pre = Preprocessing {
         cutoff_hz: None,
         effort_delay: 1,
-        damping_factor: uniform_damping_factor(&nominal, 1e-3).unwrap(),
+        damping_factor: nominal.uniform_body_damping_factor(1e-3).unwrap(),
         trim: 0,
     };
     let opts = |method| IdentifyOptions {

@@ -10,6 +10,7 @@
 
 pub mod active;
 mod actuation;
+mod body_damping;
 mod build_adf;
 mod build_urdf;
 mod error;
@@ -23,6 +24,7 @@ mod loops;
 mod model;
 
 pub use actuation::{EffortApplication, LinkPoint};
+pub use body_damping::damping_factor;
 pub use build_adf::{build_model, BuildOptions};
 pub use build_urdf::{build_from_urdf, UrdfOptions};
 pub use error::ModelError;

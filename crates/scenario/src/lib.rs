@@ -16,6 +16,7 @@ mod error;
 mod latency_check;
 pub mod log;
 pub mod log_storage;
+mod measurement;
 mod origin;
 pub mod output_file;
 mod parameters;
@@ -31,10 +32,11 @@ pub use error::{LibraryError, ScenarioError};
 pub use latency_check::LatencyCheck;
 pub use log::{Columns, Log};
 pub use log_storage::{IN_MEMORY_LOG_BYTES, MAX_LOG_BYTES};
+pub use measurement::StateReader;
 pub use parameters::apply_parameter_file;
 pub use runner::{
-    build_controller, run_scenario, simulated_plant, Approach, Prepared, RunOptions, RunResult,
-    APPROACH_BANDWIDTH_HZ, SUMMARY_MAX_LATENCY,
+    approach, build_controller, run_scenario, simulated_plant, Approach, Prepared, RunOptions,
+    RunResult, APPROACH_BANDWIDTH_HZ, SUMMARY_MAX_LATENCY,
 };
 pub use spec::{Scenario, PLOTS, STIFFNESS_REFERENCE, TOP_KEYS};
 pub use summary::{SteadyState, Summary};

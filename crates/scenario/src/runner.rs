@@ -6,6 +6,7 @@
 //! a third.
 use crate::error::{LibraryError, ScenarioError};
 use crate::log::Log;
+use crate::measurement::{StateReader, CLOSURE_ITER, CLOSURE_TOL};
 use crate::spec::Scenario;
 use crate::summary::Summary;
 use ambf_algorithms::{
@@ -15,20 +16,15 @@ use ambf_algorithms::{
 use ambf_control::trajectory::{CartesianTrajectory, JointQuintic, JointTrajectory, Reference};
 use ambf_control::{
     pose_error, ControlStatus, Controller, ControllerSpec, FeedbackScaled, JointLawKind,
-    RobotState, SafeReason, ToolFrame, VelocityFilter, VelocityFilterState,
+    RobotState, SafeReason, ToolFrame, VelocityFilter,
 };
 use ambf_simulation::{
-    Freshness, LatencyCompensation, LatencyCompensator, Paced, Plant, PlantError, PredictorOptions,
-    Seconds, Simulator, Vec3, GAIN_SCALING_MARGIN,
+    LatencyCompensation, LatencyCompensator, Paced, Plant, PlantError, PredictorOptions, Seconds,
+    Simulator, Vec3, GAIN_SCALING_MARGIN,
 };
 use ambf_spatial::{Force, Vec6};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-
-/// Tolerance (m) and iteration cap of the loop closures the runner solves (the desired
-/// configuration's and an unmeasured passive joint's).
-const CLOSURE_TOL: f64 = 1e-12;
-const CLOSURE_ITER: usize = 50;
 
 /// How to run.
 #[derive(Clone, Debug, Default)]
@@ -105,11 +101,8 @@ pub struct Prepared<P: Plant = Simulator> {
     compensation: Option<String>,
     steps: usize,
     tau: Vec<f64>,
-    q: Vec<f64>,
-    qd: Vec<f64>,
-    unmeasured: Vec<usize>,
-    /// The scenario's velocity filter over the measured velocities.
-    filter: VelocityFilterState,
+    /// The measured state the law acts on (velocity filter, unmeasured joints closed).
+    reader: StateReader,
 }
 
 /// The bandwidth (Hz) of the computed-torque law of [`Prepared::approach`]: K_p = ω²,
@@ -258,10 +251,7 @@ impl<P: Plant> Prepared<P> {
             loops: (!s.model.loops.is_empty()).then(|| LoopData::new(&s.model)),
             idle,
             tau: vec![0.0; n],
-            q: s.q0.clone(),
-            qd: s.qd0.clone(),
-            unmeasured: Vec::with_capacity(n),
-            filter: VelocityFilterState::new(s.velocity_filter, n),
+            reader: StateReader::new(&s.model, &s.q0, &s.qd0, s.velocity_filter),
             scenario: s,
             plant,
             controller,
@@ -285,149 +275,14 @@ impl<P: Plant> Prepared<P> {
         &self.log
     }
 
-    /// Reads the plant's measurement into `self.q`, `self.qd` (unmeasured joints completed
-    /// from the loop closure, warm-started at their last values); whether the law may act on
-    /// it (fresh enough, and complete).
+    /// Reads the plant's measurement into the reader's q, q̇ (see [`StateReader::read`]).
     fn measure(&mut self, max_age: f64) -> Result<(f64, bool), PlantError> {
-        let m = self.plant.measure()?;
-        let t = m.t;
-        let usable = match m.freshness {
-            Freshness::Fresh => true,
-            Freshness::Stale { age } => age <= max_age,
-            Freshness::Missing => return Ok((t, false)),
-        };
-        let fresh = m.freshness == Freshness::Fresh;
-        self.unmeasured.clear();
-        self.unmeasured.extend_from_slice(m.unmeasured);
-        for k in 0..self.q.len() {
-            if !self.unmeasured.contains(&k) {
-                self.q[k] = m.q[k];
-                self.qd[k] = m.qd[k];
-            }
-        }
-        // Before the closure: the passive velocities follow from the filtered ones. A stale
-        // sample is not a new one: the filter's last output stands.
-        if fresh {
-            let period = self.plant.period();
-            self.filter.apply(&mut self.qd, period);
-        } else {
-            self.filter.hold(&mut self.qd);
-        }
-        if self.unmeasured.is_empty() {
-            return Ok((t, usable));
-        }
-        let model = &self.scenario.model;
-        let completed = match &mut self.loops {
-            // The closure solves the passive joints; any other unmeasured joint is unknown.
-            Some(ld) if self.unmeasured.iter().all(|k| ld.passive.contains(k)) => close_state(
-                model,
-                &mut self.data,
-                ld,
-                &mut self.q,
-                &mut self.qd,
-                CLOSURE_TOL,
-                CLOSURE_ITER,
-            )
-            .is_ok(),
-            _ => false,
-        };
-        Ok((t, usable && completed))
+        self.reader.read(&mut self.plant, max_age)
     }
 
-    /// Brings the plant to the scenario's initial state before the run (a real robot starts
-    /// wherever it is): a computed-torque law (K_p = ω², K_d = 2ω at
-    /// [`APPROACH_BANDWIDTH_HZ`]) along a rest-to-rest quintic from the measured q to the
-    /// scenario's q0 over `seconds`, then half a second holding q0; not logged. The built-in
-    /// simulator already starts at q0 (the approach then holds it).
+    /// Brings the plant to the scenario's initial state before the run (see [`approach`]).
     pub fn approach(&mut self, seconds: f64) -> Result<Approach, ScenarioError> {
-        let path = self.scenario.path.clone();
-        let fail = |m: String| ScenarioError::file(&path, m);
-        if !(seconds.is_finite() && seconds > 0.0) {
-            return Err(fail(format!(
-                "the approach takes {seconds} s: give a positive time"
-            )));
-        }
-        let (_, usable) = self
-            .measure(self.plant.max_state_age())
-            .map_err(|e| fail(format!("the plant's measurement failed: {e}")))?;
-        if !usable {
-            return Err(fail(
-                "no usable measurement to approach the initial state from".into(),
-            ));
-        }
-        let target = self.scenario.q0.clone();
-        let error = |q: &[f64], unmeasured: &[usize]| {
-            (0..q.len())
-                .filter(|k| !unmeasured.contains(k))
-                .map(|k| (q[k] - target[k]).abs())
-                .fold(0.0, f64::max)
-        };
-        let start_error = error(&self.q, &self.unmeasured);
-        let omega = 2.0 * std::f64::consts::PI * APPROACH_BANDWIDTH_HZ;
-        let n = self.scenario.model.nv;
-        let reference = Reference::JointQuintic(JointQuintic {
-            q0: self.q.clone(),
-            q1: target.clone(),
-            t0: 0.0,
-            duration: seconds,
-        });
-        let spec = ControllerSpec::Joint {
-            law: JointLawKind::ComputedTorque,
-            kp: vec![omega * omega; n],
-            kd: vec![2.0 * omega; n],
-        };
-        let mut law = spec
-            .build(
-                Arc::clone(&self.scenario.model),
-                self.scenario.controller_loops,
-                &reference,
-                Some(&self.scenario.safety),
-            )
-            .map_err(|e| fail(format!("the approach law: {e}")))?;
-        let period = self.plant.period();
-        let steps = ((seconds + 0.5) / period).round().max(1.0) as usize;
-        let max_age = self.plant.max_state_age();
-        let mut t0 = None;
-        for k in 0..steps {
-            let (t, usable) = self.measure(max_age).map_err(|e| {
-                fail(format!(
-                    "the plant's measurement failed during the approach: {e}"
-                ))
-            })?;
-            let t_rel = t - *t0.get_or_insert(t);
-            if usable {
-                let state = RobotState {
-                    t: t_rel,
-                    q: &self.q,
-                    qd: &self.qd,
-                    wrench_ext: None,
-                };
-                law.update(&state, &mut self.tau).map_err(|e| {
-                    fail(format!("the approach law at t = {} s: {e}", Seconds(t_rel)))
-                })?;
-            } else {
-                law.safe_output(&self.q, &mut self.tau, SafeReason::StaleState);
-            }
-            for &j in &self.idle {
-                self.tau[j] = 0.0;
-            }
-            if k == 0 {
-                self.plant
-                    .hold(&self.tau)
-                    .map_err(|e| fail(e.to_string()))?;
-            }
-            self.plant.step(&self.tau).map_err(|e| match e {
-                PlantError::Interrupted(why) => fail(format!("the approach was {why}")),
-                e => fail(format!("the plant failed during the approach: {e}")),
-            })?;
-        }
-        self.measure(max_age)
-            .map_err(|e| fail(format!("the plant's measurement failed: {e}")))?;
-        Ok(Approach {
-            start_error,
-            end_error: error(&self.q, &self.unmeasured),
-            steps,
-        })
+        approach(&self.scenario, &mut self.plant, &mut self.reader, seconds)
     }
 
     /// Runs the closed loop to the end and summarises it.
@@ -479,8 +334,8 @@ impl<P: Plant> Prepared<P> {
             let status: ControlStatus = if usable {
                 let state = RobotState {
                     t,
-                    q: &self.q,
-                    qd: &self.qd,
+                    q: &self.reader.q,
+                    qd: &self.reader.qd,
                     wrench_ext: wrench,
                 };
                 self.controller.update(&state, &mut self.tau).map_err(|e| {
@@ -491,7 +346,7 @@ impl<P: Plant> Prepared<P> {
                 })?
             } else {
                 self.controller
-                    .safe_output(&self.q, &mut self.tau, SafeReason::StaleState)
+                    .safe_output(&self.reader.q, &mut self.tau, SafeReason::StaleState)
             };
             for &j in &self.idle {
                 self.tau[j] = 0.0;
@@ -533,8 +388,8 @@ impl<P: Plant> Prepared<P> {
                 &self.scenario.model,
                 &mut self.data,
                 tool,
-                &self.q,
-                &self.qd,
+                &self.reader.q,
+                &self.reader.qd,
             )
             .map_err(|e| err(e.to_string(), e.into()))?;
             let e = pose_error(&x, &x_des);
@@ -568,8 +423,8 @@ impl<P: Plant> Prepared<P> {
             }
             let logged = self.log.push(crate::log::Row {
                 t,
-                q: &self.q,
-                qd: &self.qd,
+                q: &self.reader.q,
+                qd: &self.reader.qd,
                 tau: &self.tau,
                 q_des: &q_des,
                 x_des: x_des.trans,
@@ -630,6 +485,108 @@ impl<P: Plant> Prepared<P> {
             elapsed,
         })
     }
+}
+
+/// Brings the plant to the scenario's initial state before the run (a real robot starts
+/// wherever it is): a computed-torque law (K_p = ω², K_d = 2ω at
+/// [`APPROACH_BANDWIDTH_HZ`]) along a rest-to-rest quintic from the measured q to the
+/// scenario's q0 over `seconds`, then half a second holding q0; not logged. The built-in
+/// simulator already starts at q0 (the approach then holds it). `reader` holds the measured
+/// state at its end.
+pub fn approach<P: Plant + ?Sized>(
+    scenario: &Scenario,
+    plant: &mut P,
+    reader: &mut StateReader,
+    seconds: f64,
+) -> Result<Approach, ScenarioError> {
+    let path = scenario.path.clone();
+    let max_age = plant.max_state_age();
+    let fail = |m: String| ScenarioError::file(&path, m);
+    if !(seconds.is_finite() && seconds > 0.0) {
+        return Err(fail(format!(
+            "the approach takes {seconds} s: give a positive time"
+        )));
+    }
+    let (_, usable) = reader
+        .read(plant, max_age)
+        .map_err(|e| fail(format!("the plant's measurement failed: {e}")))?;
+    if !usable {
+        return Err(fail(
+            "no usable measurement to approach the initial state from".into(),
+        ));
+    }
+    let target = scenario.q0.clone();
+    let error = |q: &[f64], unmeasured: &[usize]| {
+        (0..q.len())
+            .filter(|k| !unmeasured.contains(k))
+            .map(|k| (q[k] - target[k]).abs())
+            .fold(0.0, f64::max)
+    };
+    let start_error = error(&reader.q, &reader.unmeasured);
+    let omega = 2.0 * std::f64::consts::PI * APPROACH_BANDWIDTH_HZ;
+    let n = scenario.model.nv;
+    let reference = Reference::JointQuintic(JointQuintic {
+        q0: reader.q.clone(),
+        q1: target.clone(),
+        t0: 0.0,
+        duration: seconds,
+    });
+    let spec = ControllerSpec::Joint {
+        law: JointLawKind::ComputedTorque,
+        kp: vec![omega * omega; n],
+        kd: vec![2.0 * omega; n],
+    };
+    let mut law = spec
+        .build(
+            Arc::clone(&scenario.model),
+            scenario.controller_loops,
+            &reference,
+            Some(&scenario.safety),
+        )
+        .map_err(|e| fail(format!("the approach law: {e}")))?;
+    let period = plant.period();
+    let mut tau = vec![0.0; n];
+    let idle: Vec<usize> = (0..n).filter(|k| !plant.actuated().contains(k)).collect();
+    let steps = ((seconds + 0.5) / period).round().max(1.0) as usize;
+    let mut t0 = None;
+    for k in 0..steps {
+        let (t, usable) = reader.read(plant, max_age).map_err(|e| {
+            fail(format!(
+                "the plant's measurement failed during the approach: {e}"
+            ))
+        })?;
+        let t_rel = t - *t0.get_or_insert(t);
+        if usable {
+            let state = RobotState {
+                t: t_rel,
+                q: &reader.q,
+                qd: &reader.qd,
+                wrench_ext: None,
+            };
+            law.update(&state, &mut tau)
+                .map_err(|e| fail(format!("the approach law at t = {} s: {e}", Seconds(t_rel))))?;
+        } else {
+            law.safe_output(&reader.q, &mut tau, SafeReason::StaleState);
+        }
+        for &j in &idle {
+            tau[j] = 0.0;
+        }
+        if k == 0 {
+            plant.hold(&tau).map_err(|e| fail(e.to_string()))?;
+        }
+        plant.step(&tau).map_err(|e| match e {
+            PlantError::Interrupted(why) => fail(format!("the approach was {why}")),
+            e => fail(format!("the plant failed during the approach: {e}")),
+        })?;
+    }
+    reader
+        .read(plant, max_age)
+        .map_err(|e| fail(format!("the plant's measurement failed: {e}")))?;
+    Ok(Approach {
+        start_error,
+        end_error: error(&reader.q, &reader.unmeasured),
+        steps,
+    })
 }
 
 /// World position and linear velocity of the tool origin.

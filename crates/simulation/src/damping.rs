@@ -38,10 +38,7 @@ pub struct BodyDamping {
     momentum: Vec<f64>,
 }
 
-/// `(1 − d)^dt` with d clamped to [0, 1] (Bullet's `btClamped`).
-pub fn damping_factor(d: f64, dt: f64) -> f64 {
-    (1.0 - d.clamp(0.0, 1.0)).powf(dt)
-}
+pub use ambf_model::damping_factor;
 
 impl BodyDamping {
     /// The operator for `model`'s bodies and their `damping_linear`/`damping_angular`.

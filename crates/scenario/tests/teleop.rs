@@ -47,6 +47,31 @@ fn in_contact_the_handle_renders_the_block_force_times_the_force_scale() {
     );
 }
 
+/// Force-reflecting with no force sensor: the master renders the wrench estimated from the
+/// PSM's joint efforts, and in steady contact the handle still feels the block's force (the
+/// simulator's contact force, an independent measurement) times the force scale.
+#[test]
+fn the_wrench_estimated_from_the_psm_efforts_is_the_block_force() {
+    let s = run(
+        "block_contact",
+        &[
+            ("teleoperation.architecture", "force_reflecting"),
+            ("teleoperation.environment_wrench", "estimated"),
+            ("teleoperation.passivity", "off"),
+        ],
+    );
+    assert!(s.contact_force > 1.0, "{}", s.contact_force);
+    let estimated = s.estimated_force.expect("estimated");
+    let err = (estimated - s.contact_force).abs() / s.contact_force;
+    eprintln!(
+        "estimated {estimated} N, contact {} N: {err:.2e}",
+        s.contact_force
+    );
+    assert!(err < 1e-3, "{err}");
+    let ratio = s.force_ratio.expect("in contact");
+    assert!((ratio - 1.0).abs() < 0.02, "{ratio}");
+}
+
 /// The negative control: the stiff wall with 5 steps of delay and no passivity layer swings
 /// and the two-port gives out joules; with the layer it is still.
 #[test]

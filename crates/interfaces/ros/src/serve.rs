@@ -62,6 +62,9 @@ pub struct ServeOptions {
     pub watchdog: Duration,
     /// Stop after this much wall-clock time (default: until Ctrl-C).
     pub duration: Option<Duration>,
+    /// What the robot touches (a scenario's `obstacles`): its contact forces act in the
+    /// simulation and are not published, as in AMBF.
+    pub obstacles: Vec<ambf_simulation::Obstacle>,
 }
 
 impl Default for ServeOptions {
@@ -74,6 +77,7 @@ impl Default for ServeOptions {
             idle_rate: 50.0,
             watchdog: Duration::from_millis(500),
             duration: None,
+            obstacles: Vec::new(),
         }
     }
 }
@@ -216,6 +220,9 @@ impl Served {
         let data = ambf_algorithms::Data::new(&model);
         let mut sim = Simulator::new(model, sim_opts);
         sim.reset(&q0, &vec![0.0; n])?;
+        for o in &opts.obstacles {
+            sim.add_obstacle(o.clone())?;
+        }
         // The reset closes the loops: serve the closed configuration.
         let q0 = sim.q().to_vec();
         let now = Instant::now();

@@ -540,3 +540,133 @@ fn serve_publishes_each_bodys_pose_at_its_adf_location() {
     assert_eq!(m.mass, 1.0);
     assert!(m.joint_names.is_empty(), "the root reports the joints");
 }
+
+/// A teleoperation scenario of the shipped set, with `overrides`.
+fn teleop_scenario(name: &str, overrides: &[(&str, &str)]) -> ambf_scenario::TeleopScenario {
+    let path = common::crate_dir()
+        .join("../../../scenarios/teleoperation")
+        .join(format!("{name}.yaml"));
+    let o: Vec<(String, String)> = overrides
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    ambf_scenario::TeleopScenario::load_with(&path, &o).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+/// The MTM in the built-in simulator drives the PSM served over ROS (AMBF's topics,
+/// lock-step, the PSM's passive joints unpublished and closed by the loop) in free motion:
+/// the served PSM starts at its ADF pose, the approach brings it to the scenario's initial
+/// state, and the pair then tracks as in the all-built-in run of the same file (float32
+/// states and the approach's residual are the differences).
+#[test]
+fn the_mtm_drives_the_psm_over_ros_as_in_one_simulator() {
+    let test = "the_mtm_drives_the_psm_over_ros_as_in_one_simulator";
+    let Some((_master, uri, _home)) = common::master_for(test) else {
+        return;
+    };
+    let t = teleop_scenario("free_motion", &[("duration", "2.5")]);
+    let builtin = ambf_scenario::run_teleoperation(&t, &RunOptions::default()).expect("built-in");
+    let s = &t.slave;
+    let served = Served::start_with(
+        &uri,
+        (*s.model).clone(),
+        ServeOptions {
+            sim: s.sim,
+            ..ServeOptions::default()
+        },
+    );
+    let mut psm = plant(&uri, s, true);
+    let mut reader = ambf_scenario::StateReader::new(&s.model, &s.q0, &s.qd0, s.velocity_filter);
+    let approach = ambf_scenario::approach(s, &mut psm, &mut reader, 1.0).expect("approach");
+    println!("{test}: approach {approach:?}");
+    assert!(approach.start_error > 0.1, "the PSM started away from q0");
+    assert!(approach.end_error < 1e-3, "{:.3e}", approach.end_error);
+    let ros = ambf_scenario::run_teleoperation_on(&t, psm, &RunOptions::default())
+        .expect("teleoperation over ROS");
+    served.stop();
+    println!(
+        "{test}: over ROS\n{}\nbuilt-in\n{}",
+        ros.summary, builtin.summary
+    );
+    assert!(
+        ros.summary.slave_plant.contains("AMBF"),
+        "{}",
+        ros.summary.slave_plant
+    );
+    assert_eq!(ros.summary.stale_steps, 0);
+    assert!(!ros.summary.contact_measured);
+    let (b, r) = (&builtin.summary, &ros.summary);
+    assert!(
+        (r.slave_travel - b.slave_travel).abs() < 0.02 * b.slave_travel,
+        "the PSM moved {:.4e} m over ROS, {:.4e} m built in",
+        r.slave_travel,
+        b.slave_travel
+    );
+    assert!(
+        (r.tracking_rms - b.tracking_rms).abs() < 0.02 * b.tracking_rms,
+        "tracking RMS {:.4e} m over ROS, {:.4e} m built in",
+        r.tracking_rms,
+        b.tracking_rms
+    );
+    assert!(
+        r.worst_net_output <= 1e-9 * r.exchanged,
+        "{:.3e} J of {:.3e} J",
+        r.worst_net_output,
+        r.exchanged
+    );
+}
+
+/// Force reflection without a force sensor over ROS: the served PSM presses on the
+/// scenario's block (in the served simulator, which publishes no contact force, as AMBF),
+/// the loop estimates the tool wrench from the efforts it sent, and the MTM handle renders
+/// it. The reference is the all-built-in run of the same file, where the simulator's contact
+/// force is known: the estimate over ROS and the force felt at the handle agree with it.
+#[test]
+fn the_psm_contact_estimated_over_ros_is_felt_at_the_mtm() {
+    let test = "the_psm_contact_estimated_over_ros_is_felt_at_the_mtm";
+    let Some((_master, uri, _home)) = common::master_for(test) else {
+        return;
+    };
+    let t = teleop_scenario(
+        "block_contact",
+        &[
+            ("duration", "3.0"),
+            ("teleoperation.architecture", "force_reflecting"),
+            ("teleoperation.environment_wrench", "estimated"),
+            ("teleoperation.estimate_lowpass_hz", "50"),
+            ("teleoperation.passivity", "off"),
+        ],
+    );
+    let builtin = ambf_scenario::run_teleoperation(&t, &RunOptions::default()).expect("built-in");
+    let s = &t.slave;
+    let served = Served::start_with(
+        &uri,
+        (*s.model).clone(),
+        ServeOptions {
+            sim: s.sim,
+            q0: Some(s.q0.clone()),
+            obstacles: s.obstacles.clone(),
+            ..ServeOptions::default()
+        },
+    );
+    let ros = ambf_scenario::run_teleoperation_on(&t, plant(&uri, s, true), &RunOptions::default())
+        .expect("teleoperation over ROS");
+    served.stop();
+    println!(
+        "{test}: over ROS\n{}\nbuilt-in\n{}",
+        ros.summary, builtin.summary
+    );
+    let contact = builtin.summary.contact_force;
+    assert!(contact > 1.0, "{contact}");
+    let estimated = ros.summary.estimated_force.expect("estimated");
+    assert!(
+        (estimated - contact).abs() < 0.02 * contact,
+        "estimated over ROS {estimated:.4} N, built-in contact {contact:.4} N"
+    );
+    let felt = ros.summary.felt_force;
+    assert!(
+        (felt - t.force_scale * contact).abs() < 0.02 * t.force_scale * contact,
+        "felt {felt:.4} N, force scale x built-in contact {:.4} N",
+        t.force_scale * contact
+    );
+}

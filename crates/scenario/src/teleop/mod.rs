@@ -5,8 +5,10 @@ pub mod output;
 pub mod run;
 pub mod spec;
 
-pub use output::{execute_teleoperation, TeleopOutcome};
-pub use run::{run_teleoperation, PairLog, TeleopResult, TeleopSummary, PAIR_COLUMNS};
+pub use output::{execute_teleoperation, execute_teleoperation_with, TeleopOutcome};
+pub use run::{
+    run_teleoperation, run_teleoperation_on, PairLog, TeleopResult, TeleopSummary, PAIR_COLUMNS,
+};
 pub use spec::{
     is_teleoperation, EnvironmentWrench, HandSpec, TeleopScenario, TELEOP_PLOTS, TELEOP_TOP_KEYS,
 };

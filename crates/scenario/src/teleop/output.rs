@@ -2,7 +2,7 @@
 //! pair's plots (`position`, `force`, `energy`), and each robot's `log.csv` with its joint
 //! and effort plots in a folder of its name.
 use super::run::{run_teleoperation, PairLog, TeleopResult};
-use super::spec::TeleopScenario;
+use super::spec::{EnvironmentWrench, TeleopScenario};
 use crate::error::ScenarioError;
 use crate::plot::{color, figure, Panel, Series};
 use crate::runner::RunOptions;
@@ -30,8 +30,14 @@ fn series(pair: &PairLog, t: &[f64], name: &str, label: &str, k: usize, dashed: 
     }
 }
 
-/// The pair's plots into `dir`.
-fn plot_pair(s: &TeleopScenario, pair: &PairLog, dir: &Path) -> Result<Vec<PathBuf>, String> {
+/// The pair's plots into `dir` (the slave's contact force where its plant measures it, the
+/// estimate where the scenario makes one).
+fn plot_pair(
+    s: &TeleopScenario,
+    pair: &PairLog,
+    contact_measured: bool,
+    dir: &Path,
+) -> Result<Vec<PathBuf>, String> {
     let t = pair.column("t");
     let mut files = Vec::new();
     for kind in &s.plots {
@@ -66,31 +72,40 @@ fn plot_pair(s: &TeleopScenario, pair: &PairLog, dir: &Path) -> Result<Vec<PathB
             "force" => ["x", "y", "z"]
                 .iter()
                 .map(|a| {
-                    let scaled: Vec<f64> = pair
-                        .column(&format!("contact_{a}"))
-                        .iter()
-                        .map(|f| f * s.force_scale)
-                        .collect();
+                    let scaled = |column: &str, label: &str, k: usize| Series {
+                        label: label.into(),
+                        xs: t.clone(),
+                        ys: pair
+                            .column(&format!("{column}_{a}"))
+                            .iter()
+                            .map(|f| f * s.force_scale)
+                            .collect(),
+                        color: color(k),
+                        dashed: true,
+                    };
+                    let mut series_ = Vec::new();
+                    if contact_measured {
+                        series_.push(scaled("contact", "force scale × contact on the slave", 0));
+                    }
+                    if s.environment == EnvironmentWrench::Estimated {
+                        series_.push(scaled(
+                            "estimate",
+                            "force scale × estimate from the slave's efforts",
+                            2,
+                        ));
+                    }
+                    series_.push(series(
+                        pair,
+                        &t,
+                        &format!("felt_{a}"),
+                        "felt at the handle",
+                        1,
+                        false,
+                    ));
                     Panel {
                         title: format!("force {a} (camera frame)"),
                         y_label: "N".into(),
-                        series: vec![
-                            Series {
-                                label: "force scale × contact on the slave".into(),
-                                xs: t.clone(),
-                                ys: scaled,
-                                color: color(0),
-                                dashed: true,
-                            },
-                            series(
-                                pair,
-                                &t,
-                                &format!("felt_{a}"),
-                                "felt at the handle",
-                                1,
-                                false,
-                            ),
-                        ],
+                        series: series_,
                     }
                 })
                 .collect(),
@@ -135,16 +150,28 @@ fn plot_pair(s: &TeleopScenario, pair: &PairLog, dir: &Path) -> Result<Vec<PathB
     Ok(files)
 }
 
-/// Loads `path` with `overrides`, runs it and writes its outputs into `out`.
+/// Loads `path` with `overrides`, runs it in the built-in simulator and writes its outputs
+/// into `out`.
 pub fn execute_teleoperation(
     path: &Path,
     overrides: &[(String, String)],
     out: &Path,
     opts: &RunOptions,
 ) -> Result<TeleopOutcome, ScenarioError> {
+    execute_teleoperation_with(path, overrides, out, |s| run_teleoperation(s, opts))
+}
+
+/// Loads `path` with `overrides`, runs it with `run` (e.g. the slave on AMBF through
+/// [`crate::run_teleoperation_on`]) and writes its outputs into `out`.
+pub fn execute_teleoperation_with(
+    path: &Path,
+    overrides: &[(String, String)],
+    out: &Path,
+    run: impl FnOnce(&TeleopScenario) -> Result<TeleopResult, ScenarioError>,
+) -> Result<TeleopOutcome, ScenarioError> {
     let s = TeleopScenario::load_with(path, overrides)?;
     // Everything runs before the output folder is touched.
-    let result = run_teleoperation(&s, opts)?;
+    let result = run(&s)?;
     let io = |e: String| ScenarioError::file(path, e);
     let mk = |d: &Path| std::fs::create_dir_all(d).map_err(|e| io(format!("{}: {e}", d.display())));
     // What an earlier run left in the folders this one writes (to report what is replaced).
@@ -165,7 +192,7 @@ pub fn execute_teleoperation(
     let summary = out.join("summary.txt");
     crate::output_file::write_whole(&summary, result.summary.to_string().as_bytes()).map_err(io)?;
     files.extend([csv, summary]);
-    files.extend(plot_pair(&s, &result.pair, out).map_err(io)?);
+    files.extend(plot_pair(&s, &result.pair, result.summary.contact_measured, out).map_err(io)?);
     let robot_plots = ["joints".to_string(), "efforts".to_string()];
     for (name, log) in [
         (&s.master_name, &result.master_log),

@@ -48,6 +48,7 @@ const TELEOP_KEYS: &[&str] = &[
     "delay_steps",
     "passivity",
     "environment_wrench",
+    "estimate_lowpass_hz",
 ];
 
 const HAND_KEYS: &[&str] = &["stiffness", "damping", "offset", "start", "duration"];
@@ -62,6 +63,15 @@ pub enum EnvironmentWrench {
     Measured,
     /// None: the slave coupling's reaction.
     Coupling,
+    /// The wrench estimated from the slave's joint efforts (`ambf_control::WrenchEstimator`,
+    /// J_aᵀ on a closed arm, gravity, inertia and AMBF's body damping removed): what an arm
+    /// without a force sensor knows (the PSM in AMBF).
+    Estimated,
+}
+
+impl EnvironmentWrench {
+    /// The keywords of `environment_wrench`.
+    pub const NAMES: [&'static str; 3] = ["measured", "coupling", "estimated"];
 }
 
 /// The operator's hand: a spring–damper to a pose that moves by `offset` (camera frame)
@@ -113,6 +123,8 @@ pub struct TeleopScenario {
     pub passivity: Option<TankSettings>,
     /// What the force-reflecting master renders.
     pub environment: EnvironmentWrench,
+    /// The first-order low-pass (Hz) over the estimated wrench (`None`: unfiltered).
+    pub estimate_lowpass_hz: Option<f64>,
     /// The operator's hand on the master.
     pub hand: HandSpec,
     /// The plots to draw.
@@ -327,10 +339,15 @@ pub(crate) fn read_teleop(root: &Node, path: &Path) -> Result<TeleopScenario, Sc
     };
     let environment = match t_node.get("environment_wrench") {
         None => EnvironmentWrench::Measured,
-        Some(n) => match tc.choice(n, "environment_wrench", &["measured", "coupling"])? {
+        Some(n) => match tc.choice(n, "environment_wrench", &EnvironmentWrench::NAMES)? {
             "measured" => EnvironmentWrench::Measured,
+            "estimated" => EnvironmentWrench::Estimated,
             _ => EnvironmentWrench::Coupling,
         },
+    };
+    let estimate_lowpass_hz = match t_node.get("estimate_lowpass_hz") {
+        None => None,
+        Some(n) => Some(tc.positive(n, "estimate_lowpass_hz")?),
     };
 
     let h_node = top.require(root, "hand", "scenario")?;
@@ -378,6 +395,7 @@ pub(crate) fn read_teleop(root: &Node, path: &Path) -> Result<TeleopScenario, Sc
         delays,
         passivity,
         environment,
+        estimate_lowpass_hz,
         hand,
         plots,
     })

@@ -131,27 +131,10 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
         return run_teleoperation(a, &overrides, &out_dir, &opts, out);
     }
     if a.plant == PlantArg::Crtk {
-        let ambf_only = [(a.lockstep, "--lockstep"), (a.reset, "--reset")];
-        if let Some((_, flag)) = ambf_only.iter().find(|(given, _)| *given) {
-            return Err(format!("{flag} is an option of --plant ambf"));
-        }
-        if a.ns.is_none() {
-            return Err("--plant crtk needs --ns, the arm's namespace (e.g. /MTMR)".to_string());
-        }
+        check_crtk_options(a)?;
     }
     if a.plant == PlantArg::Builtin {
-        let ambf_only = [
-            (a.ns.is_some(), "--ns"),
-            (a.lockstep, "--lockstep"),
-            (a.reset, "--reset"),
-            (a.latency_steps.is_some(), "--latency-steps"),
-            (a.plant_gravity.is_some(), "--plant-gravity"),
-            (a.master.is_some(), "--master"),
-            (a.approach.is_some(), "--approach"),
-        ];
-        if let Some((_, flag)) = ambf_only.iter().find(|(given, _)| *given) {
-            return Err(format!("{flag} is an option of --plant ambf and crtk"));
-        }
+        check_builtin_options(a)?;
     }
     let variants = match &a.sweep {
         Some(s) => Some(parse_sweep(s)?.variants()),
@@ -211,7 +194,8 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
     }
 }
 
-/// A teleoperation scenario (two robots) in the built-in simulator.
+/// A teleoperation scenario (two robots): the master in the built-in simulator, the slave in
+/// it too, or on `--plant ambf|crtk` (the options of those plants then apply to the slave).
 fn run_teleoperation(
     a: &Args,
     overrides: &[(String, String)],
@@ -222,27 +206,43 @@ fn run_teleoperation(
     let unsupported = [
         (a.sweep.is_some(), "--sweep"),
         (!a.compare.is_empty(), "--compare"),
-        (a.plant != PlantArg::Builtin, "--plant"),
         (a.realtime, "--realtime"),
         (a.strict, "--strict"),
         (a.velocity_filter.is_some(), "--velocity-filter"),
-        (a.ns.is_some(), "--ns"),
-        (a.lockstep, "--lockstep"),
-        (a.reset, "--reset"),
-        (a.latency_steps.is_some(), "--latency-steps"),
-        (a.plant_gravity.is_some(), "--plant-gravity"),
-        (a.approach.is_some(), "--approach"),
-        (a.master.is_some(), "--master"),
     ];
     if let Some((_, flag)) = unsupported.iter().find(|(given, _)| *given) {
         return Err(format!(
-            "{}: a teleoperation scenario runs in the built-in simulator with --out, --set, \
-             --duration and --quiet; {flag} is not supported for it",
+            "{}: a teleoperation scenario runs with --out, --set, --duration, --quiet and, for \
+             its slave, --plant and that plant's options; {flag} is not supported for it \
+             (set a robot's velocity filter with --set robots.NAME.velocity_filter=...)",
             a.scenario.display()
         ));
     }
-    let o = ambf_scenario::execute_teleoperation(&a.scenario, overrides, out_dir, opts)
-        .map_err(|e| e.to_string())?;
+    if a.plant == PlantArg::Builtin {
+        check_builtin_options(a)?;
+    }
+    let fail = |t: &ambf_scenario::TeleopScenario, e: String| {
+        ambf_scenario::ScenarioError::file(&t.slave.path, e)
+    };
+    let o = match a.plant {
+        PlantArg::Builtin => {
+            ambf_scenario::execute_teleoperation(&a.scenario, overrides, out_dir, opts)
+        }
+        PlantArg::Ambf => {
+            ambf_scenario::execute_teleoperation_with(&a.scenario, overrides, out_dir, |t| {
+                let plant = ambf_plant(a, &t.slave).map_err(|e| fail(t, e))?;
+                teleoperation_on(a, t, plant, opts)
+            })
+        }
+        PlantArg::Crtk => {
+            check_crtk_options(a)?;
+            ambf_scenario::execute_teleoperation_with(&a.scenario, overrides, out_dir, |t| {
+                let plant = crtk_plant(a, &t.slave).map_err(|e| fail(t, e))?;
+                teleoperation_on(a, t, plant, opts)
+            })
+        }
+    }
+    .map_err(|e| e.to_string())?;
     out!(out, "{}", o.result.summary);
     outln!(
         out,
@@ -253,6 +253,59 @@ fn run_teleoperation(
     outln!(out, "wrote {}", files(&o.files));
     if !o.replaced.is_empty() {
         outln!(out, "replaced {}", files(&o.replaced));
+    }
+    Ok(())
+}
+
+/// The teleoperation with the slave on a real plant: the slave's approach to its initial
+/// state when asked, then the run.
+fn teleoperation_on<P: ambf_simulation::Plant>(
+    a: &Args,
+    t: &ambf_scenario::TeleopScenario,
+    mut plant: P,
+    opts: &RunOptions,
+) -> Result<ambf_scenario::TeleopResult, ambf_scenario::ScenarioError> {
+    if let Some(seconds) = a.approach {
+        let s = &t.slave;
+        let mut reader =
+            ambf_scenario::StateReader::new(&s.model, &s.q0, &s.qd0, s.velocity_filter);
+        let done = ambf_scenario::approach(s, &mut plant, &mut reader, seconds)?;
+        errln!(
+            "the slave approached its initial state in {} periods: max |q - q0| from {:.3e} to \
+             {:.3e}",
+            done.steps,
+            done.start_error,
+            done.end_error
+        );
+    }
+    ambf_scenario::run_teleoperation_on(t, plant, opts)
+}
+
+/// The options of the real plants are refused without one.
+fn check_builtin_options(a: &Args) -> Result<(), String> {
+    let ambf_only = [
+        (a.ns.is_some(), "--ns"),
+        (a.lockstep, "--lockstep"),
+        (a.reset, "--reset"),
+        (a.latency_steps.is_some(), "--latency-steps"),
+        (a.plant_gravity.is_some(), "--plant-gravity"),
+        (a.master.is_some(), "--master"),
+        (a.approach.is_some(), "--approach"),
+    ];
+    match ambf_only.iter().find(|(given, _)| *given) {
+        Some((_, flag)) => Err(format!("{flag} is an option of --plant ambf and crtk")),
+        None => Ok(()),
+    }
+}
+
+/// A CRTK arm has no lock-step or reset, and needs its namespace.
+fn check_crtk_options(a: &Args) -> Result<(), String> {
+    let ambf_only = [(a.lockstep, "--lockstep"), (a.reset, "--reset")];
+    if let Some((_, flag)) = ambf_only.iter().find(|(given, _)| *given) {
+        return Err(format!("{flag} is an option of --plant ambf"));
+    }
+    if a.ns.is_none() {
+        return Err("--plant crtk needs --ns, the arm's namespace (e.g. /MTMR)".to_string());
     }
     Ok(())
 }

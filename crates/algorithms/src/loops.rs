@@ -78,6 +78,12 @@ pub struct LoopData {
     factored_at: Vec<f64>,
     factored: bool,
     g_valid: bool,
+    /// The last configuration [`solve_closure`] returned as closed, with its report, the
+    /// tolerance it met and its residuals: closing the same configuration again (a simulator's
+    /// next step from the state it committed) costs a comparison.
+    closed_at: Vec<f64>,
+    closed: Option<(ClosureReport, f64)>,
+    closed_phi: (DVector<f64>, DVector<f64>),
     pub(crate) rhs1: Vec<f64>,
     pub(crate) rhs2: Vec<f64>,
     pub(crate) x: Vec<f64>,
@@ -218,6 +224,9 @@ impl LoopData {
             factored_at: vec![f64::NAN; model.nq],
             factored: false,
             g_valid: false,
+            closed_at: vec![f64::NAN; model.nq],
+            closed: None,
+            closed_phi: (DVector::zeros(m1), DVector::zeros(m2)),
             rhs1: vec![0.0; m1],
             rhs2: vec![0.0; m2],
             x: vec![0.0; np],
@@ -544,6 +553,34 @@ pub fn solve_closure(
     if let Some(index) = q.iter().position(|x| !x.is_finite()) {
         return Err(LoopError::NonFiniteStart { index });
     }
+    // The configuration returned as closed last time, at a tolerance at least as tight.
+    if let Some((report, met)) = ld.closed {
+        if met <= tol && ld.closed_at.as_slice() == &q[..] {
+            ld.phi_pos.copy_from(&ld.closed_phi.0);
+            ld.phi_rot.copy_from(&ld.closed_phi.1);
+            return Ok(ClosureReport {
+                iterations: 0,
+                ..report
+            });
+        }
+    }
+    let report = solve_closure_newton(model, data, ld, q, tol, max_iter)?;
+    ld.closed_at.copy_from_slice(q);
+    ld.closed = Some((report, tol));
+    ld.closed_phi.0.copy_from(&ld.phi_pos);
+    ld.closed_phi.1.copy_from(&ld.phi_rot);
+    Ok(report)
+}
+
+/// Newton's method of [`solve_closure`].
+fn solve_closure_newton(
+    model: &Model,
+    data: &mut Data,
+    ld: &mut LoopData,
+    q: &mut [f64],
+    tol: f64,
+    max_iter: usize,
+) -> Result<ClosureReport, LoopError> {
     let amax = |v: &DVector<f64>| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
     let mut it = 0;
     let mut last_step = f64::INFINITY;

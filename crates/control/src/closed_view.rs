@@ -33,6 +33,9 @@ use std::sync::Arc;
 /// Newton tolerance (m) and iteration limit of the closure.
 const CLOSURE_TOL: f64 = 1e-12;
 const CLOSURE_ITER: usize = 50;
+/// How far (rad or m) a state's passive entries may be from the last solution's to seed the
+/// closure in its place (the same assembly branch).
+const SAME_BRANCH: f64 = 0.05;
 
 /// The dynamics of a closed-loop model in its actuated coordinates (see the module docs): the
 /// [`DynamicsView`] the control laws use on the full MTM, PSM and ECM.
@@ -137,8 +140,10 @@ impl ClosedView {
         &self.loops.g_map
     }
 
-    /// Closes the loops with the actuated entries of `self.q_tree` held: from the last solution,
-    /// then from the state's passive guess `q`, then from the neutral configuration.
+    /// Closes the loops with the actuated entries of `self.q_tree` held: from the last solution
+    /// (its passive entries replaced by the state's where these are near them: a measured
+    /// state that is already closed then takes one Newton check), then from the state's
+    /// passive guess `q`, then from the neutral configuration.
     fn close(&mut self, q: &[f64]) -> Result<(), LoopError> {
         let (model, data, loops) = (&*self.model, &mut self.data, &mut self.loops);
         let attempt = |data: &mut Data, loops: &mut LoopData, x: &mut [f64]| {
@@ -150,6 +155,15 @@ impl ClosedView {
             pivot_residual: f64::NAN,
         });
         if self.solved {
+            let near = loops
+                .passive
+                .iter()
+                .all(|&k| (q[k] - self.q_tree[k]).abs() <= SAME_BRANCH);
+            if near {
+                for &k in &loops.passive {
+                    self.q_tree[k] = q[k];
+                }
+            }
             last = attempt(data, loops, &mut self.q_tree).map(|_| ());
             if last.is_ok() {
                 return last;

@@ -44,6 +44,9 @@ teleoperation:
     damping: [200, 200, 200, 0.003, 0.003, 0.003]
   delay_steps: 5
   passivity: {cap: 0.05, share: 0.1}
+  # The PSM's contact wrench estimated from its joint efforts, as a PSM without a force sensor
+  # (in AMBF) offers it: logged beside the block's force; a force-reflecting master renders it.
+  environment_wrench: estimated
 hand:
   # A spring-damper from the handle to a pose moving 5 cm down over 2 s.
   stiffness: [300, 2]

@@ -37,6 +37,10 @@ teleoperation:
     damping: [200, 200, 200, 0.003, 0.003, 0.003]
   delay_steps: 5
   passivity: {cap: 0.05, share: 0.1}
+  # The common frame: the camera's axes in the PSM's world (rad; here the world's own), or
+  # {ecm: {model: ../../models/blender-ecm.yaml, loops: closed, initial: {q: {...}}}}, the
+  # ECM's tool frame at that pose.
+  camera: {rpy: [0, 0, 0]}
 hand:
   # A spring-damper from the handle to a pose moving 5 cm in the camera frame over 1.5 s.
   stiffness: [300, 2]

@@ -3,7 +3,9 @@
 The binding's pair log equals the CLI's teleop.csv (a separate process); from the returned
 arrays alone, the force felt at the MTM handle in steady contact is the block's force on the
 PSM tool times the force scale (0.5) within 2 %, and the PSM's tool moves 0.4 x the MTM's in
-free motion; a bad file raises ValueError naming its line.
+free motion; rendered instead of a sensor, the wrench estimated from the PSM's joint efforts
+equals the simulator's contact force in every sample of the steady contact; a bad file
+raises ValueError naming its line.
 """
 import csv
 
@@ -35,6 +37,22 @@ def test_the_binding_equals_the_cli_and_the_handle_feels_the_block(tmp_path):
     assert np.linalg.norm(contact) > 1.0
     assert np.linalg.norm(felt - 0.5 * contact) < 0.02 * 0.5 * np.linalg.norm(contact)
     assert r["master"]["log"].shape[0] == r["slave"]["log"].shape[0] == r["pair"].shape[0]
+
+
+def test_the_estimate_from_the_psm_efforts_is_the_contact_force():
+    overrides = {
+        "teleoperation.architecture": "force_reflecting",
+        "teleoperation.environment_wrench": "estimated",
+        "teleoperation.passivity": "off",
+    }
+    r = af.run_teleoperation(str(TELE / "block_contact.yaml"), overrides)
+    tail = slice(-300, None)
+    contact = np.stack([column(r, f"contact_{a}")[tail] for a in "xyz"], axis=1)
+    estimate = np.stack([column(r, f"estimate_{a}")[tail] for a in "xyz"], axis=1)
+    assert np.linalg.norm(contact, axis=1).min() > 1.0
+    np.testing.assert_allclose(estimate, contact, rtol=0, atol=1e-6 * np.abs(contact).max())
+    assert abs(r["summary"]["estimated_force"] - r["summary"]["contact_force"]) < 1e-6
+    assert r["summary"]["contact_measured"] is True
 
 
 def test_free_motion_scales_the_motion_by_0_4():

@@ -476,10 +476,11 @@ def run_teleoperation(
     docs/teleoperation.md) as ``ambf-force run`` does, and returns a dict: ``name``,
     ``summary`` (``tracking_rms``/``tracking_max``/``slave_travel`` in m, ``contact_force``
     and ``felt_force`` in N and their ``force_ratio`` (felt / (force scale x contact), None
-    out of contact), ``worst_net_output`` and ``exchanged`` in J, ``late_swing`` in m,
-    ``dissipated``, ``setup``, ``text``), ``columns`` and ``pair`` (float64 array: t, the
-    tracking error, felt and contact force in the camera frame, commanded forces, port
-    energies, tank levels), ``master`` and ``slave`` (each ``columns`` and ``log``),
+    out of contact), ``estimated_force`` (N, the wrench estimated from the slave's efforts
+    with ``teleoperation.environment_wrench: estimated``, else None), ``worst_net_output``
+    and ``exchanged`` in J, ``late_swing`` in m, ``dissipated``, ``setup``, ``text``),
+    ``columns`` and ``pair`` (float64 array: t, the tracking error, felt, contact and
+    estimated force in the camera frame, commanded forces, port energies, tank levels), ``master`` and ``slave`` (each ``columns`` and ``log``),
     ``elapsed_s`` and ``files`` (with ``out``). ValueError names the file, line and key of a
     bad file."""
 

@@ -40,6 +40,10 @@ fn in_contact_the_handle_renders_the_block_force_times_the_force_scale() {
     assert!(s.contact_force > 1.0, "{}", s.contact_force);
     let ratio = s.force_ratio.expect("in contact");
     assert!((ratio - 1.0).abs() < 0.02, "{ratio}");
+    // The file also estimates the contact from the PSM's efforts (logged: position–position
+    // renders the coupling's reaction).
+    let estimated = s.estimated_force.expect("the file estimates");
+    assert!((estimated - s.contact_force).abs() < 1e-6 * s.contact_force);
     assert!(
         s.worst_net_output <= 1e-9 * s.exchanged,
         "{}",
@@ -49,14 +53,14 @@ fn in_contact_the_handle_renders_the_block_force_times_the_force_scale() {
 
 /// Force-reflecting with no force sensor: the master renders the wrench estimated from the
 /// PSM's joint efforts, and in steady contact the handle still feels the block's force (the
-/// simulator's contact force, an independent measurement) times the force scale.
+/// simulator's contact force, an independent measurement) times the force scale. (Without
+/// the passivity layer: force reflection is not passive in free motion, docs/teleoperation.md.)
 #[test]
 fn the_wrench_estimated_from_the_psm_efforts_is_the_block_force() {
     let s = run(
         "block_contact",
         &[
             ("teleoperation.architecture", "force_reflecting"),
-            ("teleoperation.environment_wrench", "estimated"),
             ("teleoperation.passivity", "off"),
         ],
     );
@@ -141,4 +145,61 @@ fn a_malformed_teleoperation_file_names_the_line_and_the_key() {
         .err()
         .expect("refused");
     assert!(e.to_string().contains("teleoperation scenario"), "{e}");
+}
+
+/// The PSM tool's displacement in the world over the run (its own log, world frame).
+fn slave_world_travel(r: &ambf_scenario::TeleopResult) -> ambf_spatial::Vec3 {
+    let log = &r.slave_log;
+    let c = log.cols.clone();
+    let last = log.rows() - 1;
+    ambf_spatial::Vec3::from_fn(|a, _| log.get(last, c.x(a)) - log.get(0, c.x(a)))
+}
+
+/// The camera frame: the hand moves the MTM 5 cm along the camera's y; the PSM moves 0.4 × that
+/// along the camera's y, which is the world's y by default, the world's −x for a camera turned
+/// 90° about z, and the ECM's tool y axis for a camera on the ECM (its pose from the model's
+/// forward kinematics, computed here).
+#[test]
+fn the_slave_moves_along_the_camera_axes() {
+    let run_with = |overrides: &[(&str, &str)]| {
+        let o: Vec<(String, String)> = overrides
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+        let s = TeleopScenario::load_with(&shipped("free_motion"), &o)
+            .unwrap_or_else(|e| panic!("{e}"));
+        let r = run_teleoperation(&s, &RunOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+        (s.camera, slave_world_travel(&r))
+    };
+    let along = |travel: ambf_spatial::Vec3, axis: ambf_spatial::Vec3| {
+        let cos = travel.dot(&axis) / travel.norm();
+        eprintln!(
+            "travel {travel:?} along {axis:?}: cos {cos:.5}, |travel| {:.5}",
+            travel.norm()
+        );
+        assert!(cos > 0.99, "{cos}");
+        assert!((travel.norm() - 0.02).abs() < 0.002, "{}", travel.norm());
+    };
+    let (_, plain) = run_with(&[]);
+    along(plain, ambf_spatial::Vec3::y());
+    let (_, turned) = run_with(&[("teleoperation.camera", "{rpy: [0, 0, 1.5707963267948966]}")]);
+    along(turned, -ambf_spatial::Vec3::x());
+    let ecm_q = "{baselink-yawlink: 0.3, yawlink-pitchbacklink: 0.4}";
+    let ecm = format!(
+        "{{ecm: {{model: ../../models/blender-ecm.yaml, loops: closed, initial: {{q: {ecm_q}}}}}}}"
+    );
+    let (camera, on_ecm) = run_with(&[("teleoperation.camera", ecm.as_str())]);
+    // The ECM's tool frame, independently: the model at that pose, its loops closed.
+    let model = ambf_test_support::models::shipped("ecm");
+    let mut q = model.neutral();
+    q[model.joint_index("baselink-yawlink").unwrap()] = 0.3;
+    q[model.joint_index("yawlink-pitchbacklink").unwrap()] = 0.4;
+    let mut data = ambf_algorithms::Data::new(&model);
+    let mut ld = ambf_algorithms::LoopData::new(&model);
+    ambf_algorithms::solve_closure(&model, &mut data, &mut ld, &mut q, 1e-12, 50).unwrap();
+    ambf_algorithms::forward_kinematics(&model, &mut data, &q).unwrap();
+    let b = &model.bodies[model.default_tool_body()];
+    let r_wc = (data.o_m_i[b.link] * b.body_placement).rot;
+    assert!((camera - r_wc).amax() < 1e-9, "{camera} vs {r_wc}");
+    along(on_ecm, r_wc * ambf_spatial::Vec3::y());
 }

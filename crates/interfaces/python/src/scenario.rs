@@ -137,8 +137,9 @@ fn log_dict<'py>(py: Python<'py>, log: &ambf_scenario::Log) -> PyResult<Bound<'p
 /// Runs the teleoperation scenario file `path` (two robots, see docs/teleoperation.md) in the
 /// built-in simulator, as `ambf-force run` does, and returns a dict: `name`, `summary`
 /// (tracking RMS and max in m, slave travel in m, contact and felt force in N and their
-/// ratio, worst net energy output and energy exchanged in J, late swing in m), `columns` and
-/// `pair` (the pair's log: time, tracking error, felt and contact force in the camera frame,
+/// ratio, the wrench estimated from the slave's efforts in N when the file estimates it, worst
+/// net energy output and energy exchanged in J, late swing in m), `columns` and `pair` (the
+/// pair's log: time, tracking error, felt, contact and estimated force in the camera frame,
 /// commanded forces, port energies, tank levels), `master` and `slave` (each robot's
 /// `columns` and `log`), `elapsed_s`, and with `out` the `files` written there.
 /// `overrides` and `duration` as for [`run_scenario`]. Bad files raise ValueError naming the
@@ -174,6 +175,8 @@ pub fn run_teleoperation<'py>(
     summary.set_item("contact_force", s.contact_force)?;
     summary.set_item("felt_force", s.felt_force)?;
     summary.set_item("force_ratio", s.force_ratio)?;
+    summary.set_item("contact_measured", s.contact_measured)?;
+    summary.set_item("estimated_force", s.estimated_force)?;
     summary.set_item("worst_net_output", s.worst_net_output)?;
     summary.set_item("exchanged", s.exchanged)?;
     summary.set_item("late_swing", s.late_swing)?;

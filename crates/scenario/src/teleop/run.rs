@@ -29,7 +29,7 @@ use ambf_control::{
     TreeView, VelocityFilter, VelocityFilterState, WrenchFrame,
 };
 use ambf_simulation::{Disturbance, Hand, Plant, PlantError};
-use ambf_spatial::{Mat3, Vec3, Vec6};
+use ambf_spatial::{Vec3, Vec6};
 use std::fmt;
 use std::time::{Duration, Instant};
 
@@ -453,9 +453,10 @@ pub fn run_teleoperation_on<S: Plant>(
             "the slave's plant ({slave_plant}) has no usable measurement to engage from"
         )));
     }
-    // The camera is the slave's world frame; the console's is turned so that the two tools
-    // are aligned in it at the start (the dVRK aligns the master before it engages).
-    let camera_from_slave = Mat3::identity();
+    // The camera's axes are the scenario's (the slave's world frame by default); the
+    // console's are turned so that the two tools are aligned in the camera frame at the start
+    // (the dVRK aligns the master before it engages).
+    let camera_from_slave = s.camera.transpose();
     let camera_from_master = camera_from_slave * s0.pose.rot * m0.pose.rot.transpose();
     let mapping = TeleopMapping {
         camera_from_master,
@@ -725,6 +726,10 @@ pub fn run_teleoperation_on<S: Plant>(
                 (EnvironmentWrench::Estimated, None) => "estimated from efforts".to_string(),
                 (EnvironmentWrench::Estimated, Some(hz)) =>
                     format!("estimated from efforts, low-pass {hz} Hz"),
+            } + if reflecting || s.environment == EnvironmentWrench::Coupling {
+                ""
+            } else {
+                " (logged; position-position renders the coupling)"
             }
         ),
         steps: done,

@@ -7,7 +7,7 @@ use crate::spec::Scenario;
 use crate::tree::{self, Ctx, Node};
 use ambf_control::teleoperation::{Architecture, Coupling, TankSettings};
 use ambf_simulation::MAX_LATENCY_STEPS;
-use ambf_spatial::{Vec3, Vec6};
+use ambf_spatial::{rpy_to_matrix, Mat3, Vec3, Vec6};
 use std::path::{Path, PathBuf};
 
 /// The top-level keys of a teleoperation scenario.
@@ -49,6 +49,7 @@ const TELEOP_KEYS: &[&str] = &[
     "passivity",
     "environment_wrench",
     "estimate_lowpass_hz",
+    "camera",
 ];
 
 const HAND_KEYS: &[&str] = &["stiffness", "damping", "offset", "start", "duration"];
@@ -125,6 +126,10 @@ pub struct TeleopScenario {
     pub environment: EnvironmentWrench,
     /// The first-order low-pass (Hz) over the estimated wrench (`None`: unfiltered).
     pub estimate_lowpass_hz: Option<f64>,
+    /// The camera's axes in the slave's world frame, `R_wc` (`teleoperation.camera`: the
+    /// identity by default, an `rpy`, or the tool frame of an `ecm` at its initial pose): the
+    /// common frame of the mapping and the pair's log.
+    pub camera: Mat3,
     /// The operator's hand on the master.
     pub hand: HandSpec,
     /// The plots to draw.
@@ -345,6 +350,35 @@ pub(crate) fn read_teleop(root: &Node, path: &Path) -> Result<TeleopScenario, Sc
             _ => EnvironmentWrench::Coupling,
         },
     };
+    let camera =
+        match t_node.get("camera") {
+            None => Mat3::identity(),
+            Some(n) => {
+                let cc = tc.with("teleoperation.camera");
+                cc.map(n, "camera", &["rpy", "ecm"])?;
+                match (n.get("rpy"), n.get("ecm")) {
+                    (Some(r), None) => {
+                        let r = cc.vec3(r, "rpy")?;
+                        rpy_to_matrix(r.x, r.y, r.z)
+                    }
+                    (None, Some(e)) => {
+                        // The ECM is read as a robot of its own; the camera is its tool frame at
+                        // its initial pose (loops closed), in the world it shares with the slave.
+                        let ecm = robot("camera.ecm", e)?;
+                        let mut data = ambf_algorithms::Data::new(&ecm.model);
+                        ambf_algorithms::forward_kinematics(&ecm.model, &mut data, &ecm.q0)
+                            .map_err(|err| cc.err(e, format!("the ECM's camera pose: {err}")))?;
+                        (data.o_m_i[ecm.tool.link] * ecm.tool.placement).rot
+                    }
+                    _ => return Err(cc.err(
+                        n,
+                        "`camera` takes one of `rpy: [r, p, y]` (rad, the camera's axes in the \
+                         slave's world) or `ecm: {model, loops, initial, tool}`"
+                            .to_string(),
+                    )),
+                }
+            }
+        };
     let estimate_lowpass_hz = match t_node.get("estimate_lowpass_hz") {
         None => None,
         Some(n) => Some(tc.positive(n, "estimate_lowpass_hz")?),
@@ -396,6 +430,7 @@ pub(crate) fn read_teleop(root: &Node, path: &Path) -> Result<TeleopScenario, Sc
         passivity,
         environment,
         estimate_lowpass_hz,
+        camera,
         hand,
         plots,
     })

@@ -4,6 +4,9 @@
 # passivity tanks the pair stays still (and the PSM lets go of the wall: see
 # docs/teleoperation.md); without them it goes unstable:
 #   ambf-force run scenarios/teleoperation/stiff_wall.yaml --set teleoperation.passivity=off
+# and both, overlaid:
+#   ambf-force run scenarios/teleoperation/stiff_wall.yaml --compare "teleoperation.passivity=off" \
+#       --compare "teleoperation.passivity.share=0.1"
 # The camera is the PSM's world frame (the tools aligned in it at the start).
 name: teleop_stiff_wall
 description: "the PSM pushed onto a 50 kN/m wall with 5 steps of delay each way; passivity tanks on (off: unstable)"

@@ -45,6 +45,7 @@ pub use sweep::{
     Sweep, Variant,
 };
 pub use teleop::{
-    execute_teleoperation, execute_teleoperation_with, is_teleoperation, run_teleoperation,
-    run_teleoperation_on, TeleopOutcome, TeleopResult, TeleopScenario, TeleopSummary,
+    execute_teleoperation, execute_teleoperation_variants, execute_teleoperation_with,
+    is_teleoperation, run_teleoperation, run_teleoperation_on, TeleopOutcome, TeleopResult,
+    TeleopScenario, TeleopSummary,
 };

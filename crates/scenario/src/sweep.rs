@@ -255,7 +255,7 @@ pub fn execute_variants(
 }
 
 /// The folder of one variant: its label with unsafe characters replaced.
-fn folder_name(label: &str) -> String {
+pub(crate) fn folder_name(label: &str) -> String {
     label
         .chars()
         .map(|c| {
@@ -269,7 +269,7 @@ fn folder_name(label: &str) -> String {
 }
 
 /// An error of one variant, saying which.
-fn for_variant(mut e: ScenarioError, v: &Variant) -> ScenarioError {
+pub(crate) fn for_variant(mut e: ScenarioError, v: &Variant) -> ScenarioError {
     e.message = format!("{} (sweep value {})", e.message, v.label);
     e
 }

@@ -203,3 +203,40 @@ fn the_slave_moves_along_the_camera_axes() {
     assert!((camera - r_wc).amax() < 1e-9, "{camera} vs {r_wc}");
     along(on_ecm, r_wc * ambf_spatial::Vec3::y());
 }
+
+/// `--compare` on a teleoperation file: each variant runs into its folder, in the order given,
+/// with the file's own values replaced, and the overlay is drawn.
+#[test]
+fn a_comparison_runs_each_variant_and_overlays_them() {
+    let out =
+        std::env::temp_dir().join(format!("ambf-force-teleop-compare-{}", std::process::id()));
+    let variants = [
+        ambf_scenario::parse_variant("teleoperation.passivity=off").unwrap(),
+        ambf_scenario::parse_variant("teleoperation.passivity.share=0.1").unwrap(),
+    ];
+    let opts = RunOptions {
+        duration: Some(2.5),
+        ..RunOptions::default()
+    };
+    let (outcomes, overlay) = ambf_scenario::execute_teleoperation_variants(
+        &shipped("stiff_wall"),
+        &[],
+        &variants,
+        &out,
+        &opts,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(outcomes.len(), 2);
+    let (plain, tanks) = (&outcomes[0].result.summary, &outcomes[1].result.summary);
+    assert!(plain.setup.contains("passivity off"), "{}", plain.setup);
+    assert!(tanks.setup.contains("tanks"), "{}", tanks.setup);
+    assert!(plain.worst_net_output > 1.0, "{}", plain.worst_net_output);
+    assert!(tanks.worst_net_output < 1e-2, "{}", tanks.worst_net_output);
+    for o in &outcomes {
+        assert!(o.dir.join("teleop.csv").is_file());
+    }
+    assert!(
+        overlay.iter().any(|f| f.ends_with("compare.png")) && overlay.iter().all(|f| f.is_file())
+    );
+    std::fs::remove_dir_all(&out).unwrap();
+}

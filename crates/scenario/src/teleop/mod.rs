@@ -5,7 +5,10 @@ pub mod output;
 pub mod run;
 pub mod spec;
 
-pub use output::{execute_teleoperation, execute_teleoperation_with, TeleopOutcome};
+pub use output::{
+    execute_teleoperation, execute_teleoperation_variants, execute_teleoperation_with,
+    TeleopOutcome,
+};
 pub use run::{
     run_teleoperation, run_teleoperation_on, PairLog, TeleopResult, TeleopSummary, PAIR_COLUMNS,
 };

@@ -217,3 +217,88 @@ pub fn execute_teleoperation_with(
         replaced,
     })
 }
+
+/// Runs the teleoperation scenario once per variant (its overrides after `base`) into
+/// `out/LABEL/`, on all cores, then overlays the pairs' logs in `out/compare.png|svg`: the
+/// tracking error, the force felt at the handle, the slave's contact force and the two-port's
+/// net energy output, one curve per variant. Every variant is loaded (checked) before the
+/// first one runs; an error names the variant that failed.
+pub fn execute_teleoperation_variants(
+    path: &Path,
+    base: &[(String, String)],
+    variants: &[crate::Variant],
+    out: &Path,
+    opts: &RunOptions,
+) -> Result<(Vec<TeleopOutcome>, Vec<PathBuf>), ScenarioError> {
+    use rayon::prelude::*;
+    let all: Vec<Vec<(String, String)>> = variants
+        .iter()
+        .map(|v| base.iter().chain(&v.overrides).cloned().collect())
+        .collect();
+    for (o, v) in all.iter().zip(variants) {
+        TeleopScenario::load_with(path, o).map_err(|e| crate::sweep::for_variant(e, v))?;
+    }
+    let outcomes: Vec<TeleopOutcome> = all
+        .par_iter()
+        .zip(variants)
+        .map(|(o, v)| {
+            let dir = out.join(crate::sweep::folder_name(&v.label));
+            execute_teleoperation(path, o, &dir, opts).map_err(|e| crate::sweep::for_variant(e, v))
+        })
+        .collect::<Result<_, _>>()?;
+    let name = outcomes
+        .first()
+        .map(|o| o.result.summary.name.clone())
+        .unwrap_or_default();
+    let curves = |column: &dyn Fn(&PairLog) -> Vec<f64>| -> Vec<Series> {
+        outcomes
+            .iter()
+            .zip(variants)
+            .enumerate()
+            .map(|(k, (o, v))| Series {
+                label: v.label.clone(),
+                xs: o.result.pair.column("t"),
+                ys: column(&o.result.pair),
+                color: color(k),
+                dashed: false,
+            })
+            .collect()
+    };
+    let norm = |pair: &PairLog, prefix: &str| -> Vec<f64> {
+        let (x, y, z) = (
+            pair.column(&format!("{prefix}_x")),
+            pair.column(&format!("{prefix}_y")),
+            pair.column(&format!("{prefix}_z")),
+        );
+        x.iter()
+            .zip(&y)
+            .zip(&z)
+            .map(|((a, b), c)| (a * a + b * b + c * c).sqrt())
+            .collect()
+    };
+    let panels = [
+        Panel {
+            title: "tracking error |slave − scale × master| (camera frame)".into(),
+            y_label: "m".into(),
+            series: curves(&|p| p.column("track")),
+        },
+        Panel {
+            title: "force felt at the handle".into(),
+            y_label: "N".into(),
+            series: curves(&|p| norm(p, "felt")),
+        },
+        Panel {
+            title: "contact force on the slave".into(),
+            y_label: "N".into(),
+            series: curves(&|p| norm(p, "contact")),
+        },
+        Panel {
+            title: "two-port net energy output (≤ 0: passive)".into(),
+            y_label: "J".into(),
+            series: curves(&|p| p.column("net_output")),
+        },
+    ];
+    let files = figure(&out.join("compare"), &format!("{name}: compared"), &panels)
+        .map_err(|e| ScenarioError::file(path, e))?;
+    Ok((outcomes, files))
+}

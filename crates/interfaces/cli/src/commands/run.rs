@@ -136,22 +136,8 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
     if a.plant == PlantArg::Builtin {
         check_builtin_options(a)?;
     }
-    let variants = match &a.sweep {
-        Some(s) => Some(parse_sweep(s)?.variants()),
-        None if !a.compare.is_empty() => Some(
-            a.compare
-                .iter()
-                .map(|v| parse_variant(v))
-                .collect::<Result<Vec<_>, _>>()?,
-        ),
-        None => None,
-    };
-    match variants {
-        Some(_) if a.plant != PlantArg::Builtin => Err(
-            "--sweep and --compare run in the built-in simulator only (one robot cannot run \
-                 several variants at once)"
-                .to_string(),
-        ),
+    match variants(a)? {
+        Some(_) if a.plant != PlantArg::Builtin => Err(ONE_ROBOT_ONE_RUN.to_string()),
         None => {
             let o = match a.plant {
                 PlantArg::Builtin => execute(&a.scenario, &overrides, &out_dir, &opts),
@@ -194,6 +180,24 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
     }
 }
 
+/// Why a sweep needs the built-in simulator.
+const ONE_ROBOT_ONE_RUN: &str = "--sweep and --compare run in the built-in simulator only (one \
+     robot cannot run several variants at once)";
+
+/// The variants of `--sweep` or `--compare`, if any.
+fn variants(a: &Args) -> Result<Option<Vec<ambf_scenario::Variant>>, String> {
+    Ok(match &a.sweep {
+        Some(s) => Some(parse_sweep(s)?.variants()),
+        None if !a.compare.is_empty() => Some(
+            a.compare
+                .iter()
+                .map(|v| parse_variant(v))
+                .collect::<Result<Vec<_>, _>>()?,
+        ),
+        None => None,
+    })
+}
+
 /// A teleoperation scenario (two robots): the master in the built-in simulator, the slave in
 /// it too, or on `--plant ambf|crtk` (the options of those plants then apply to the slave).
 fn run_teleoperation(
@@ -204,22 +208,41 @@ fn run_teleoperation(
     out: &mut String,
 ) -> Result<(), String> {
     let unsupported = [
-        (a.sweep.is_some(), "--sweep"),
-        (!a.compare.is_empty(), "--compare"),
         (a.realtime, "--realtime"),
         (a.strict, "--strict"),
         (a.velocity_filter.is_some(), "--velocity-filter"),
     ];
     if let Some((_, flag)) = unsupported.iter().find(|(given, _)| *given) {
         return Err(format!(
-            "{}: a teleoperation scenario runs with --out, --set, --duration, --quiet and, for \
-             its slave, --plant and that plant's options; {flag} is not supported for it \
-             (set a robot's velocity filter with --set robots.NAME.velocity_filter=...)",
+            "{}: a teleoperation scenario runs with --out, --set, --duration, --quiet, --sweep, \
+             --compare and, for its slave, --plant and that plant's options; {flag} is not \
+             supported for it (set a robot's velocity filter with --set \
+             robots.NAME.velocity_filter=...)",
             a.scenario.display()
         ));
     }
     if a.plant == PlantArg::Builtin {
         check_builtin_options(a)?;
+    }
+    if let Some(variants) = variants(a)? {
+        if a.plant != PlantArg::Builtin {
+            return Err(ONE_ROBOT_ONE_RUN.to_string());
+        }
+        let (outcomes, overlay) = ambf_scenario::execute_teleoperation_variants(
+            &a.scenario,
+            overrides,
+            &variants,
+            out_dir,
+            opts,
+        )
+        .map_err(|e| e.to_string())?;
+        for (o, v) in outcomes.iter().zip(&variants) {
+            outln!(out, "[{}]", v.label);
+            out!(out, "{}", o.result.summary);
+            outln!(out, "  wrote {}", o.dir.display());
+        }
+        outln!(out, "overlays: {}", files(&overlay));
+        return Ok(());
     }
     let fail = |t: &ambf_scenario::TeleopScenario, e: String| {
         ambf_scenario::ScenarioError::file(&t.slave.path, e)

@@ -240,3 +240,27 @@ fn a_comparison_runs_each_variant_and_overlays_them() {
     );
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// The hand's own mass (0.3 kg at the handle, in the master's plant only; the operator carries
+/// its weight): the handle still renders the block's force × the force scale in steady
+/// contact (a hand whose weight hung on the handle would add m g = 2.9 N), and the mass
+/// changes the motion (the hand–handle pair is heavier to move).
+#[test]
+fn the_hands_mass_moves_with_the_handle_and_its_weight_is_carried() {
+    let light = run("block_contact", &[]);
+    let heavy = run("block_contact", &[("hand.mass", "0.3")]);
+    let ratio = heavy.force_ratio.expect("in contact");
+    assert!((ratio - 1.0).abs() < 0.02, "{ratio}");
+    assert!(
+        (heavy.felt_force - light.felt_force).abs() < 0.01 * light.felt_force,
+        "{} vs {}",
+        heavy.felt_force,
+        light.felt_force
+    );
+    let change = (heavy.exchanged - light.exchanged).abs() / light.exchanged;
+    eprintln!(
+        "hand mass 0.3 kg: {:.4e} J through the ports (massless {:.4e} J)",
+        heavy.exchanged, light.exchanged
+    );
+    assert!(change > 1e-3, "{change}");
+}

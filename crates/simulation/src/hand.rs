@@ -3,12 +3,15 @@
 //!
 //!   f = K_t (p_a − p) + D_t (v_a − v),   n = K_r log(R_a Rᵀ) + D_r (ω_a − ω),
 //!
-//! world axes, at the handle's origin; the hand's mass is lumped into the handle's. Applied
-//! to a simulator as a disturbance whose wrench is replaced each step
-//! ([`crate::Simulator::set_disturbance_wrench`]).
+//! world axes, at the handle's origin. The hand's own mass moves with the handle: a point
+//! mass at the grip, added to the plant's model ([`Hand::add_mass_to`]; a controller does not
+//! know it), whose weight the operator carries ([`Hand::carry`], −m g), so that the hand is a
+//! mass–spring–damper. Applied to a simulator as a disturbance whose wrench is replaced each
+//! step ([`crate::Simulator::set_disturbance_wrench`]).
 use ambf_control::log_so3;
 use ambf_control::trajectory::{CartesianTrajectory, MinimumJerk};
-use ambf_spatial::{Force, Se3, Vec3, Vec6};
+use ambf_model::Model;
+use ambf_spatial::{Force, Inertia, Mat3, Se3, Vec3, Vec6};
 
 /// A hand holding a handle and moving it along a scripted motion.
 #[derive(Clone, Copy, Debug)]
@@ -19,6 +22,10 @@ pub struct Hand {
     pub stiffness: (f64, f64),
     /// Translational and rotational damping (N·s/m, N·m·s/rad).
     pub damping: (f64, f64),
+    /// The hand's mass (kg) at the grip.
+    pub mass: f64,
+    /// The force with which the operator carries the hand's weight (N, world axes): −m g.
+    pub carry: Vec3,
 }
 
 impl Hand {
@@ -43,7 +50,33 @@ impl Hand {
             },
             stiffness,
             damping,
+            mass: 0.0,
+            carry: Vec3::zeros(),
         }
+    }
+
+    /// The same hand with its own `mass` (kg), its weight under `gravity` (m/s²) carried by
+    /// the operator.
+    pub fn with_mass(mut self, mass: f64, gravity: Vec3) -> Hand {
+        self.mass = mass;
+        self.carry = -gravity * mass;
+        self
+    }
+
+    /// Adds a hand's `mass` (kg), a point mass at `grip` (link-frame coordinates) of `link`, to
+    /// the plant's `model`.
+    pub fn add_mass_to(model: &mut Model, link: usize, grip: Vec3, mass: f64) {
+        if mass > 0.0 && link < model.inertias.len() {
+            model.inertias[link] += Inertia::from_com(mass, grip, Mat3::zeros());
+        }
+    }
+
+    /// What the hand applies to the handle at `t`: its spring–damper ([`Hand::wrench`], what
+    /// the operator feels) and the force that carries its weight.
+    pub fn applied(&self, t: f64, pose: &Se3, twist: &Vec6) -> Force {
+        let mut w = self.wrench(t, pose, twist);
+        w.lin += self.carry;
+        w
     }
 
     /// The hand's wrench on the handle at time `t`, the handle at `pose` moving at `twist`
@@ -100,6 +133,37 @@ mod tests {
             "{:?}",
             w.ang
         );
+    }
+
+    /// The hand's mass is a point mass at the grip: the model's mass grows by m, and the
+    /// gravity torques by those of m g at the grip, `−J_pᵀ m g` (the point's Jacobian).
+    #[test]
+    fn the_hands_mass_is_a_point_mass_at_the_grip() {
+        use ambf_algorithms::{forward_kinematics, frame_jacobian_from_kinematics, gravity, Data};
+        let mut model = ambf_test_support::models::shipped("kuka");
+        let q: Vec<f64> = (0..model.nv).map(|k| 0.1 * k as f64 - 0.2).collect();
+        let (link, grip, m) = (model.nv, Vec3::new(0.01, -0.02, 0.05), 0.3);
+        let mut d = Data::new(&model);
+        let before = gravity(&model, &mut d, &q).unwrap().clone();
+        let mass_before = model.total_mass();
+        forward_kinematics(&model, &mut d, &q).unwrap();
+        let placement = Se3::new(Mat3::identity(), grip);
+        let j = frame_jacobian_from_kinematics(
+            &model,
+            &mut d,
+            link,
+            &placement,
+            ambf_algorithms::ReferenceFrame::LocalWorldAligned,
+        )
+        .unwrap()
+        .clone();
+        Hand::add_mass_to(&mut model, link, grip, m);
+        let after = gravity(&model, &mut Data::new(&model), &q).unwrap().clone();
+        assert!((model.total_mass() - mass_before - m).abs() < 1e-12);
+        let weight = Vec6::new(0.0, 0.0, -9.81 * m, 0.0, 0.0, 0.0);
+        let expected = -(j.transpose() * weight);
+        let err = (after - before - expected).amax();
+        assert!(err < 1e-12, "{err}");
     }
 
     /// The hand acts through a disturbance whose wrench is replaced each step; a disturbance

@@ -56,14 +56,11 @@ fn options_a_teleoperation_run_does_not_take_are_named() {
     assert!(stderr.contains("--realtime is not supported"), "{stderr}");
     let (code, _, stderr) = cli(&["run", &shipped("free_motion"), "--quiet", "--lockstep"]);
     assert_eq!(code, 1, "{stderr}");
-    assert!(stderr.contains("--lockstep is an option of --plant ambf"), "{stderr}");
-    let (code, _, stderr) = cli(&[
-        "run",
-        &shipped("free_motion"),
-        "--quiet",
-        "--plant",
-        "crtk",
-    ]);
+    assert!(
+        stderr.contains("--lockstep is an option of --plant ambf"),
+        "{stderr}"
+    );
+    let (code, _, stderr) = cli(&["run", &shipped("free_motion"), "--quiet", "--plant", "crtk"]);
     assert_eq!(code, 1, "{stderr}");
     assert!(stderr.contains("--plant crtk needs --ns"), "{stderr}");
 }

@@ -440,10 +440,18 @@ pub fn run_teleoperation_on<S: Plant>(
         )));
     }
     let slave_plant = slave.describe();
-    let (mut m, mut sl) = (
-        arm(&s.master, simulated_plant(&s.master)?)?,
-        arm(&s.slave, slave)?,
-    );
+    // The master's plant carries the hand's mass at the handle (the master's controller does
+    // not know it).
+    let mut master_plant = simulated_plant(&s.master)?;
+    if s.hand.mass > 0.0 {
+        let tool = s.master.tool;
+        let mut model = (*s.master.model).clone();
+        Hand::add_mass_to(&mut model, tool.link, tool.placement.trans, s.hand.mass);
+        let mut scenario = s.master.clone();
+        scenario.model = std::sync::Arc::new(model);
+        master_plant = simulated_plant(&scenario)?;
+    }
+    let (mut m, mut sl) = (arm(&s.master, master_plant)?, arm(&s.slave, slave)?);
     let duration = opts.duration.unwrap_or(s.duration);
     let steps = (duration / dt).round().max(1.0) as usize;
     let (m0, _) = m.measure().map_err(&err)?;
@@ -486,7 +494,8 @@ pub fn run_teleoperation_on<S: Plant>(
         s.hand.duration,
         s.hand.stiffness,
         s.hand.damping,
-    );
+    )
+    .with_mass(s.hand.mass, s.master.model.gravity);
     let tool_m = s.master.tool;
     let hand_index = s.master.disturbances.len();
     m.plant
@@ -561,9 +570,11 @@ pub fn run_teleoperation_on<S: Plant>(
             EnvironmentWrench::Coupling => None,
         };
         let out = tele.step(&ms, &ss, env.as_ref(), dt);
+        // The hand's spring–damper (what the operator feels), and the force that carries the
+        // hand's weight.
         let hw = hand.wrench(t, &ms.pose, &ms.twist);
         m.plant
-            .set_disturbance_wrench(hand_index, hw)
+            .set_disturbance_wrench(hand_index, hand.applied(t, &ms.pose, &ms.twist))
             .map_err(|e| err(e.to_string()))?;
         let st_m = m.command(&out.master, t, true).map_err(&err)?;
         let st_s = sl.command(&out.slave, t, slave_usable).map_err(&err)?;

@@ -52,7 +52,14 @@ const TELEOP_KEYS: &[&str] = &[
     "camera",
 ];
 
-const HAND_KEYS: &[&str] = &["stiffness", "damping", "offset", "start", "duration"];
+const HAND_KEYS: &[&str] = &[
+    "stiffness",
+    "damping",
+    "mass",
+    "offset",
+    "start",
+    "duration",
+];
 
 /// The plots of a teleoperation run.
 pub const TELEOP_PLOTS: &[&str] = &["position", "force", "energy"];
@@ -83,6 +90,8 @@ pub struct HandSpec {
     pub stiffness: (f64, f64),
     /// Translational and rotational damping (N·s/m, N·m·s/rad).
     pub damping: (f64, f64),
+    /// The hand's own mass (kg) at the handle (inertia only: the operator carries its weight).
+    pub mass: f64,
     /// The motion of the hand (m, camera frame).
     pub offset: Vec3,
     /// When it starts (s).
@@ -390,6 +399,10 @@ pub(crate) fn read_teleop(root: &Node, path: &Path) -> Result<TeleopScenario, Sc
     let hand = HandSpec {
         stiffness: pair(&hc, hc.require(h_node, "stiffness", "hand")?, "stiffness")?,
         damping: pair(&hc, hc.require(h_node, "damping", "hand")?, "damping")?,
+        mass: match h_node.get("mass") {
+            None => 0.0,
+            Some(n) => hc.nonneg(n, "mass")?,
+        },
         offset: match h_node.get("offset") {
             None => Vec3::zeros(),
             Some(n) => hc.vec3(n, "offset")?,

@@ -165,6 +165,7 @@ fn a_rospy_crtk_client_drives_the_served_kuka() {
     let _peer = common::Killed {
         child,
         name: "crtk_peer.py",
+        scratch: None,
     };
     let (tx, rx) = mpsc::channel();
     std::thread::spawn(move || {

@@ -48,6 +48,7 @@ fn peer(
     let killed = common::Killed {
         child,
         name: "ambf_peer.py",
+        scratch: None,
     };
     (killed, stdin, rx)
 }

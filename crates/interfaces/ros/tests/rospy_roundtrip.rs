@@ -57,6 +57,7 @@ fn start_peer(master: &str, home: &Path) -> (Killed, ChildStdin, Receiver<String
     let peer = Killed {
         child,
         name: "rospy_echo.py",
+        scratch: None,
     };
     (peer, stdin, rx)
 }

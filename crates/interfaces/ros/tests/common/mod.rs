@@ -76,6 +76,9 @@ pub fn require_python_modules(test: &str, modules: &[&str]) -> bool {
 pub struct Killed {
     pub child: Child,
     pub name: &'static str,
+    /// A scratch folder (the test's ROS home and logs) removed with the process, unless the
+    /// test failed (its logs are then kept for a look).
+    pub scratch: Option<PathBuf>,
 }
 
 impl Drop for Killed {
@@ -84,6 +87,13 @@ impl Drop for Killed {
             eprintln!("killing {} (pid {}): {err}", self.name, self.child.id());
         }
         let _ = self.child.wait();
+        if let Some(dir) = &self.scratch {
+            if std::thread::panicking() {
+                eprintln!("the logs of the failed test are in {}", dir.display());
+            } else {
+                let _ = std::fs::remove_dir_all(dir);
+            }
+        }
     }
 }
 
@@ -112,6 +122,7 @@ pub fn start_master(port: u16, home: &Path) -> Killed {
     let mut master = Killed {
         child: cmd.spawn().expect("start rosmaster"),
         name: "rosmaster",
+        scratch: None,
     };
     let addr = SocketAddr::from((Ipv4Addr::LOCALHOST, port));
     let start = Instant::now();
@@ -147,6 +158,8 @@ pub fn master_for(test: &str) -> Option<(Killed, String, PathBuf)> {
     let home = std::env::temp_dir().join(format!("ambf-force-ros-{test}-{}", std::process::id()));
     std::fs::create_dir_all(&home).expect("scratch folder");
     let port = free_port();
-    let master = start_master(port, &home);
+    let mut master = start_master(port, &home);
+    // The master outlives the test's peers (it is the test's first binding, dropped last).
+    master.scratch = Some(home.clone());
     Some((master, format!("http://127.0.0.1:{port}/"), home))
 }

@@ -32,7 +32,7 @@ use crate::wrench_estimate::{PlantStep, WrenchEstimator};
 use crate::ToolFrame;
 use ambf_algorithms::LoopError;
 use ambf_model::Model;
-use ambf_spatial::{Motion, Se3, Vec6};
+use ambf_spatial::{Mat6, Motion, Se3, Vec6};
 use nalgebra::DVector;
 use std::sync::Arc;
 
@@ -318,6 +318,9 @@ pub trait ServoCommands: Controller {
         q: &[f64],
         qd: &[f64],
     ) -> Result<crate::teleoperation::ToolState, ControlError>;
+    /// The tool's inverse task inertia Λ⁻¹ = J M⁻¹ Jᵀ at the tree state (q, q̇), through the
+    /// servo's own view (a closed arm's actuated coordinates: the mobility the loops leave).
+    fn tool_mobility(&mut self, q: &[f64], qd: &[f64]) -> Result<Mat6, ControlError>;
     /// The wrench the environment applies at the tool (`[f; n]`, world axes, about the tool
     /// origin), estimated from the joint commands `tau` that acted over the last period
     /// (model order) at the tree state (q, q̇): [`crate::WrenchEstimator`] through the servo's
@@ -439,6 +442,16 @@ impl<V: DynamicsView> ServoCommands for Servo<V> {
         let tool = self.tool;
         crate::teleoperation::tool_state(&mut self.view, &tool, q, qd)
             .map_err(|e| ControlError::Config(format!("the tool state at (q, qd): {e}")))
+    }
+
+    fn tool_mobility(&mut self, q: &[f64], qd: &[f64]) -> Result<Mat6, ControlError> {
+        check_len("q", q, self.effort.len())?;
+        check_len("qd", qd, self.effort.len())?;
+        let tool = self.tool;
+        self.view
+            .set_state(q, qd)
+            .and_then(|()| crate::teleoperation::tool_mobility(&mut self.view, &tool))
+            .map_err(|e| ControlError::Config(format!("the tool's mobility at (q, qd): {e}")))
     }
 
     fn estimate_tool_wrench(

@@ -16,8 +16,8 @@
 //! - a stiff wall at 5 steps: unstable without the layer, still with it (see the test).
 use ambf_algorithms::{solve_closure, Data, LoopData};
 use ambf_control::teleoperation::{
-    tool_state, Architecture, Bilateral, BilateralSettings, Coupling, TankSettings, TeleopMapping,
-    ToolState,
+    tool_mobility, tool_state, Architecture, Bilateral, BilateralSettings, Coupling, TankSettings,
+    TeleopMapping, ToolState,
 };
 use ambf_control::{
     ClosedView, Controller, RobotState, Servo, ServoCommands, ServoGains, ToolFrame, WrenchFrame,
@@ -86,7 +86,9 @@ fn arm(name: &str, joints: &[(&str, f64)]) -> Arm {
 impl Arm {
     fn state(&mut self) -> ToolState {
         let (q, qd) = (self.sim.q().to_vec(), self.sim.qd().to_vec());
-        tool_state(&mut self.view, &self.tool, &q, &qd).unwrap()
+        let mut st = tool_state(&mut self.view, &self.tool, &q, &qd).unwrap();
+        st.mobility = Some(tool_mobility(&mut self.view, &self.tool).unwrap());
+        st
     }
 
     /// Commands `wrench` at the tool (with gravity compensation) and steps.
@@ -435,11 +437,9 @@ fn in_steady_contact_the_hand_feels_the_block_force_times_the_force_scale() {
 
 /// A stiff wall (50 kN/m) under the PSM, 5 steps of delay each way, force scale 1, a stiff,
 /// lightly damped coupling (20 kN/m, 20 N·s/m) and a loosely held handle (5 N·s/m): the plain
-/// position–position loop goes unstable (the negative control) and gives out joules; the
-/// passivity layer keeps it still and cuts the energy it gives out a hundredfold. It does not
-/// reach zero, and the PSM lets go of the wall: with the plants' one step of command latency
-/// the controller's prediction misses in this fast contact, and a tank in debt cuts its
-/// coupling until the debt is repaid.
+/// position–position loop goes unstable (the negative control) and gives out joules; with the
+/// passivity layer (the tools' mobilities known) the two-port gives out nothing, within
+/// round-off, the PSM stays on the wall, and the pair is an order of magnitude stiller.
 #[test]
 fn a_stiff_wall_with_latency_goes_unstable_without_the_passivity_layer() {
     let stiff = |passivity| Setup {
@@ -470,10 +470,15 @@ fn a_stiff_wall_with_latency_goes_unstable_without_the_passivity_layer() {
         "{:+.3e} J",
         plain.worst_net_work
     );
-    assert!(layered.late_motion < 1e-4, "{:.3e} m", layered.late_motion);
+    assert!(passive(&layered), "{:+.3e} J", layered.worst_net_work);
     assert!(
-        layered.worst_net_work < 1e-2 * plain.worst_net_work,
-        "{:+.3e} J",
-        layered.worst_net_work
+        layered.contact_force.norm() > 1.0,
+        "on the wall: {:?} N",
+        layered.contact_force
+    );
+    assert!(
+        layered.late_motion < 0.1 * plain.late_motion,
+        "{:.3e} m",
+        layered.late_motion
     );
 }

@@ -63,7 +63,8 @@ struct Outcome {
     master_force: f64,
 }
 
-fn run(delay_ms: usize, delay_sm: usize, passivity: bool, seconds: f64) -> Outcome {
+/// `mobility`: whether the tanks know the two masses' mobilities (1/m).
+fn run(delay_ms: usize, delay_sm: usize, passivity: bool, mobility: bool, seconds: f64) -> Outcome {
     let steps = (seconds / DT).round() as usize;
     // Master → slave: x_m, v_m, the master's input energy. Slave → master: f_s, its input energy.
     let mut m2s = DelayLine::new(delay_ms, &[0.0, 0.0, 0.0]);
@@ -84,12 +85,28 @@ fn run(delay_ms: usize, delay_sm: usize, passivity: bool, seconds: f64) -> Outco
         let at_slave = m2s.transmit(&[xm, vm, packet_m]).to_vec();
         let mut fs = [KP * (at_slave[0] - xs) + KD * (at_slave[1] - vs)];
         if passivity {
-            packet_s = port_s.update(&mut fs, &[vs], at_slave[2], DT).0;
+            packet_s = port_s
+                .update(
+                    &mut fs,
+                    &[vs],
+                    mobility.then_some(&[1.0 / M_SLAVE]),
+                    at_slave[2],
+                    DT,
+                )
+                .0;
         }
         let at_master = s2m.transmit(&[fs[0], packet_s]).to_vec();
         let mut fm = [-at_master[0]];
         if passivity {
-            packet_m = port_m.update(&mut fm, &[vm], at_master[1], DT).0;
+            packet_m = port_m
+                .update(
+                    &mut fm,
+                    &[vm],
+                    mobility.then_some(&[1.0 / M_MASTER]),
+                    at_master[1],
+                    DT,
+                )
+                .0;
         }
         // The plants: the hand on the master, the wall on the slave (semi-implicit Euler).
         let (xa, va) = hand(t);
@@ -141,9 +158,9 @@ fn mean(felt: &[(f64, f64)], pick: impl Fn(&(f64, f64)) -> f64) -> f64 {
 
 #[test]
 fn without_the_passivity_layer_five_steps_of_delay_destabilise_the_wall_contact() {
-    let stable = run(0, 0, false, 4.0);
+    let stable = run(0, 0, false, false, 4.0);
     assert!(stable.late_motion < 1e-4, "0 steps: {}", stable.late_motion);
-    let delayed = run(5, 5, false, 4.0);
+    let delayed = run(5, 5, false, false, 4.0);
     eprintln!(
         "no passivity layer, 5 + 5 steps: peak |x_s| {:.3e} m, late motion {:.3e} m, net output \
          {:.3e} J",
@@ -163,11 +180,11 @@ fn without_the_passivity_layer_five_steps_of_delay_destabilise_the_wall_contact(
 
 #[test]
 fn with_the_passivity_layer_the_two_port_generates_no_energy_and_the_contact_settles() {
-    for d in 0..=5 {
+    for (d, mobility) in (0..=5).flat_map(|d| [(d, false), (d, true)]) {
         for (dms, dsm) in [(d, d), (d, 0), (0, d)] {
-            let o = run(dms, dsm, true, 4.0);
+            let o = run(dms, dsm, true, mobility, 4.0);
             eprintln!(
-                "delay {dms}/{dsm}: worst net output {:+.3e} J of {:.3e} J exchanged \
+                "delay {dms}/{dsm}, mobility known {mobility}: worst net output {:+.3e} J of {:.3e} J exchanged \
                  (booked {:+.3e}; work under the integrator {:+.3e}), dissipated {:.3e} J, late \
                  motion {:.3e} m, wall {:.3} N, master {:.3} N",
                 o.worst_net_output,

@@ -77,19 +77,48 @@ fn the_wrench_estimated_from_the_psm_efforts_is_the_block_force() {
 }
 
 /// The negative control: the stiff wall with 5 steps of delay and no passivity layer swings
-/// and the two-port gives out joules; with the layer it is still.
+/// and the two-port gives out joules; with the layer it gives out nothing (within round-off),
+/// stays on the wall and is an order of magnitude stiller.
 #[test]
 fn the_stiff_wall_goes_unstable_without_the_passivity_layer() {
     let plain = run("stiff_wall", &[("teleoperation.passivity", "off")]);
     assert!(plain.late_swing > 1e-3, "{}", plain.late_swing);
     assert!(plain.worst_net_output > 1.0, "{}", plain.worst_net_output);
     let layered = run("stiff_wall", &[]);
-    assert!(layered.late_swing < 1e-4, "{}", layered.late_swing);
     assert!(
-        layered.worst_net_output < 1e-2 * plain.worst_net_output,
+        layered.worst_net_output <= 1e-9 * layered.exchanged,
         "{}",
         layered.worst_net_output
     );
+    assert!(layered.contact_force > 1.0, "{}", layered.contact_force);
+    assert!(
+        layered.late_swing < 0.1 * plain.late_swing,
+        "{}",
+        layered.late_swing
+    );
+}
+
+/// Issue 14's passivity check: over every shipped scenario, with 0 to 5 periods of delay on
+/// each link, the two-port never gives out more energy than it took in (the independent
+/// meter's books, within round-off).
+#[test]
+fn every_shipped_scenario_is_passive_with_0_to_5_steps_of_delay() {
+    for name in ["free_motion", "block_contact", "stiff_wall"] {
+        for delay in 0..=5 {
+            let d = delay.to_string();
+            let s = run(name, &[("teleoperation.delay_steps", d.as_str())]);
+            eprintln!(
+                "{name}, {delay} steps: worst net output {:+.3e} J of {:.3e} J",
+                s.worst_net_output, s.exchanged
+            );
+            assert!(s.exchanged > 1e-3, "{name}, {delay} steps: {}", s.exchanged);
+            assert!(
+                s.worst_net_output <= 1e-9 * s.exchanged,
+                "{name}, {delay} steps: {:+.3e} J",
+                s.worst_net_output
+            );
+        }
+    }
 }
 
 fn load_err(replace: (&str, &str)) -> ambf_scenario::ScenarioError {

@@ -142,6 +142,9 @@ pub struct ToolState {
     pub pose: Se3,
     /// The twist.
     pub twist: Vec6,
+    /// The tool's inverse task inertia Λ⁻¹ = J M⁻¹ Jᵀ, when known ([`tool_mobility`]): the
+    /// passivity layer predicts with it the velocity change the wrench it admits will cause.
+    pub mobility: Option<Mat6>,
 }
 
 /// The wrenches of one period and what the two sides saw.
@@ -281,9 +284,13 @@ impl Bilateral {
         let mut scale = (1.0, 1.0);
         if s.passivity.is_some() {
             let arrived = self.received_m[POSE + 6];
-            let (packet, beta) =
-                self.slave_tank
-                    .update(f_s.as_mut_slice(), slave.twist.as_slice(), arrived, dt);
+            let (packet, beta) = self.slave_tank.update(
+                f_s.as_mut_slice(),
+                slave.twist.as_slice(),
+                slave.mobility.as_ref().map(|w| w.as_slice()),
+                arrived,
+                dt,
+            );
             self.packets.1 = packet;
             scale.1 = beta;
         }
@@ -321,9 +328,15 @@ impl Bilateral {
             let to_slave = map.motion_scale / map.force_scale;
             let mut f = f_m * to_slave;
             let arrived = self.received_s[POSE + 12];
-            let (packet, beta) =
-                self.master_tank
-                    .update(f.as_mut_slice(), master.twist.as_slice(), arrived, dt);
+            // The same wrench in slave units moves the master by W_m F_m = (W_m / (s / k_f)) F.
+            let mobility = master.mobility.map(|w| w / to_slave);
+            let (packet, beta) = self.master_tank.update(
+                f.as_mut_slice(),
+                master.twist.as_slice(),
+                mobility.as_ref().map(|w| w.as_slice()),
+                arrived,
+                dt,
+            );
             f_m = f / to_slave;
             self.packets.0 = packet;
             scale.0 = beta;
@@ -351,5 +364,19 @@ pub fn tool_state<V: crate::DynamicsView + ?Sized>(
     for (c, &v) in qd_c.iter().enumerate() {
         twist += j.column(c) * v;
     }
-    Ok(ToolState { pose, twist })
+    Ok(ToolState {
+        pose,
+        twist,
+        mobility: None,
+    })
+}
+
+/// The inverse task inertia Λ⁻¹ = J M⁻¹ Jᵀ of `tool` (Khatib 1987) at the state `view` was
+/// last set to (by [`tool_state`]), in the view's coordinates (the actuated ones of a closed
+/// arm): the twist change a wrench F at the tool causes over Δt is Δt Λ⁻¹ F.
+pub fn tool_mobility<V: crate::DynamicsView + ?Sized>(
+    view: &mut V,
+    tool: &crate::ToolFrame,
+) -> Result<Mat6, ambf_algorithms::LoopError> {
+    Ok(view.task(tool, false)?.lambda_inv)
 }

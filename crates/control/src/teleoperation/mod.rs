@@ -14,8 +14,8 @@ pub mod mapping;
 pub mod passivity;
 
 pub use bilateral::{
-    tool_state, Architecture, Bilateral, BilateralOutput, BilateralSettings, Coupling,
-    TankSettings, ToolState,
+    tool_mobility, tool_state, Architecture, Bilateral, BilateralOutput, BilateralSettings,
+    Coupling, TankSettings, ToolState,
 };
 pub use delay::DelayLine;
 pub use mapping::{Clutch, EngageRefused, TeleopMapping};

@@ -29,14 +29,32 @@
 //! booked with the velocity the step produced, f·v_k dt, the exact work of a held force under
 //! the built-in simulator's semi-implicit Euler (x_k − x_{k−1} = v_k dt). A plant with L steps
 //! of command latency (AMBF's lock-step has one) applies the force commanded at step j over
-//! step j + L, so the tank books the force commanded L + 1 updates ago, and reserves, before
-//! it admits a new force, the work the L forces still in flight will do at the present
-//! velocity. The controller limits f_k with the prediction that the velocity stays v_k; what
-//! the prediction misses can take the level below zero, a debt: the controller then lets no
-//! force through at all, whatever its predicted sign, until a packet has repaid it.
+//! step j + L, so the tank books the force commanded L + 1 updates ago.
+//!
+//! Before it admits a new force, the tank reserves the most work the L forces still in flight
+//! can do, and limits the new one to what is left, each at the velocity it will meet j
+//! periods on:
+//!
+//!   v̂_j = v_k + j (v_k − v_{k−1}) + Δt W Σ_{p=1..j} (f_p − f_0),
+//!
+//! the measured acceleration held, plus the velocity change of the port's own forces acting
+//! until then (f_p) relative to the one that just acted (f_0), with the port's mobility
+//! W = Λ⁻¹ = J M⁻¹ Jᵀ when known. The new force's own push is part of it, so its work under a
+//! scale β is a β + b β², b = Δt² fᵀ W f ≥ 0, and the controller solves for β exactly. Each
+//! force's work is bounded above by f·v̂_j + κ Σ_c |f_c| m_{j,c}, where m_j is the largest recent
+//! error of the j-period prediction, per component (it decays by half in [`MISS_HALF_LIFE`]
+//! updates; κ = [`MISS_FACTOR`]), the robust form of a tank's lower bound ε (Franken et al.).
+//! A miss beyond the bound can still take the level below zero, a debt: the controller then
+//! lets no force through at all, whatever its predicted sign, until a packet has repaid it.
 
 use super::delay::DelayLine;
 use ambf_spatial::Vec6;
+
+/// The periods in which the tank's memory of a velocity misprediction decays by half.
+pub const MISS_HALF_LIFE: f64 = 1000.0;
+
+/// How many times the largest recent misprediction the tank reserves against (κ).
+pub const MISS_FACTOR: f64 = 3.0;
 
 /// Input and output energy of one port (J).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -68,24 +86,37 @@ impl PortEnergy {
 pub struct EnergyTank {
     /// The energies booked at this port.
     pub energy: PortEnergy,
-    /// The tank's level (J; below zero only by what a one-step prediction missed).
+    /// The tank's level (J; below zero only by what a prediction missed beyond its bound).
     pub level: f64,
     /// The level above which energy is discarded (J).
     pub cap: f64,
     /// The share of the level sent to the other side each step (0–1).
     pub share: f64,
-    /// The energy the controller has dissipated and the cap has discarded (J).
+    /// The energy the cap has discarded (J).
     pub dissipated: f64,
+    /// The work the controller did not let through: the predicted bound of the forces asked
+    /// for less that of the forces admitted (J).
+    pub withheld: f64,
     /// The energy sent and received in packets (J).
     pub sent: f64,
     /// The energy received in packets (J).
     pub received: f64,
     /// The factor the controller scaled the last force by (1 when it was idle).
     pub scale: f64,
+    /// The largest recent error of the velocity predicted j periods ahead (row j − 1, per
+    /// component, in the port's velocity units).
+    pub velocity_miss: Vec<[f64; 6]>,
     /// The forces commanded in the last L + 1 updates, oldest first in ring order.
     held: Vec<[f64; 6]>,
     /// The ring's next slot (the oldest force).
     next: usize,
+    /// The velocity at the last update (`None` before the first).
+    last_velocity: Option<[f64; 6]>,
+    /// What each of the last L + 1 updates predicted for the periods ahead: entry
+    /// `u (L + 1) + j − 1` holds what update u (mod L + 1) predicted j periods on.
+    predicted: Vec<[f64; 6]>,
+    /// Updates so far.
+    updates: usize,
 }
 
 impl EnergyTank {
@@ -97,17 +128,23 @@ impl EnergyTank {
 
     /// The same at a plant that applies each command `latency` steps late.
     pub fn with_latency(cap: f64, share: f64, latency: usize) -> EnergyTank {
+        let n = latency + 1;
         EnergyTank {
             energy: PortEnergy::default(),
             level: 0.0,
             cap,
             share: share.clamp(0.0, 1.0),
             dissipated: 0.0,
+            withheld: 0.0,
             sent: 0.0,
             received: 0.0,
             scale: 1.0,
-            held: vec![[0.0; 6]; latency + 1],
+            velocity_miss: vec![[0.0; 6]; n],
+            held: vec![[0.0; 6]; n],
             next: 0,
+            last_velocity: None,
+            predicted: vec![[0.0; 6]; n * n],
+            updates: 0,
         }
     }
 
@@ -115,44 +152,134 @@ impl EnergyTank {
     /// force that acted over the last step at the velocity `v` it produced, limits the new
     /// force `f` (in place; at most 6 components) to what the tank holds, and returns the
     /// packet to send the other side and the factor β the force was scaled by: (packet, β).
-    pub fn update(&mut self, f: &mut [f64], v: &[f64], arrived: f64, dt: f64) -> (f64, f64) {
+    ///
+    /// `mobility`, when known, is the port's inverse inertia W (Λ⁻¹ = J M⁻¹ Jᵀ at a tool;
+    /// `f.len()`² numbers, column-major): a force f changes the velocity by Δt W f over a
+    /// period. Without it the prediction follows the measured acceleration alone.
+    pub fn update(
+        &mut self,
+        f: &mut [f64],
+        v: &[f64],
+        mobility: Option<&[f64]>,
+        arrived: f64,
+        dt: f64,
+    ) -> (f64, f64) {
         if arrived.is_finite() && arrived > 0.0 {
             self.level += arrived;
             self.received += arrived;
         }
-        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        let dim = f.len().min(v.len()).min(6);
+        let mobility = mobility.filter(|w| w.len() == dim * dim);
+        let dot = |a: &[f64; 6], b: &[f64; 6]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        // W x (zero when the mobility is not known).
+        let push = |x: &[f64; 6]| {
+            let mut out = [0.0; 6];
+            if let Some(w) = mobility {
+                for c in 0..dim {
+                    for r in 0..dim {
+                        out[r] += w[r + c * dim] * x[c];
+                    }
+                }
+            }
+            out
+        };
+        let n = self.held.len();
+        let mut vel = [0.0; 6];
+        vel[..dim].copy_from_slice(&v[..dim]);
+        // The measured acceleration, times Δt.
+        let mut dv = [0.0; 6];
+        if let Some(last) = &self.last_velocity {
+            for c in 0..6 {
+                dv[c] = vel[c] - last[c];
+            }
+        }
+        self.last_velocity = Some(vel);
         // The work of the force that acted over the last step, with the velocity it produced.
-        let p_held = dot(&self.held[self.next], v);
+        let acted = self.held[self.next];
+        let p_held = dot(&acted, &vel);
         self.energy.book(p_held, dt);
         self.level -= p_held * dt;
-        // What the forces still in flight will take at the present velocity.
-        let in_flight: f64 = (1..self.held.len())
-            .map(|i| dot(&self.held[(self.next + i) % self.held.len()], v).max(0.0) * dt)
-            .sum();
-        let p = dot(f, v);
-        let allowed = (self.level - in_flight).max(0.0) / dt;
-        self.scale = 1.0;
-        // Round-off of the books is not a debt.
-        let round_off = 1e-12 * (self.energy.input + self.received) + 1e-18;
-        if self.level - in_flight < -round_off {
-            // In debt (a force did more work than predicted): nothing passes until the debt
-            // is repaid, whatever the force's predicted sign.
-            self.scale = 0.0;
-            self.dissipated += p.max(0.0) * dt;
-            f.iter_mut().for_each(|x| *x = 0.0);
-        } else if p > allowed && p.is_finite() {
-            // Scale the force down to the allowed power: whatever the velocity turns out to
-            // be when it acts, a force scaled by β does β times the work.
-            self.scale = allowed / p;
-            for fi in f.iter_mut() {
-                *fi *= self.scale;
+        // How far the velocities the last updates predicted for now were from the measured one
+        // (update k − j predicted it j periods ahead).
+        let decay = 0.5f64.powf(1.0 / MISS_HALF_LIFE);
+        for j in 1..=n.min(self.updates) {
+            let pred = self.predicted[((self.updates - j) % n) * n + j - 1];
+            let miss = &mut self.velocity_miss[j - 1];
+            for c in 0..6 {
+                miss[c] = (miss[c] * decay).max((pred[c] - vel[c]).abs());
             }
-            self.dissipated += (p - allowed) * dt;
         }
-        let slot = &mut self.held[self.next];
-        *slot = [0.0; 6];
-        slot[..f.len()].copy_from_slice(f);
-        self.next = (self.next + 1) % self.held.len();
+        let slot = (self.updates % n) * n;
+        self.updates += 1;
+        // A force's work beyond its prediction j periods ahead is at most κ Σ |f_c| m_{j,c}.
+        let spread = |f: &[f64; 6], j: usize| {
+            let m = &self.velocity_miss[j - 1];
+            MISS_FACTOR * f.iter().zip(m).map(|(fc, mc)| fc.abs() * mc).sum::<f64>()
+        };
+        // v̂_j, from the change Σ_{p ≤ j} (f_p − f_0) of the port's own force.
+        let meets = |changed: &[f64; 6], j: usize| {
+            let w = push(changed);
+            let mut out = [0.0; 6];
+            for c in 0..6 {
+                out[c] = vel[c] + j as f64 * dv[c] + dt * w[c];
+            }
+            out
+        };
+        // The most the forces still in flight can take.
+        let mut changed = [0.0; 6];
+        let mut in_flight = 0.0;
+        for j in 1..n {
+            let fj = self.held[(self.next + j) % n];
+            for c in 0..6 {
+                changed[c] += fj[c] - acted[c];
+            }
+            let v_j = meets(&changed, j);
+            self.predicted[slot + j - 1] = v_j;
+            in_flight += ((dot(&fj, &v_j) + spread(&fj, j)) * dt).max(0.0);
+        }
+        // The new force's most work under a scale β, a β + b β²: a at the predicted velocity
+        // with its spread, b = Δt² fᵀ W f its own push.
+        let mut f_new = [0.0; 6];
+        f_new[..dim].copy_from_slice(&f[..dim]);
+        for c in 0..6 {
+            changed[c] -= acted[c];
+        }
+        let v_n = meets(&changed, n);
+        let a = (dot(&f_new, &v_n) + spread(&f_new, n)) * dt;
+        let b = (dt * dt * dot(&f_new, &push(&f_new))).max(0.0);
+        // Round-off of the books is not a debt, and may be spent: a force starting from rest
+        // does work (b) before any energy can have come in.
+        let round_off = 1e-12 * (self.energy.input + self.received) + 1e-18;
+        let allowed = self.level - in_flight + round_off;
+        self.scale = 1.0;
+        if allowed < 0.0 && f_new.iter().any(|x| *x != 0.0) {
+            // In debt, or the forces in flight may take more than the level: nothing passes,
+            // whatever the new force's predicted sign.
+            self.scale = 0.0;
+        } else if a + b > allowed.max(0.0) && (a + b).is_finite() {
+            // The scale that leaves exactly the allowed work: a β + b β² = allowed, β in [0, 1)
+            // (a + b > allowed ≥ 0, so a > 0 when b = 0).
+            let allowed = allowed.max(0.0);
+            let beta = if b > 1e-300 {
+                (-a + (a * a + 4.0 * b * allowed).sqrt()) / (2.0 * b)
+            } else {
+                allowed / a
+            };
+            self.scale = beta.clamp(0.0, 1.0);
+        }
+        let beta = self.scale;
+        if beta < 1.0 {
+            self.withheld += (a + b - (a * beta + b * beta * beta)).max(0.0);
+            f.iter_mut().for_each(|x| *x *= beta);
+            f_new.iter_mut().for_each(|x| *x *= beta);
+        }
+        // What this update predicts for the period the new force acts over, its push included.
+        let own = push(&f_new);
+        for c in 0..6 {
+            self.predicted[slot + n - 1][c] = v_n[c] + dt * own[c];
+        }
+        self.held[self.next] = f_new;
+        self.next = (self.next + 1) % n;
         if self.level > self.cap {
             self.dissipated += self.level - self.cap;
             self.level = self.cap;
@@ -240,8 +367,9 @@ impl PortEnergyMeter {
 mod tests {
     use super::*;
 
-    /// A port asked to give more than its tank holds gives exactly the level, its force
-    /// scaled; the force's work is booked at the next update.
+    /// A port asked to give more than its tank holds gives exactly the level (within the
+    /// round-off the tank may spend, 1e-12 of its books), its force scaled; the force's work
+    /// is booked at the next update.
     #[test]
     fn the_controller_leaves_exactly_what_the_tank_holds() {
         let dt = 1e-3;
@@ -252,16 +380,40 @@ mod tests {
         let p: f64 = f.iter().zip(&v).map(|(a, b)| a * b).sum();
         assert!(p > 0.0);
         let arrived = 0.1 * p * dt;
-        let (_, beta) = tank.update(&mut f, &v, arrived, dt);
-        assert!((beta - 0.1).abs() < 1e-12, "{beta}");
+        let (_, beta) = tank.update(&mut f, &v, None, arrived, dt);
+        assert!((beta - 0.1).abs() < 1e-11, "{beta}");
         for (a, b) in f.iter().zip(&f0) {
-            assert!((a - 0.1 * b).abs() < 1e-15);
+            assert!((a - 0.1 * b).abs() < 1e-11 * b.abs());
         }
         assert_eq!(tank.energy.output, 0.0);
-        let (_, beta) = tank.update(&mut [0.0; 3], &v, 0.0, dt);
+        let (_, beta) = tank.update(&mut [0.0; 3], &v, None, 0.0, dt);
         assert_eq!(beta, 1.0);
-        assert!(tank.level.abs() < 1e-15);
+        assert!(tank.level.abs() < 1e-15, "{}", tank.level);
         assert!((tank.energy.output - arrived).abs() < 1e-15);
+    }
+
+    /// With the port's mobility known, a force pushing a mass from rest is scaled so that its
+    /// own push, Δt² f² / m, is exactly what the tank holds: the work it then does under
+    /// semi-implicit Euler (v₁ = Δt f / m, booked f v₁ Δt) empties the tank and no more.
+    #[test]
+    fn with_the_mobility_a_push_from_rest_takes_exactly_the_level() {
+        let (dt, m) = (1e-3, 0.2);
+        let mut tank = EnergyTank::new(1.0, 0.0);
+        let level = 1e-6;
+        let mut f = [50.0];
+        let (_, beta) = tank.update(&mut f, &[0.0], Some(&[1.0 / m]), level, dt);
+        // Unscaled: Δt² f² / m = 1.25e-2 J; the level allows β f = sqrt(level m) / Δt.
+        let expected = (level * m).sqrt() / dt;
+        assert!(
+            (f[0] - expected).abs() < 1e-9 * expected,
+            "{} vs {expected}",
+            f[0]
+        );
+        assert!((beta - expected / 50.0).abs() < 1e-12);
+        let v1 = dt * f[0] / m;
+        tank.update(&mut [0.0], &[v1], Some(&[1.0 / m]), 0.0, dt);
+        assert!((tank.energy.output - level).abs() < 1e-9 * level);
+        assert!(tank.level.abs() < 1e-9 * level, "{}", tank.level);
     }
 
     /// Input work fills the tank, a share of it is sent, the cap discards, and an allowed
@@ -271,18 +423,18 @@ mod tests {
         let dt = 1e-3;
         let mut tank = EnergyTank::new(2e-3, 0.25);
         let mut f = [-2.0];
-        let (_, beta) = tank.update(&mut f, &[0.5], 0.0, dt);
+        let (_, beta) = tank.update(&mut f, &[0.5], None, 0.0, dt);
         assert_eq!((f, beta), ([-2.0], 1.0));
-        let (packet, _) = tank.update(&mut [-2.0], &[0.5], 0.0, dt);
+        let (packet, _) = tank.update(&mut [-2.0], &[0.5], None, 0.0, dt);
         assert!((tank.energy.input - 1e-3).abs() < 1e-15);
         assert!((packet - 0.25e-3).abs() < 1e-15);
         assert!((tank.level - 0.75e-3).abs() < 1e-15);
         for _ in 0..10 {
-            tank.update(&mut [-2.0], &[0.5], 1e-4, dt);
+            tank.update(&mut [-2.0], &[0.5], None, 1e-4, dt);
         }
         assert!(tank.level <= 2e-3);
         let mut f = [1.0];
-        let (_, beta) = tank.update(&mut f, &[0.5], 0.0, dt);
+        let (_, beta) = tank.update(&mut f, &[0.5], None, 0.0, dt);
         assert_eq!((f, beta), ([1.0], 1.0));
         let books = tank.energy.input - tank.energy.output;
         let held = tank.level + tank.sent + tank.dissipated - tank.received;
@@ -298,15 +450,16 @@ mod tests {
         let v = [1.0];
         // 1 mJ arrives; the first force would take 1 mJ at this velocity.
         let mut f = [1.0];
-        let (_, beta) = tank.update(&mut f, &v, 1e-3, dt);
+        let (_, beta) = tank.update(&mut f, &v, None, 1e-3, dt);
         assert_eq!(beta, 1.0);
-        // The second must wait: the first is still in flight and takes the whole level.
+        // The second must wait: the first is still in flight and takes the whole level (what
+        // passes is the round-off, 1e-12 of the books).
         let mut f = [1.0];
-        let (_, beta) = tank.update(&mut f, &v, 0.0, dt);
-        assert_eq!((f, beta), ([0.0], 0.0));
+        let (_, beta) = tank.update(&mut f, &v, None, 0.0, dt);
+        assert!(beta < 1e-11 && f[0] < 1e-11, "{beta}");
         assert_eq!(tank.energy.output, 0.0);
         // The first acted over the step just ended.
-        tank.update(&mut [0.0], &v, 0.0, dt);
+        tank.update(&mut [0.0], &v, None, 0.0, dt);
         assert!((tank.energy.output - 1e-3).abs() < 1e-15);
         assert!(tank.level.abs() < 1e-15);
     }

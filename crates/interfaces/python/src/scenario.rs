@@ -181,6 +181,7 @@ pub fn run_teleoperation<'py>(
     summary.set_item("exchanged", s.exchanged)?;
     summary.set_item("late_swing", s.late_swing)?;
     summary.set_item("dissipated", s.dissipated)?;
+    summary.set_item("withheld", s.withheld)?;
     summary.set_item("warnings", s.warnings.clone())?;
     summary.set_item("text", s.to_string())?;
     let pair = &result.pair;

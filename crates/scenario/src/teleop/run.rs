@@ -29,9 +29,13 @@ use ambf_control::{
     TreeView, VelocityFilter, VelocityFilterState, WrenchFrame,
 };
 use ambf_simulation::{Disturbance, Hand, Plant, PlantError};
-use ambf_spatial::{Vec3, Vec6};
+use ambf_spatial::{Mat6, Vec3, Vec6};
 use std::fmt;
 use std::time::{Duration, Instant};
+
+/// The periods between two evaluations of the tools' inverse task inertias for the passivity
+/// layer (they change with the configuration, slowly at a period of a millisecond).
+const MOBILITY_PERIODS: usize = 10;
 
 /// The columns of the pair's log.
 pub const PAIR_COLUMNS: &[&str] = &[
@@ -151,8 +155,10 @@ pub struct TeleopSummary {
     pub exchanged: f64,
     /// The largest |p_s − p_s,end| over the last 0.5 s (m).
     pub late_swing: f64,
-    /// The energy the passivity layer dissipated (J).
+    /// The energy the passivity tanks discarded above their caps (J).
     pub dissipated: f64,
+    /// The work the passivity controllers did not let through (their predicted bound, J).
+    pub withheld: f64,
     /// Both robots' loader warnings.
     pub warnings: Vec<String>,
 }
@@ -205,8 +211,8 @@ impl fmt::Display for TeleopSummary {
         writeln!(
             f,
             "  two-port energy            worst net output {:+.3e} J of {:.3e} J exchanged; \
-             passivity layer dissipated {:.3e} J",
-            self.worst_net_output, self.exchanged, self.dissipated
+             passivity layer withheld {:.3e} J (predicted), discarded {:.3e} J",
+            self.worst_net_output, self.exchanged, self.withheld, self.dissipated
         )?;
         writeln!(f, "  slave swing, last 0.5 s    {:.3e} m", self.late_swing)?;
         for w in &self.warnings {
@@ -309,6 +315,14 @@ impl<P: Plant> Arm<P> {
         )
         .map_err(|e| e.to_string())?;
         Ok((st, usable))
+    }
+
+    /// The tool's inverse task inertia at the state measured (the loops' mobility on a
+    /// closed arm), for the passivity layer's prediction.
+    fn mobility(&mut self) -> Result<Mat6, String> {
+        self.servo
+            .tool_mobility(&self.reader.q, &self.reader.qd)
+            .map_err(|e| e.to_string())
     }
 
     /// Commands `wrench` at the tool (gravity compensation added) for the state measured, or
@@ -546,6 +560,7 @@ pub fn run_teleoperation_on<S: Plant>(
     let mut done = 0;
     let mut stale_steps = 0;
     let mut previous: Option<(Vec6, Vec6)> = None;
+    let mut mobility = (None, None);
     let (mut ms, mut ss, mut slave_usable) = (m0, s0, true);
     for k in 0..steps {
         let t = k as f64 * dt;
@@ -569,6 +584,13 @@ pub fn run_teleoperation_on<S: Plant>(
             EnvironmentWrench::Estimated => Some(estimate),
             EnvironmentWrench::Coupling => None,
         };
+        if s.passivity.is_some() && k % MOBILITY_PERIODS == 0 {
+            mobility = (
+                Some(m.mobility().map_err(&err)?),
+                Some(sl.mobility().map_err(&err)?),
+            );
+        }
+        (ms.mobility, ss.mobility) = mobility;
         let out = tele.step(&ms, &ss, env.as_ref(), dt);
         // The hand's spring–damper (what the operator feels), and the force that carries the
         // hand's weight.
@@ -764,6 +786,7 @@ pub fn run_teleoperation_on<S: Plant>(
             .map(|p| (p - last_slave).norm())
             .fold(0.0, f64::max),
         dissipated: tele.master_tank.dissipated + tele.slave_tank.dissipated,
+        withheld: tele.master_tank.withheld + tele.slave_tank.withheld,
         warnings,
     };
     Ok(TeleopResult {

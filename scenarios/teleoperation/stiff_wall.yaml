@@ -1,8 +1,8 @@
 # A stiff wall with latency: the hand pushes the MTM handle 5 cm down; the PSM meets a
 # 50 kN/m wall 5 mm below its tool. Force scale 1, a stiff, lightly damped coupling
 # (20 kN/m, 20 N.s/m), a loosely held handle (5 N.s/m), 5 steps of delay each way. With the
-# passivity tanks the pair stays still (and the PSM lets go of the wall: see
-# docs/teleoperation.md); without them it goes unstable:
+# passivity tanks the two-port gives out no energy and the PSM stays on the wall
+# (docs/teleoperation.md, section 3); without them it goes unstable:
 #   ambf-force run scenarios/teleoperation/stiff_wall.yaml --set teleoperation.passivity=off
 # and both, overlaid:
 #   ambf-force run scenarios/teleoperation/stiff_wall.yaml --compare "teleoperation.passivity=off" \

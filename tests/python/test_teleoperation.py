@@ -67,6 +67,15 @@ def test_free_motion_scales_the_motion_by_0_4():
     assert r["summary"]["worst_net_output"] <= 1e-9 * r["summary"]["exchanged"]
 
 
+def test_the_stiff_wall_with_the_tanks_gives_out_no_energy_and_stays_on_the_wall():
+    r = af.run_teleoperation(str(TELE / "stiff_wall.yaml"))
+    s = r["summary"]
+    assert s["worst_net_output"] <= 1e-9 * s["exchanged"], s["worst_net_output"]
+    assert s["contact_force"] > 1.0, s["contact_force"]
+    # The tanks held back what the delayed coupling asked for (predicted work, J).
+    assert s["withheld"] > 0.0
+
+
 def test_a_bad_teleoperation_file_raises_naming_the_line(tmp_path):
     text = (TELE / "free_motion.yaml").read_text().replace("  slave: psm", "  slave: ecm")
     bad = tmp_path / "bad.yaml"

@@ -372,10 +372,12 @@ pub(crate) fn loop_residuals(
     q: &[f64],
 ) -> Result<(), DynamicsError> {
     crate::error::check("q", q, model.nq)?;
-    // Forward kinematics of the closures' support only (parents precede children).
+    // Forward kinematics of the closures' support only (parents precede children), with the
+    // joints' sines and cosines in one batch.
+    crate::kinematics::joint_sin_cos(data, q);
     for &i in &ld.support {
-        let base = data.o_m_i[model.parents[i]] * model.joint_placements[i];
-        data.o_m_i[i] = model.kinds[i].joint_placement(&base, q[model.idx_q[i]]);
+        let x_j = crate::kinematics::joint_placement_of(model, data, i, q);
+        data.o_m_i[i] = data.o_m_i[model.parents[i]] * x_j;
     }
     ld.factored = false;
     ld.g_valid = false;

@@ -13,7 +13,8 @@
 //! - passivity: the position–position two-port with the passivity layer never gives out
 //!   energy (the work of the wrenches that acted, with the twists they produced, within 1e-9
 //!   of the energy exchanged) at 3 and 5 steps, and the layer's own books equal that work;
-//! - a stiff wall at 5 steps: unstable without the layer, still with it (see the test).
+//! - a stiff wall at 5 steps: unstable without the layer; with it (the tools' mobilities
+//!   known) the two-port gives out nothing and the PSM stays on the wall.
 use ambf_algorithms::{solve_closure, Data, LoopData};
 use ambf_control::teleoperation::{
     tool_mobility, tool_state, Architecture, Bilateral, BilateralSettings, Coupling, TankSettings,

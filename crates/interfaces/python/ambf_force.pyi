@@ -478,7 +478,9 @@ def run_teleoperation(
     and ``felt_force`` in N and their ``force_ratio`` (felt / (force scale x contact), None
     out of contact), ``estimated_force`` (N, the wrench estimated from the slave's efforts
     with ``teleoperation.environment_wrench: estimated``, else None), ``worst_net_output``
-    and ``exchanged`` in J, ``late_swing`` in m, ``dissipated``, ``setup``, ``text``),
+    and ``exchanged`` in J, ``late_swing`` in m, ``dissipated`` (J the tanks discarded above
+    their caps), ``withheld`` (J of predicted work the passivity controllers held back),
+    ``setup``, ``text``),
     ``columns`` and ``pair`` (float64 array: t, the tracking error, felt, contact and
     estimated force in the camera frame, commanded forces, port energies, tank levels), ``master`` and ``slave`` (each ``columns`` and ``log``),
     ``elapsed_s`` and ``files`` (with ``out``). ValueError names the file, line and key of a

@@ -33,9 +33,10 @@ use ambf_spatial::{Mat6, Vec3, Vec6};
 use std::fmt;
 use std::time::{Duration, Instant};
 
-/// The periods between two evaluations of the tools' inverse task inertias for the passivity
-/// layer (they change with the configuration, slowly at a period of a millisecond).
-const MOBILITY_PERIODS: usize = 10;
+/// The time between two evaluations of the tools' inverse task inertias for the passivity
+/// layer (s): they change with the configuration, by a fraction of a percent over the tool's
+/// travel in this time, and what the stale value misses the tanks' miss bound takes.
+const MOBILITY_INTERVAL: f64 = 0.02;
 
 /// The columns of the pair's log.
 pub const PAIR_COLUMNS: &[&str] = &[
@@ -561,6 +562,7 @@ pub fn run_teleoperation_on<S: Plant>(
     let mut stale_steps = 0;
     let mut previous: Option<(Vec6, Vec6)> = None;
     let mut mobility = (None, None);
+    let mobility_periods = ((MOBILITY_INTERVAL / dt).round() as usize).max(1);
     let (mut ms, mut ss, mut slave_usable) = (m0, s0, true);
     for k in 0..steps {
         let t = k as f64 * dt;
@@ -584,7 +586,7 @@ pub fn run_teleoperation_on<S: Plant>(
             EnvironmentWrench::Estimated => Some(estimate),
             EnvironmentWrench::Coupling => None,
         };
-        if s.passivity.is_some() && k % MOBILITY_PERIODS == 0 {
+        if s.passivity.is_some() && k % mobility_periods == 0 {
             mobility = (
                 Some(m.mobility().map_err(&err)?),
                 Some(sl.mobility().map_err(&err)?),

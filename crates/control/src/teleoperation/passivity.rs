@@ -252,11 +252,13 @@ impl EnergyTank {
         let round_off = 1e-12 * (self.energy.input + self.received) + 1e-18;
         let allowed = self.level - in_flight + round_off;
         self.scale = 1.0;
-        if allowed < 0.0 && f_new.iter().any(|x| *x != 0.0) {
-            // In debt, or the forces in flight may take more than the level: nothing passes,
-            // whatever the new force's predicted sign.
+        let nonzero = f_new.iter().any(|x| *x != 0.0);
+        if nonzero && (allowed < 0.0 || !(a + b + allowed).is_finite()) {
+            // In debt, or the forces in flight may take more than the level, or no prediction
+            // can be made (a non-finite velocity or mobility): nothing passes, whatever the
+            // new force's predicted sign.
             self.scale = 0.0;
-        } else if a + b > allowed.max(0.0) && (a + b).is_finite() {
+        } else if a + b > allowed.max(0.0) {
             // The scale that leaves exactly the allowed work: a β + b β² = allowed, β in [0, 1)
             // (a + b > allowed ≥ 0, so a > 0 when b = 0).
             let allowed = allowed.max(0.0);
@@ -414,6 +416,19 @@ mod tests {
         tank.update(&mut [0.0], &[v1], Some(&[1.0 / m]), 0.0, dt);
         assert!((tank.energy.output - level).abs() < 1e-9 * level);
         assert!(tank.level.abs() < 1e-9 * level, "{}", tank.level);
+    }
+
+    /// A prediction that cannot be made (a non-finite velocity) lets nothing through.
+    #[test]
+    fn a_non_finite_velocity_lets_nothing_through() {
+        let dt = 1e-3;
+        let mut tank = EnergyTank::new(1.0, 0.0);
+        let mut f = [1.0, 2.0];
+        let (_, beta) = tank.update(&mut f, &[f64::NAN, 0.0], None, 1e-3, dt);
+        assert_eq!((f, beta), ([0.0, 0.0], 0.0));
+        let mut f = [1.0];
+        let (_, beta) = tank.update(&mut f, &[0.0], Some(&[f64::INFINITY]), 0.0, dt);
+        assert_eq!((f, beta), ([0.0], 0.0));
     }
 
     /// Input work fills the tank, a share of it is sent, the cap discards, and an allowed

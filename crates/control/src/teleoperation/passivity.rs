@@ -227,7 +227,7 @@ impl EnergyTank {
         };
         // The most the forces still in flight can take.
         let mut changed = [0.0; 6];
-        let mut in_flight = 0.0;
+        let (mut in_flight, mut in_flight_predicted) = (0.0, 0.0);
         for j in 1..n {
             let fj = self.held[(self.next + j) % n];
             for c in 0..6 {
@@ -236,6 +236,7 @@ impl EnergyTank {
             let v_j = meets(&changed, j);
             self.predicted[slot + j - 1] = v_j;
             in_flight += ((dot(&fj, &v_j) + spread(&fj, j)) * dt).max(0.0);
+            in_flight_predicted += (dot(&fj, &v_j) * dt).max(0.0);
         }
         // The new force's most work under a scale β, a β + b β²: a at the predicted velocity
         // with its spread, b = Δt² fᵀ W f its own push.
@@ -245,7 +246,8 @@ impl EnergyTank {
             changed[c] -= acted[c];
         }
         let v_n = meets(&changed, n);
-        let a = (dot(&f_new, &v_n) + spread(&f_new, n)) * dt;
+        let a_predicted = dot(&f_new, &v_n) * dt;
+        let a = a_predicted + spread(&f_new, n) * dt;
         let b = (dt * dt * dot(&f_new, &push(&f_new))).max(0.0);
         // Round-off of the books is not a debt, and may be spent: a force starting from rest
         // does work (b) before any energy can have come in.
@@ -282,11 +284,16 @@ impl EnergyTank {
         }
         self.held[self.next] = f_new;
         self.next = (self.next + 1) % n;
-        if self.level > self.cap {
-            self.dissipated += self.level - self.cap;
-            self.level = self.cap;
+        // What the admitted wrenches are predicted to take stays in the tank: the cap
+        // discards, and the packet shares, only the level above it (the bound's margin may be
+        // shared: the other side may need it to repay a debt).
+        let committed = in_flight_predicted + (a_predicted * beta + b * beta * beta).max(0.0);
+        let keep = self.cap.max(committed);
+        if self.level > keep {
+            self.dissipated += self.level - keep;
+            self.level = keep;
         }
-        let packet = self.share * self.level.max(0.0);
+        let packet = self.share * (self.level - committed).max(0.0);
         self.level -= packet;
         self.sent += packet;
         (packet, self.scale)
@@ -416,6 +423,24 @@ mod tests {
         tank.update(&mut [0.0], &[v1], Some(&[1.0 / m]), 0.0, dt);
         assert!((tank.energy.output - level).abs() < 1e-9 * level);
         assert!(tank.level.abs() < 1e-9 * level, "{}", tank.level);
+    }
+
+    /// What an admitted force may still take is neither shared nor discarded: a tank that
+    /// admits a force taking its whole level sends no packet, and the force's work then
+    /// leaves it empty, not in debt.
+    #[test]
+    fn the_energy_of_an_admitted_force_stays_in_the_tank() {
+        let dt = 1e-3;
+        let mut tank = EnergyTank::with_latency(1.0, 0.5, 1);
+        let v = [1.0];
+        let mut f = [1.0];
+        let (packet, beta) = tank.update(&mut f, &v, None, 1e-3, dt);
+        assert_eq!(beta, 1.0);
+        assert!(packet.abs() < 1e-15, "{packet}");
+        tank.update(&mut [0.0], &v, None, 0.0, dt);
+        tank.update(&mut [0.0], &v, None, 0.0, dt);
+        assert!((tank.energy.output - 1e-3).abs() < 1e-15);
+        assert!(tank.level.abs() < 1e-15, "{}", tank.level);
     }
 
     /// A prediction that cannot be made (a non-finite velocity) lets nothing through.

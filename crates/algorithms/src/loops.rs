@@ -82,6 +82,8 @@ pub struct LoopData {
     /// tolerance it met and its residuals: closing the same configuration again (a simulator's
     /// next step from the state it committed) costs a comparison.
     closed_at: Vec<f64>,
+    /// The configuration before the last chord step ([`chord_steps`]), to undo it.
+    chord_q: Vec<f64>,
     closed: Option<(ClosureReport, f64)>,
     closed_phi: (DVector<f64>, DVector<f64>),
     pub(crate) rhs1: Vec<f64>,
@@ -225,6 +227,7 @@ impl LoopData {
             factored: false,
             g_valid: false,
             closed_at: vec![f64::NAN; model.nq],
+            chord_q: vec![0.0; model.nq],
             closed: None,
             closed_phi: (DVector::zeros(m1), DVector::zeros(m2)),
             rhs1: vec![0.0; m1],
@@ -574,6 +577,64 @@ pub fn solve_closure(
     Ok(report)
 }
 
+/// At most this many chord steps (see [`chord_steps`]) before Newton's method takes over.
+const CHORD_MAX_STEPS: usize = 4;
+/// The factor by which a chord step must cut the primary residual to be kept.
+const CHORD_CONTRACTION: f64 = 0.1;
+/// The largest offset of any coordinate (rad or m) from the factored configuration at which
+/// chord steps are tried.
+const CHORD_REACH: f64 = 0.05;
+
+/// Chord (simplified Newton) steps `Δq_p = −K_p(q_f)⁺ φ(q)` with the factorisation at the
+/// configuration q_f factored last, when `q` lies near it (a simulator's step from the state
+/// it closed): there the steps converge linearly, at a rate of the order of K's change from
+/// q_f, without a Jacobian or a factorisation each (the chord method: C. T. Kelley,
+/// *Iterative Methods for Linear and Nonlinear Equations*, 1995, ch. 5). Steps while the
+/// primary residual is at least `tol` and each step cuts it by [`CHORD_CONTRACTION`]; a step
+/// that does not is undone. Returns the steps kept and whether `ld`'s residuals are those of
+/// `q`. Newton's method has the last word: it factors at the final `q` and tests there.
+fn chord_steps(
+    model: &Model,
+    data: &mut Data,
+    ld: &mut LoopData,
+    q: &mut [f64],
+    tol: f64,
+) -> Result<(usize, bool), DynamicsError> {
+    let amax = |v: &DVector<f64>| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    let near = q
+        .iter()
+        .zip(&ld.factored_at)
+        .all(|(a, b)| (a - b).abs() <= CHORD_REACH);
+    if !(ld.factored && near) {
+        return Ok((0, false));
+    }
+    loop_residuals(model, data, ld, q)?;
+    let mut res = amax(&ld.phi_pos);
+    let mut steps = 0;
+    while steps < CHORD_MAX_STEPS && res >= tol && res.is_finite() {
+        ld.chord_q.copy_from_slice(q);
+        for r in 0..ld.rhs1.len() {
+            ld.rhs1[r] = -ld.phi_pos[r];
+        }
+        for r in 0..ld.rhs2.len() {
+            ld.rhs2[r] = -ld.phi_rot[r];
+        }
+        ld.solve_passive();
+        for (c, &k) in ld.passive.iter().enumerate() {
+            q[k] += ld.x[c];
+        }
+        loop_residuals(model, data, ld, q)?;
+        let cut = amax(&ld.phi_pos);
+        if cut.is_nan() || cut > CHORD_CONTRACTION * res {
+            q.copy_from_slice(&ld.chord_q);
+            return Ok((steps, false));
+        }
+        res = cut;
+        steps += 1;
+    }
+    Ok((steps, true))
+}
+
 /// Newton's method of [`solve_closure`].
 fn solve_closure_newton(
     model: &Model,
@@ -584,13 +645,17 @@ fn solve_closure_newton(
     max_iter: usize,
 ) -> Result<ClosureReport, LoopError> {
     let amax = |v: &DVector<f64>| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-    let mut it = 0;
+    // `fresh`: the residuals in `ld` are those of `q`.
+    let (mut it, mut fresh) = chord_steps(model, data, ld, q, tol)?;
     let mut last_step = f64::INFINITY;
     // Whether the secondary rows can still move the passive coordinates (their level's rank
     // at the last factorisation); when they cannot, the primary residual alone decides.
     let mut secondary_free = true;
     loop {
-        loop_residuals(model, data, ld, q)?;
+        if !fresh {
+            loop_residuals(model, data, ld, q)?;
+        }
+        fresh = false;
         let res = amax(&ld.phi_pos);
         if !res.is_finite() || q.iter().any(|x| !x.is_finite()) {
             return Err(LoopError::NotClosed {

@@ -164,6 +164,48 @@ fn closed_at(m: &Model, d: &mut Data, ld: &mut LoopData, q: &[f64], qa: &[f64]) 
 }
 
 #[test]
+fn a_warm_closure_a_step_away_lands_where_a_cold_one_does() {
+    // A simulator's step: from a closed q, the actuated coordinates move by Δt q̇_a and the
+    // passive ones by Δt G q̇_a, which leaves the loops open by O(Δt²). The workspace that
+    // closed q (its factorisation there: chord steps) and a new one (Newton from the same
+    // start) must close it to the same configuration; a workspace factored beyond the chord
+    // steps' reach, too.
+    for name in ["mtm", "psm", "ecm"] {
+        let m = load(name);
+        let (mut d, mut warm) = (Data::new(&m), LoopData::new(&m));
+        let mut r = Lcg(31);
+        for _ in 0..10 {
+            let pose = random_pose(&m, &warm, &mut r);
+            let qa: Vec<f64> = warm.actuated.iter().map(|&k| pose[k]).collect();
+            let q0 = closed_at(&m, &mut d, &mut warm, &vec![0.0; m.nv], &qa);
+            let na = warm.actuated.len();
+            let va: Vec<f64> = (0..na).map(|_| 2.0 * (r.u() - 0.5)).collect();
+            let (qd, _) = closed_motion(&m, &mut d, &mut warm, &q0, &va).unwrap();
+            let dt = 1e-3;
+            let start: Vec<f64> = (0..m.nv).map(|k| q0[k] + dt * qd[k]).collect();
+            let mut far = LoopData::new(&m);
+            let mut far_q = vec![0.0; m.nv];
+            solve_closure(&m, &mut d, &mut far, &mut far_q, 1e-12, 50).unwrap();
+            let mut results = Vec::new();
+            for ld in [&mut warm, &mut LoopData::new(&m), &mut far] {
+                let mut q = start.clone();
+                let rep = solve_closure(&m, &mut d, ld, &mut q, 1e-12, 50)
+                    .unwrap_or_else(|e| panic!("{name}: {e}"));
+                assert!(rep.pivot_residual < 1e-12, "{name}: {rep:?}");
+                results.push(q);
+            }
+            for q in &results[1..] {
+                let gap = q
+                    .iter()
+                    .zip(&results[0])
+                    .fold(0.0_f64, |g, (a, b)| g.max((a - b).abs()));
+                assert!(gap < 1e-10, "{name}: the closures differ by {gap:e}");
+            }
+        }
+    }
+}
+
+#[test]
 fn closed_motion_matches_finite_differences_along_a_closed_trajectory() {
     // q(t) = closure(q_a(t)), q_a(t) = q_a + t q̇_a + ½ t² q̈_a: compare q̇ = G q̇_a and
     // q̈ = G q̈_a + c with central differences of the solved configurations.

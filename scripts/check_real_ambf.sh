@@ -12,6 +12,13 @@
 #
 #   scripts/check_real_ambf.sh /path/to/ambf_simulator [OUT_DIR]
 #   ROBOTS="psm ecm" scripts/check_real_ambf.sh ...   (a subset of: mtm kuka psm ecm)
+#   SELF_COLLISION=off scripts/check_real_ambf.sh ...  (every body in a collision group of its
+#       own, so that no two links of the robot collide: AMBF otherwise makes every pair of
+#       bodies that no joint connects collide)
+#   AMBF_ARGS="--plugins $PWD/ambf_plugins/solver_iterations/build/libambf_force_solver_iterations.so" \
+#       scripts/check_real_ambf.sh ...  (more arguments for ambf_simulator: here the plugin that
+#       gives Bullet's solver AMBF_SOLVER_ITERATIONS iterations, 200 by default, instead of
+#       AMBF's 10; see ambf_plugins/solver_iterations/README.md and docs/stepping.md §8)
 #
 # AMBF runs headless with a fixed 1 ms step (-g false -t true -p 1000) on a copy of each robot
 # file without its `gravity: {0,0,0}` line, so that AMBF's world gravity (-9.81 z) applies as
@@ -39,6 +46,12 @@ ROBOTS="${ROBOTS:-mtm kuka psm ecm}"
 want() { [[ " $ROBOTS " == *" $1 "* ]]; }
 for robot in kuka mtm psm ecm; do
     sed '/^gravity:/d' "$ROOT/models/blender-$robot.yaml" > "$WORK/$robot.yaml"
+    if [[ "${SELF_COLLISION:-on}" == off ]]; then
+        # `collision groups: [g]` or `collision groups:` + `- g`: group 100 + the body's index.
+        awk '/^  collision groups:/ { n++; if ($0 ~ /\[/) print "  collision groups: [" 100 + n "]";
+             else { print; getline; print "  - " 100 + n } next } { print }' \
+            "$WORK/$robot.yaml" > "$WORK/$robot.tmp" && mv "$WORK/$robot.tmp" "$WORK/$robot.yaml"
+    fi
 done
 
 PORT="$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')"
@@ -57,7 +70,9 @@ pids+=($!)
 sleep 2
 
 start_ambf() {
-    "$AMBF" -g false -t true -p 1000 -a "$WORK/$1.yaml" > "$OUT/ambf_$1.log" 2>&1 &
+    local extra=()
+    read -r -a extra <<< "${AMBF_ARGS:-}"
+    "$AMBF" -g false -t true -p 1000 "${extra[@]}" -a "$WORK/$1.yaml" > "$OUT/ambf_$1.log" 2>&1 &
     AMBF_PID=$!
     pids+=("$AMBF_PID")
     sleep 8 # AMBF loads the meshes and advertises its topics

@@ -40,6 +40,7 @@ cargo build --release -p ambf-force --manifest-path "$ROOT/Cargo.toml"
 BIN="$ROOT/target/release/ambf-force"
 
 mkdir -p "$OUT"
+failed=() # the runs that failed (the others still run)
 WORK="$(mktemp -d)"
 ln -s "$ROOT/models/meshes" "$WORK/meshes"
 ROBOTS="${ROBOTS:-mtm kuka psm ecm}"
@@ -88,7 +89,7 @@ run_both() { # NAME SCENARIO ARGS...
     echo
     echo "==> $name on the real AMBF"
     "$BIN" run "$ROOT/scenarios/$scenario" --plant ambf --lockstep --reset \
-        --plant-gravity 0,0,-9.81 --quiet --out "$OUT/$name" "$@"
+        --plant-gravity 0,0,-9.81 --quiet --out "$OUT/$name" "$@" || failed+=("$name")
     echo "==> $name in the built-in simulator"
     local dur=()
     for a in "$@"; do [[ "$a" == --duration ]] && dur=(--duration 2); done
@@ -107,7 +108,7 @@ CRTK_PID=$!
 pids+=("$CRTK_PID")
 sleep 3
 "$BIN" run "$ROOT/scenarios/mtm_full_gravity_hold.yaml" --plant crtk --ns /MTMR --duration 2 \
-    --quiet --out "$OUT/mtm_full_gravity_hold_crtk"
+    --quiet --out "$OUT/mtm_full_gravity_hold_crtk" || failed+=(mtm_full_gravity_hold_crtk)
 kill "$CRTK_PID" 2>/dev/null || true
 wait "$CRTK_PID" 2>/dev/null || true
 stop_ambf
@@ -128,3 +129,7 @@ for robot in psm ecm; do
 done
 echo
 echo "check_real_ambf.sh: outputs in $OUT"
+if ((${#failed[@]})); then
+    echo "check_real_ambf.sh: failed: ${failed[*]}" >&2
+    exit 1
+fi

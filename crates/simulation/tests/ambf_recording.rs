@@ -1,5 +1,6 @@
-//! Agreement with AMBF itself: the KUKA LWR falling under gravity (tests/data, recorded by
-//! AMBF 2.0 at a fixed 1 ms step; see tests/data/README.md).
+//! Agreement with AMBF itself: the KUKA LWR falling under gravity, and under a step of joint
+//! efforts with Bullet's solver converged (tests/data, recorded by AMBF 2.0 at a fixed 1 ms
+//! step; see tests/data/README.md).
 mod common;
 use ambf_simulation::{Integrator, SimOptions, Simulator};
 
@@ -50,4 +51,73 @@ fn kuka_free_fall_matches_ambf_recording() {
         };
         assert!(emax < bound, "{emax} ≥ {bound} up to {steps} ms");
     }
+}
+
+/// The KUKA under a step of constant joint efforts, no gravity (the file's own), against AMBF
+/// 2.0 with Bullet's solver given 200 iterations instead of AMBF's default 10
+/// (`ambf_plugins/solver_iterations`; tests/data/README.md): the default simulator, replaying
+/// the efforts that acted. Measured max |q − q_AMBF| over all joints: 7.7e-5 rad up to 0.1 s
+/// and 2.8e-4 rad up to 0.27 s, the last step before the first joint limit (against AMBF's
+/// default 10 iterations, the same model and efforts: 2.6e-3 and 6.1e-3 rad). Asserted with
+/// margin: 1.5e-4 and 5e-4 rad.
+#[test]
+fn kuka_effort_step_matches_ambf_with_a_converged_solver() {
+    let model = ambf_model::Model::from_adf(
+        &common::manifest().join("../../models/blender-kuka.yaml"),
+        &ambf_description::LoadOptions::default(),
+    )
+    .expect("KUKA model");
+    assert_eq!(model.gravity, ambf_spatial::Vec3::zeros());
+    let n = model.nv;
+    let csv = std::fs::read_to_string(
+        common::manifest().join("tests/data/kuka_effort_step_200_iterations.csv"),
+    )
+    .expect("recording");
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let column = |prefix: &str, name: &str| {
+        header
+            .iter()
+            .position(|c| *c == format!("{prefix}_{name}"))
+            .unwrap_or_else(|| panic!("no column {prefix}_{name}"))
+    };
+    let names: Vec<&str> = model.joint_names().collect();
+    let (qc, tc): (Vec<usize>, Vec<usize>) = names
+        .iter()
+        .map(|name| (column("q", name), column("tau", name)))
+        .unzip();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().expect("a number")).collect())
+        .collect();
+    assert_eq!(rows.len(), 1500);
+    let opts = SimOptions {
+        integrator: Integrator::SemiImplicitEuler,
+        latency_steps: 0,
+        ..SimOptions::default()
+    };
+    let mut sim = Simulator::new(model, opts);
+    // Row k's efforts act over (t_k, t_k + 1 ms]; the first step had none.
+    let mut acting = vec![0.0; n];
+    let mut worst = 0.0f64;
+    let mut at_100_ms = f64::NAN;
+    for row in &rows {
+        let t = row[0];
+        if t > 0.2705 {
+            break;
+        }
+        sim.step(&acting).unwrap();
+        let err = (0..n)
+            .map(|j| (sim.q()[j] - row[qc[j]]).abs())
+            .fold(0.0, f64::max);
+        worst = worst.max(err);
+        if (t - 0.1).abs() < 1e-6 {
+            at_100_ms = worst;
+        }
+        for j in 0..n {
+            acting[j] = row[tc[j]];
+        }
+    }
+    println!("max |q − q_AMBF(200 iterations)|: {at_100_ms:.2e} rad up to 0.1 s, {worst:.2e} up to 0.27 s");
+    assert!(at_100_ms < 1.5e-4, "{at_100_ms} up to 0.1 s");
+    assert!(worst < 5e-4, "{worst} up to 0.27 s");
 }

@@ -27,8 +27,17 @@ fn main() {
         },
     )
     .expect("KUKA model");
-    let csv = std::fs::read_to_string(root.join("tests/data/kuka_gravity_free_fall_nofloor.csv"))
-        .expect("recording");
+    // `--recording FILE` (a tests/data file name or a path): the free fall to compare with;
+    // by default AMBF's with its 10 solver iterations.
+    let args: Vec<String> = std::env::args().collect();
+    let file = args
+        .iter()
+        .position(|a| a == "--recording")
+        .and_then(|i| args.get(i + 1))
+        .map_or("kuka_gravity_free_fall_nofloor.csv", String::as_str);
+    let path = root.join("tests/data").join(file);
+    let csv = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("the recording {}: {e}", path.display()));
     let n = model.nv;
     let rec: Vec<Vec<f64>> = csv
         .lines()

@@ -14,9 +14,31 @@ use ambf_simulation::{Integrator, SimOptions, Simulator};
 /// (±0.2 % in c changes the 0.5 s error threefold).
 #[test]
 fn kuka_free_fall_matches_ambf_recording() {
+    free_fall_within(
+        "kuka_gravity_free_fall_nofloor.csv",
+        [(100, 3e-4), (250, 7e-4), (500, 4e-3)],
+    );
+}
+
+/// The same free fall, AMBF re-recorded with Bullet's solver at 200 iterations instead of its
+/// default 10 (`ambf_plugins/solver_iterations`; tests/data/README.md). Measured: 7.1e-6 rad
+/// up to 0.1 s, 3.0e-5 up to 0.25 s, 1.07e-3 up to 0.5 s (the early error was the solver's;
+/// what grows later is the damping's discrete order: `examples/ambf_variants.rs
+/// --recording kuka_gravity_free_fall_200_iterations.csv`). Asserted with margin.
+#[test]
+fn kuka_free_fall_matches_ambf_with_a_converged_solver() {
+    free_fall_within(
+        "kuka_gravity_free_fall_200_iterations.csv",
+        [(100, 2e-5), (250, 6e-5), (500, 1.5e-3)],
+    );
+}
+
+/// The default simulator falls from q = 0 with zero efforts beside `recording`; the max
+/// |q − q_AMBF| over all joints up to each (steps, bound) stays below the bound.
+fn free_fall_within(recording: &str, bounds: [(usize, f64); 3]) {
     let model = common::kuka();
     let n = model.nv;
-    let rec = common::ambf_recording(n);
+    let rec = common::ambf_recording_file(recording, n);
     assert!(rec.len() >= 500);
     let opts = SimOptions {
         integrator: Integrator::SemiImplicitEuler,
@@ -44,12 +66,15 @@ fn kuka_free_fall_matches_ambf_recording() {
             "max |q − q_AMBF| up to {steps} ms: {emax:.3e}, per joint [{}]",
             per.join(", ")
         );
-        let bound = match steps {
-            100 => 3e-4,
-            250 => 7e-4,
-            _ => 4e-3,
-        };
-        assert!(emax < bound, "{emax} ≥ {bound} up to {steps} ms");
+        let bound = bounds
+            .iter()
+            .find(|(s, _)| s == steps)
+            .map(|(_, b)| *b)
+            .expect("a bound per reported step");
+        assert!(
+            emax < bound,
+            "{recording}: {emax} ≥ {bound} up to {steps} ms"
+        );
     }
 }
 

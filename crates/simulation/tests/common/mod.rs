@@ -70,9 +70,13 @@ pub fn pendulum(m: f64, l: f64, limits: (f64, f64)) -> Model {
 
 /// The AMBF recording: per row (after step k), q in model order.
 pub fn ambf_recording(nv: usize) -> Vec<Vec<f64>> {
-    let csv =
-        std::fs::read_to_string(manifest().join("tests/data/kuka_gravity_free_fall_nofloor.csv"))
-            .expect("recording");
+    ambf_recording_file("kuka_gravity_free_fall_nofloor.csv", nv)
+}
+
+/// The joint positions (first `nv` columns after t) of a recording in tests/data.
+pub fn ambf_recording_file(name: &str, nv: usize) -> Vec<Vec<f64>> {
+    let csv = std::fs::read_to_string(manifest().join("tests/data").join(name))
+        .unwrap_or_else(|e| panic!("the recording {name}: {e}"));
     csv.lines()
         .skip(1)
         .map(|l| {

@@ -581,6 +581,11 @@ pub fn solve_closure(
 const CHORD_MAX_STEPS: usize = 4;
 /// The factor by which a chord step must cut the primary residual to be kept.
 const CHORD_CONTRACTION: f64 = 0.1;
+/// Chord steps go on below the tolerance, to `tol · CHORD_TARGET` (or until a step no longer
+/// contracts, at round-off): the closure then lands as deep inside the tolerance as Newton's
+/// quadratic last step would put it, so that configurations closed along a path (finite
+/// differences of closed configurations) do not scatter across the tolerance.
+const CHORD_TARGET: f64 = 1e-3;
 /// The largest offset of any coordinate (rad or m) from the factored configuration at which
 /// chord steps are tried.
 const CHORD_REACH: f64 = 0.05;
@@ -590,9 +595,10 @@ const CHORD_REACH: f64 = 0.05;
 /// it closed): there the steps converge linearly, at a rate of the order of K's change from
 /// q_f, without a Jacobian or a factorisation each (the chord method: C. T. Kelley,
 /// *Iterative Methods for Linear and Nonlinear Equations*, 1995, ch. 5). Steps while the
-/// primary residual is at least `tol` and each step cuts it by [`CHORD_CONTRACTION`]; a step
-/// that does not is undone. Returns the steps kept and whether `ld`'s residuals are those of
-/// `q`. Newton's method has the last word: it factors at the final `q` and tests there.
+/// primary residual is at least `tol ·` [`CHORD_TARGET`] and each step cuts it by
+/// [`CHORD_CONTRACTION`]; a step that does not is undone. Returns the steps kept and whether `ld`'s residuals are those of
+/// `q`. Newton's method has the last word: it factors at the final `q` and tests there. Only
+/// where the secondary rows have no freedom left (see the body).
 fn chord_steps(
     model: &Model,
     data: &mut Data,
@@ -605,13 +611,17 @@ fn chord_steps(
         .iter()
         .zip(&ld.factored_at)
         .all(|(a, b)| (a - b).abs() <= CHORD_REACH);
-    if !(ld.factored && near) {
+    // Only where the secondary rows leave the passive coordinates no freedom (their rank at
+    // the held factorisation is zero): the primary rows then fix the solution, which the chord
+    // steps reach as Newton's would. Where the secondary rows are solved in least squares,
+    // their Gauss–Newton convergence needs Newton's own steps.
+    if !(ld.factored && near && ld.solver.ranks().1 == 0) {
         return Ok((0, false));
     }
     loop_residuals(model, data, ld, q)?;
     let mut res = amax(&ld.phi_pos);
     let mut steps = 0;
-    while steps < CHORD_MAX_STEPS && res >= tol && res.is_finite() {
+    while steps < CHORD_MAX_STEPS && res >= tol * CHORD_TARGET && res.is_finite() {
         ld.chord_q.copy_from_slice(q);
         for r in 0..ld.rhs1.len() {
             ld.rhs1[r] = -ld.phi_pos[r];

@@ -16,7 +16,7 @@
 #       own, so that no two links of the robot collide: AMBF otherwise makes every pair of
 #       bodies that no joint connects collide)
 #   AMBF_ARGS="--plugins $PWD/ambf_plugins/solver_iterations/build/libambf_force_solver_iterations.so" \
-#       scripts/check_real_ambf.sh ...  (more arguments for ambf_simulator: here the plugin that
+#       scripts/check_real_ambf.sh ...  (more arguments for ambf_simulator, split at spaces: here the plugin that
 #       gives Bullet's solver AMBF_SOLVER_ITERATIONS iterations, 200 by default, instead of
 #       AMBF's 10; see ambf_plugins/solver_iterations/README.md and docs/stepping.md §8)
 #
@@ -48,7 +48,8 @@ want() { [[ " $ROBOTS " == *" $1 "* ]]; }
 for robot in kuka mtm psm ecm; do
     sed '/^gravity:/d' "$ROOT/models/blender-$robot.yaml" > "$WORK/$robot.yaml"
     if [[ "${SELF_COLLISION:-on}" == off ]]; then
-        # `collision groups: [g]` or `collision groups:` + `- g`: group 100 + the body's index.
+        # `collision groups: [g]` or `collision groups:` + `- g` (one group per body, as in the
+        # shipped files): group 100 + the body's index.
         awk '/^  collision groups:/ { n++; if ($0 ~ /\[/) print "  collision groups: [" 100 + n "]";
              else { print; getline; print "  - " 100 + n } next } { print }' \
             "$WORK/$robot.yaml" > "$WORK/$robot.tmp" && mv "$WORK/$robot.tmp" "$WORK/$robot.yaml"
@@ -93,7 +94,8 @@ run_both() { # NAME SCENARIO ARGS...
     echo "==> $name in the built-in simulator"
     local dur=()
     for a in "$@"; do [[ "$a" == --duration ]] && dur=(--duration 2); done
-    "$BIN" run "$ROOT/scenarios/$scenario" --quiet --out "$OUT/${name}_builtin" "${dur[@]}"
+    "$BIN" run "$ROOT/scenarios/$scenario" --quiet --out "$OUT/${name}_builtin" "${dur[@]}" ||
+        failed+=("${name}_builtin")
 }
 
 if want mtm; then

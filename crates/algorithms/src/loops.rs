@@ -106,7 +106,9 @@ pub struct LoopData {
 /// Outcome of the position-level closure.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClosureReport {
-    /// Newton iterations run (0 when the start was already closed).
+    /// Steps that moved the passive coordinates: chord steps (see [`solve_closure`]) and
+    /// Newton iterations (0 when the start was already closed to `tol / 1000`, or closed and
+    /// far from the last factored configuration).
     pub iterations: usize,
     /// Largest primary residual (m) after solving.
     pub pivot_residual: f64,
@@ -126,7 +128,7 @@ pub enum LoopError {
         "the loops did not close: pivot residual {pivot_residual:.3e} m after {iterations} iterations (start too far from a closed configuration, or the loop cannot close)"
     )]
     NotClosed {
-        /// Newton iterations run.
+        /// Steps run (chord steps and Newton iterations).
         iterations: usize,
         /// Largest loop residual when Newton stopped: the pivot rows' (m), with the secondary
         /// rows' (m or rad) included when the iterations ran out.
@@ -544,9 +546,10 @@ pub(crate) fn prepare(
 }
 
 /// Solves the passive coordinates of `q` (the actuated ones stay) so that the loops close,
-/// by Newton's method on the prioritised rows, `K_p Δq_p = −φ`. Fails, leaving `q` at the
+/// by Newton's method on the prioritised rows, `K_p Δq_p = −φ`, after chord steps from the
+/// last factorisation when `q` lies near it ([`chord_steps`]). Fails, leaving `q` at the
 /// best iterate, when the pivot residual does not fall below `tol` (m) within `max_iter`
-/// iterations. On success `ld.phi_pos`, `ld.phi_rot` are the residuals of the returned `q`.
+/// steps (chord steps and Newton iterations together). On success `ld.phi_pos`, `ld.phi_rot` are the residuals of the returned `q`.
 pub fn solve_closure(
     model: &Model,
     data: &mut Data,
@@ -605,8 +608,8 @@ fn chord_steps(
     ld: &mut LoopData,
     q: &mut [f64],
     tol: f64,
+    max_iter: usize,
 ) -> Result<(usize, bool), DynamicsError> {
-    let amax = |v: &DVector<f64>| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
     let near = q
         .iter()
         .zip(&ld.factored_at)
@@ -619,9 +622,9 @@ fn chord_steps(
         return Ok((0, false));
     }
     loop_residuals(model, data, ld, q)?;
-    let mut res = amax(&ld.phi_pos);
+    let mut res = max_abs(ld.phi_pos.iter());
     let mut steps = 0;
-    while steps < CHORD_MAX_STEPS && res >= tol * CHORD_TARGET && res.is_finite() {
+    while steps < CHORD_MAX_STEPS.min(max_iter) && res >= tol * CHORD_TARGET && res.is_finite() {
         ld.chord_q.copy_from_slice(q);
         for r in 0..ld.rhs1.len() {
             ld.rhs1[r] = -ld.phi_pos[r];
@@ -630,11 +633,16 @@ fn chord_steps(
             ld.rhs2[r] = -ld.phi_rot[r];
         }
         ld.solve_passive();
+        // A step as large as the reach is not a correction of a nearby start: Newton's.
+        let size = max_abs(&ld.x);
+        if size.is_nan() || size > CHORD_REACH {
+            return Ok((steps, true));
+        }
         for (c, &k) in ld.passive.iter().enumerate() {
             q[k] += ld.x[c];
         }
         loop_residuals(model, data, ld, q)?;
-        let cut = amax(&ld.phi_pos);
+        let cut = max_abs(ld.phi_pos.iter());
         if cut.is_nan() || cut > CHORD_CONTRACTION * res {
             q.copy_from_slice(&ld.chord_q);
             return Ok((steps, false));
@@ -643,6 +651,17 @@ fn chord_steps(
         steps += 1;
     }
     Ok((steps, true))
+}
+
+/// The largest |x| of `v`, NaN when any entry is NaN (`f64::max` alone would skip it).
+fn max_abs<'a>(v: impl IntoIterator<Item = &'a f64>) -> f64 {
+    v.into_iter().fold(0.0_f64, |m, x| {
+        if x.is_nan() || m.is_nan() {
+            f64::NAN
+        } else {
+            m.max(x.abs())
+        }
+    })
 }
 
 /// Newton's method of [`solve_closure`].
@@ -654,9 +673,9 @@ fn solve_closure_newton(
     tol: f64,
     max_iter: usize,
 ) -> Result<ClosureReport, LoopError> {
-    let amax = |v: &DVector<f64>| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    let amax = |v: &DVector<f64>| max_abs(v.iter());
     // `fresh`: the residuals in `ld` are those of `q`.
-    let (mut it, mut fresh) = chord_steps(model, data, ld, q, tol)?;
+    let (mut it, mut fresh) = chord_steps(model, data, ld, q, tol, max_iter)?;
     let mut last_step = f64::INFINITY;
     // Whether the secondary rows can still move the passive coordinates (their level's rank
     // at the last factorisation); when they cannot, the primary residual alone decides.
@@ -693,7 +712,7 @@ fn solve_closure_newton(
             ld.rhs2[r] = -ld.phi_rot[r];
         }
         ld.solve_passive();
-        let step = ld.x.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        let step = max_abs(&ld.x);
         if res < tol && (step < tol.max(1e-12) || !secondary_free) {
             return Ok(report(ld));
         }

@@ -183,15 +183,27 @@ fn a_warm_closure_a_step_away_lands_where_a_cold_one_does() {
             let (qd, _) = closed_motion(&m, &mut d, &mut warm, &q0, &va).unwrap();
             let dt = 1e-3;
             let start: Vec<f64> = (0..m.nv).map(|k| q0[k] + dt * qd[k]).collect();
+            // Factored at q = 0 (the velocity map there), beyond the chord steps' reach.
             let mut far = LoopData::new(&m);
             let mut far_q = vec![0.0; m.nv];
             solve_closure(&m, &mut d, &mut far, &mut far_q, 1e-12, 50).unwrap();
+            velocity_map(&m, &mut d, &mut far, &far_q).unwrap();
+            // No steps allowed, from 10 ms away (open by more than a tolerance of 1e-15 m):
+            // the warm workspace must fail as a cold one does.
+            let open: Vec<f64> = (0..m.nv).map(|k| q0[k] + 10.0 * dt * qd[k]).collect();
+            for ld in [&mut warm.clone(), &mut LoopData::new(&m)] {
+                let mut q = open.clone();
+                let out = solve_closure(&m, &mut d, ld, &mut q, 1e-15, 0);
+                assert!(
+                    matches!(out, Err(LoopError::NotClosed { iterations: 0, .. })),
+                    "{name}: max_iter = 0 from an open start: {out:?}"
+                );
+            }
             let mut results = Vec::new();
             for ld in [&mut warm, &mut LoopData::new(&m), &mut far] {
                 let mut q = start.clone();
-                let rep = solve_closure(&m, &mut d, ld, &mut q, 1e-12, 50)
+                solve_closure(&m, &mut d, ld, &mut q, 1e-12, 50)
                     .unwrap_or_else(|e| panic!("{name}: {e}"));
-                assert!(rep.pivot_residual < 1e-12, "{name}: {rep:?}");
                 results.push(q);
             }
             for q in &results[1..] {
@@ -199,7 +211,7 @@ fn a_warm_closure_a_step_away_lands_where_a_cold_one_does() {
                     .iter()
                     .zip(&results[0])
                     .fold(0.0_f64, |g, (a, b)| g.max((a - b).abs()));
-                assert!(gap < 1e-10, "{name}: the closures differ by {gap:e}");
+                assert!(gap < 1e-11, "{name}: the closures differ by {gap:e}");
             }
         }
     }

@@ -82,11 +82,24 @@ fn free_fall_within(recording: &str, bounds: [(usize, f64); 3]) {
 /// 2.0 with Bullet's solver given 200 iterations instead of AMBF's default 10
 /// (`ambf_plugins/solver_iterations`; tests/data/README.md): the default simulator, replaying
 /// the efforts that acted. Measured max |q − q_AMBF| over all joints: 7.7e-5 rad up to 0.1 s
-/// and 2.8e-4 rad up to 0.27 s, the last step before the first joint limit (against AMBF's
-/// default 10 iterations, the same model and efforts: 2.6e-3 and 6.1e-3 rad). Asserted with
-/// margin: 1.5e-4 and 5e-4 rad.
+/// and 2.8e-4 rad up to 0.27 s, just before the first joint limit (0.279 s). Asserted with
+/// margin: 1.5e-4 and 5e-4 rad. Against the same experiment recorded with AMBF's 10
+/// iterations the model is 2.6e-3 and 6.1e-3 rad away: asserted above 1e-3 (the difference
+/// is the solver's, not the model's).
 #[test]
 fn kuka_effort_step_matches_ambf_with_a_converged_solver() {
+    let (at_100_ms, worst) = effort_step_error("kuka_effort_step_200_iterations.csv");
+    println!("max |q − q_AMBF(200 iterations)|: {at_100_ms:.2e} rad up to 0.1 s, {worst:.2e} up to 0.27 s");
+    assert!(at_100_ms < 1.5e-4, "{at_100_ms} up to 0.1 s");
+    assert!(worst < 5e-4, "{worst} up to 0.27 s");
+    let (at_100_ms, worst) = effort_step_error("kuka_effort_step_10_iterations.csv");
+    println!("max |q − q_AMBF(10 iterations)|: {at_100_ms:.2e} rad up to 0.1 s, {worst:.2e} up to 0.27 s");
+    assert!(at_100_ms > 1e-3 && worst > 1e-3, "{at_100_ms}, {worst}");
+}
+
+/// The default simulator replays a recorded effort step (tests/data): the max |q − q_AMBF|
+/// over all joints up to 0.1 s and up to 0.27 s.
+fn effort_step_error(recording: &str) -> (f64, f64) {
     let model = ambf_model::Model::from_adf(
         &common::manifest().join("../../models/blender-kuka.yaml"),
         &ambf_description::LoadOptions::default(),
@@ -94,10 +107,8 @@ fn kuka_effort_step_matches_ambf_with_a_converged_solver() {
     .expect("KUKA model");
     assert_eq!(model.gravity, ambf_spatial::Vec3::zeros());
     let n = model.nv;
-    let csv = std::fs::read_to_string(
-        common::manifest().join("tests/data/kuka_effort_step_200_iterations.csv"),
-    )
-    .expect("recording");
+    let csv = std::fs::read_to_string(common::manifest().join("tests/data").join(recording))
+        .expect("recording");
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().expect("header").split(',').collect();
     let column = |prefix: &str, name: &str| {
@@ -142,7 +153,5 @@ fn kuka_effort_step_matches_ambf_with_a_converged_solver() {
             acting[j] = row[tc[j]];
         }
     }
-    println!("max |q − q_AMBF(200 iterations)|: {at_100_ms:.2e} rad up to 0.1 s, {worst:.2e} up to 0.27 s");
-    assert!(at_100_ms < 1.5e-4, "{at_100_ms} up to 0.1 s");
-    assert!(worst < 5e-4, "{worst} up to 0.27 s");
+    (at_100_ms, worst)
 }

@@ -290,6 +290,19 @@ impl LoopData {
         let (r1, r2, x) = (&self.rhs1, &self.rhs2, &mut self.x);
         self.solver.solve(r1, r2, x);
     }
+
+    /// The passive correction `K_p x = −(φ₁, φ₂)` of the residuals held, with the
+    /// factorisation held, into `self.x` (a Newton step, or a chord step when the
+    /// factorisation belongs to another configuration).
+    fn solve_correction(&mut self) {
+        for (r, &phi) in self.rhs1.iter_mut().zip(self.phi_pos.iter()) {
+            *r = -phi;
+        }
+        for (r, &phi) in self.rhs2.iter_mut().zip(self.phi_rot.iter()) {
+            *r = -phi;
+        }
+        self.solve_passive();
+    }
 }
 
 /// Whether link `j` is `link` or one of its ancestors (so that joint j moves `link`).
@@ -599,9 +612,10 @@ const CHORD_REACH: f64 = 0.05;
 /// q_f, without a Jacobian or a factorisation each (the chord method: C. T. Kelley,
 /// *Iterative Methods for Linear and Nonlinear Equations*, 1995, ch. 5). Steps while the
 /// primary residual is at least `tol ·` [`CHORD_TARGET`] and each step cuts it by
-/// [`CHORD_CONTRACTION`]; a step that does not is undone. Returns the steps kept and whether `ld`'s residuals are those of
-/// `q`. Newton's method has the last word: it factors at the final `q` and tests there. Only
-/// where the secondary rows have no freedom left (see the body).
+/// [`CHORD_CONTRACTION`]; a step that does not is undone. Returns the steps kept and whether
+/// `ld`'s residuals are those of `q`. Newton's method has the last word: it factors at the
+/// final `q` and tests there. Only where the secondary rows have no freedom left (see the
+/// body).
 fn chord_steps(
     model: &Model,
     data: &mut Data,
@@ -626,13 +640,7 @@ fn chord_steps(
     let mut steps = 0;
     while steps < CHORD_MAX_STEPS.min(max_iter) && res >= tol * CHORD_TARGET && res.is_finite() {
         ld.chord_q.copy_from_slice(q);
-        for r in 0..ld.rhs1.len() {
-            ld.rhs1[r] = -ld.phi_pos[r];
-        }
-        for r in 0..ld.rhs2.len() {
-            ld.rhs2[r] = -ld.phi_rot[r];
-        }
-        ld.solve_passive();
+        ld.solve_correction();
         // A step as large as the reach is not a correction of a nearby start: Newton's.
         let size = max_abs(&ld.x);
         if size.is_nan() || size > CHORD_REACH {
@@ -705,13 +713,7 @@ fn solve_closure_newton(
         loop_jacobian(model, data, ld)?;
         ld.factor(q);
         secondary_free = ld.solver.ranks().1 > 0;
-        for r in 0..ld.rhs1.len() {
-            ld.rhs1[r] = -ld.phi_pos[r];
-        }
-        for r in 0..ld.rhs2.len() {
-            ld.rhs2[r] = -ld.phi_rot[r];
-        }
-        ld.solve_passive();
+        ld.solve_correction();
         let step = max_abs(&ld.x);
         if res < tol && (step < tol.max(1e-12) || !secondary_free) {
             return Ok(report(ld));

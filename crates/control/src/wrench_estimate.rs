@@ -8,7 +8,8 @@
 //! damping first scales the velocity by s, the model's uniform factor; 1 without damping), or
 //! quasi-statically with M q̈ neglected when no step is given (noisy velocities: AMBF's are
 //! float32 backward differences). With the step, the equation is that of the period's start,
-//! so the estimate is one period old. Its least-squares
+//! h at the velocity before the damping (the order of AMBF's step, docs/stepping.md §8), so
+//! the estimate is one period old. Its least-squares
 //! solution is `F = (J Jᵀ)⁺ J (M q̈ + h − u)`: the exact wrench on an arm with six or more independent
 //! coordinates, the least-norm wrench that explains the residual on one with fewer (the
 //! components the arm cannot feel are zero). On a closed arm J is `J_a = J G` and h is
@@ -63,7 +64,7 @@ impl WrenchEstimator {
     /// documentation), with the joint commands `tau` (model order, length nv) acting over the
     /// last period and (q, q̇) the tree state it ended in. With the plant's `step`, over that
     /// period: the equation is evaluated where the period began, at the last call's state
-    /// (q_{k−1}, s q̇_{k−1}), with `q̈ = (q̇_k − s q̇_{k−1}) / Δt` (the first call, and `None`, are
+    /// (q_{k−1}, q̇_{k−1}), with `q̈ = (q̇_k − s q̇_{k−1}) / Δt` (the first call, and `None`, are
     /// quasi-static at (q, q̇)). Nothing allocates.
     pub fn estimate<V: DynamicsView + ?Sized>(
         &mut self,
@@ -79,11 +80,8 @@ impl WrenchEstimator {
                 period,
                 damping_factor: s,
             }) if self.have_last && period > 0.0 => {
-                for v in self.qd_last.iter_mut() {
-                    *v *= s;
-                }
                 for (a, &k) in self.qdd.iter_mut().zip(view.coordinates()) {
-                    *a = (qd[k] - self.qd_last[k]) / period;
+                    *a = (qd[k] - s * self.qd_last[k]) / period;
                 }
                 true
             }

@@ -7,8 +7,10 @@
 //! `a_k = (q_{k+1} − 2q_k + q_{k−1})/dt²` the acceleration of that step. Body damping that
 //! scales every body's twist by the same factor s per step (`q̇ ← s·q̇` first, AMBF's
 //! `btRigidBody::applyDamping` with equal linear and angular damping on every body, as in the
-//! shipped robots) enters as the state `(q_k, s·v_k, a_k + (1 − s)·v_k/dt)`: the step then
-//! integrates exactly `M q̈ + C(q, s v) s v + g = B u`.
+//! shipped robots) enters as the state `(q_k, v_k, a_k + (1 − s)·v_k/dt)`: the step
+//! `q̇⁺ = s·v_k + dt·q̈(q_k, v_k)` then integrates exactly `M q̈ + C(q, v) v + g = B u`, the
+//! velocity-product terms at the velocity before the damping (AMBF's order, and the built-in
+//! simulator's: docs/stepping.md §8).
 //!
 //! The effort command acting over (t_k, t_{k+1}] is the log's row `k − delay`: 0 for AMBF's
 //! own recordings (whose `tau` on a row is the effort applied after it), the plant's latency
@@ -164,7 +166,7 @@ pub fn samples(log: &MotionLog, model: &Model, p: &Preprocessing) -> Result<Vec<
             let v = (q[c][k] - q[c][k - 1]) / dt;
             let a = (q[c][k + 1] - 2.0 * q[c][k] + q[c][k - 1]) / (dt * dt);
             sample.q[j] = q[c][k];
-            sample.qd[j] = s * v;
+            sample.qd[j] = v;
             sample.qdd[j] = a + (1.0 - s) * v / dt;
             sample.u[j] = log.tau[k - p.effort_delay][c];
         }

@@ -1,6 +1,7 @@
 //! Which discrete damping/integration variant reproduces AMBF's own recording of the KUKA LWR
 //! falling under gravity (tests/data/kuka_gravity_free_fall_nofloor.csv) best?
-//! Prints the max |q − q_AMBF| per joint up to 0.1, 0.25 and 0.5 s for each variant.
+//! Prints the max |q − q_AMBF| per joint up to 0.1, 0.25, 0.5 and 0.538 s (the first joint
+//! limit) for each variant.
 //!
 //! `cargo run --release -p ambf-simulation --example ambf_variants`
 use ambf_algorithms::{aba, Data};
@@ -53,7 +54,8 @@ fn main() {
     let dt = 0.001;
     let s = (1.0f64 - 0.95).powf(dt);
     let c = -(1.0f64 - 0.95).ln();
-    let steps = 500;
+    // Up to the first joint limit (0.538 s in the converged recording, 0.539 s in the other).
+    let steps = 538;
 
     // Bullet's first steps: the average acceleration 2 q_k / (k (k + 1) dt²) against ABA's q̈(0).
     // The warm-started 10-iteration PGS solver reaches the reduced-coordinate q̈ only after
@@ -82,7 +84,8 @@ fn main() {
         );
     }
     let mut variants: Vec<(&str, Vec<Vec<f64>>)> = Vec::new();
-    // A: the Simulator's default (damp q̇ₖ, q̈ at the damped q̇, semi-implicit Euler).
+    // C: the Simulator's default, q̈ at the undamped q̇ and the old velocity damped:
+    // q̇⁺ = s q̇ + dt q̈(q, q̇).
     let mut sim = Simulator::new(model.clone(), SimOptions::default());
     let zero = vec![0.0; n];
     let traj = (0..steps)
@@ -91,7 +94,7 @@ fn main() {
             sim.q().to_vec()
         })
         .collect();
-    variants.push(("A damp, then SIE with q̈(q, s q̇)", traj));
+    variants.push(("C (the simulator) q̇⁺ = s q̇ + dt q̈(q, q̇)", traj));
     let manual = |f: &StepFn| {
         let mut data = Data::new(&model);
         let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
@@ -102,6 +105,20 @@ fn main() {
             })
             .collect::<Vec<_>>()
     };
+    // A: damp q̇ₖ first, q̈ at the damped q̇, semi-implicit Euler (the default until C).
+    variants.push((
+        "A damp, then SIE with q̈(q, s q̇)",
+        manual(&|d, q, qd| {
+            for v in qd.iter_mut() {
+                *v *= s;
+            }
+            let a = aba(&model, d, q, qd, &zero).unwrap().clone();
+            for j in 0..n {
+                qd[j] += dt * a[j];
+                q[j] += dt * qd[j];
+            }
+        }),
+    ));
     // B: q̇⁺ = s (q̇ + dt q̈(q, q̇)) — the gravity impulse is damped too.
     variants.push((
         "B SIE, damp the new velocity",
@@ -109,17 +126,6 @@ fn main() {
             let a = aba(&model, d, q, qd, &zero).unwrap().clone();
             for j in 0..n {
                 qd[j] = s * (qd[j] + dt * a[j]);
-                q[j] += dt * qd[j];
-            }
-        }),
-    ));
-    // C: q̈ from the undamped q̇, damping of the old velocity: q̇⁺ = s q̇ + dt q̈(q, q̇).
-    variants.push((
-        "C q̇⁺ = s q̇ + dt q̈(q, q̇)",
-        manual(&|d, q, qd| {
-            let a = aba(&model, d, q, qd, &zero).unwrap().clone();
-            for j in 0..n {
-                qd[j] = s * qd[j] + dt * a[j];
                 q[j] += dt * qd[j];
             }
         }),
@@ -171,6 +177,7 @@ fn main() {
             let e = traj
                 .iter()
                 .zip(&rec)
+                .take(500)
                 .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
                 .fold(0.0, f64::max);
             println!("scan c·(1{eps:+}): max err ≤0.5 s {e:.2e}");
@@ -188,7 +195,7 @@ fn main() {
             })
             .collect();
         println!("  |e(t)|∞: {}", inst.join(", "));
-        for t_end in [0.1, 0.25, 0.5] {
+        for t_end in [0.1, 0.25, 0.5, 0.538] {
             let k = (t_end / dt).round() as usize;
             let mut e = vec![0.0f64; n];
             for (a, b) in traj.iter().zip(&rec).take(k) {

@@ -1,16 +1,18 @@
 //! Fixed-step simulation of AMBF robots in reduced coordinates, with AMBF 2.0 / Bullet's
 //! stepping semantics (docs/stepping.md): a 1 ms step, body damping `v ← v·(1 − d)^dt` of each
-//! body's COM twist before the (projected) velocity update, semi-implicit Euler, one step of
+//! body's COM twist with the acceleration at the undamped velocity, semi-implicit Euler, one step of
 //! command latency, hinge/slider limits as inelastic stops; plus external wrenches, compliant
 //! obstacles with probe points and simulated force/torque sensors. Loop mechanisms (the
 //! MTM, PSM, ECM) run with their loops cut, rigidly closed ([`LoopMode::Exact`]: coordinate
 //! partitioning on the actuated joints) or closed as AMBF does ([`LoopMode::Soft`]: a
 //! Baumgarte/CFM impulse per step), with every other feature unchanged.
 //!
-//! Against AMBF's own recording of the KUKA falling under gravity (tests/data) the default
-//! options stay within 1.5e-4 rad up to 0.1 s and 2.3e-3 rad up to 0.5 s; the remaining
-//! early error is Bullet's warm-started, 10-iteration PGS solver, which reaches the exact
-//! joint-space acceleration only after ~50 steps (`examples/ambf_variants.rs`).
+//! Against AMBF's own recordings of the KUKA (tests/data) the default options stay within
+//! 5.8e-4 rad of its free fall under gravity up to the first joint limit (0.538 s) and
+//! 1.9e-4 rad of an effort step (to 0.278 s), both recorded with Bullet's solver converged (200
+//! iterations); against AMBF's default 10 iterations the error is the solver's (1.5e-4 rad
+//! in the first 0.1 s, 1.7e-3 by the limit: the warm-started PGS solver reaches the exact
+//! joint-space acceleration only after ~50 steps, `examples/ambf_variants.rs`).
 //!
 //! ```no_run
 //! # use ambf_simulation::{Simulator, SimOptions};

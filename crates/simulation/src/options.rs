@@ -3,8 +3,8 @@
 /// How one step advances (q, q̇).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Integrator {
-    /// Bullet's order within a step: body damping on q̇ₖ, then
-    /// `q̇ₖ₊₁ = q̇_d + dt·q̈(qₖ, q̇_d, τ)`, then `qₖ₊₁ = qₖ + dt·q̇ₖ₊₁`.
+    /// AMBF's step: `q̇ₖ₊₁ = D(q̇ₖ) + dt·q̈(qₖ, q̇ₖ, τ)` (the body damping D of the old
+    /// velocity, the acceleration at the velocity before it), then `qₖ₊₁ = qₖ + dt·q̇ₖ₊₁`.
     #[default]
     SemiImplicitEuler,
     /// Classical 4th-order Runge–Kutta on `(q̇, q̈)` with τ held over the step; body damping

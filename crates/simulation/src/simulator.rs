@@ -16,7 +16,11 @@ use ambf_spatial::{Force, Se3};
 /// Which stage state an acceleration is evaluated at.
 #[derive(Clone, Copy)]
 enum Stage {
+    /// (uₖ, u̇ₖ): the step's start, before the body damping.
+    Undamped,
+    /// (uₖ, u̇_d): the step's start, damped.
     Start,
+    /// An RK4 stage (u_s, u̇_s).
     Inner,
 }
 
@@ -53,6 +57,8 @@ pub struct Simulator {
     qd_stage: Vec<f64>,
     // scratch of one step (independent coordinates)
     u: Vec<f64>,
+    /// u̇ₖ before the body damping.
+    ud_undamped: Vec<f64>,
     ud: Vec<f64>,
     u_new: Vec<f64>,
     ud_new: Vec<f64>,
@@ -110,6 +116,7 @@ impl Simulator {
             q_stage: vec![0.0; n],
             qd_stage: vec![0.0; n],
             u: vec![0.0; ni],
+            ud_undamped: vec![0.0; ni],
             ud: vec![0.0; ni],
             u_new: vec![0.0; ni],
             ud_new: vec![0.0; ni],
@@ -239,6 +246,7 @@ impl Simulator {
     /// constrained dynamics after closing the loops at u (warm start: the current q).
     fn accel(&mut self, t: f64, stage: Stage, record: bool) -> Result<(), SimError> {
         let (u, ud) = match stage {
+            Stage::Undamped => (&self.u, &self.ud_undamped),
             Stage::Start => (&self.u, &self.ud),
             Stage::Inner => (&self.us, &self.uds),
         };
@@ -294,6 +302,7 @@ impl Simulator {
         let dt = self.opts.dt;
         for (i, &k) in self.ind.iter().enumerate() {
             self.u[i] = self.q[k];
+            self.ud_undamped[i] = self.qd[k];
         }
         // 1. Body damping on q̇ₖ (Bullet: predictUnconstraintMotion → applyDamping).
         let p = &mut self.dynamics;
@@ -315,16 +324,16 @@ impl Simulator {
                     self.ud[i] = self.qd_new[k];
                 }
             }
-            (_, false) => {
-                for (i, &k) in self.ind.iter().enumerate() {
-                    self.ud[i] = self.qd[k];
-                }
-            }
+            (_, false) => self.ud.copy_from_slice(&self.ud_undamped),
         }
-        // 2. Integration of the independent coordinates from (uₖ, u̇_d), τ held over the step.
+        // 2. Integration of the independent coordinates, τ held over the step. Semi-implicit
+        // Euler: `u̇⁺ = u̇_d + dt·ü(uₖ, u̇ₖ)`, the acceleration at the velocity before the
+        // damping (Bullet damps the bodies' momenta, while the joints' velocity-product
+        // reactions come from the motion the step began with; docs/stepping.md §8); RK4 from
+        // the damped state (uₖ, u̇_d).
         match self.opts.integrator {
             Integrator::SemiImplicitEuler => {
-                self.accel(self.t, Stage::Start, true)?;
+                self.accel(self.t, Stage::Undamped, true)?;
                 for j in 0..self.ind.len() {
                     self.ud_new[j] = self.ud[j] + dt * self.udd[j];
                     self.u_new[j] = self.u[j] + dt * self.ud_new[j];

@@ -5,10 +5,10 @@ mod common;
 use ambf_simulation::{Integrator, SimOptions, Simulator};
 
 /// The default simulator (body damping 0.95 on, semi-implicit Euler in Bullet's order:
-/// damping, then q̇ += dt·q̈(q, q̇_d), then q += dt·q̇; 1 ms; zero efforts) against AMBF's q(t).
-/// Measured max |q − q_AMBF| over all joints: 1.50e-4 rad up to 0.1 s, 3.82e-4 up to 0.25 s,
-/// 2.27e-3 up to 0.5 s (other variants: docs/stepping.md §8). Asserted with
-/// margin: 3e-4, 7e-4 and 4e-3 rad. The early error is Bullet's warm-started 10-iteration PGS
+/// q̇⁺ = s·q̇ + dt·q̈(q, q̇), then q += dt·q̇⁺; 1 ms; zero efforts) against AMBF's q(t).
+/// Measured max |q − q_AMBF| over all joints: 1.50e-4 rad up to 0.1 s, 3.80e-4 up to 0.25 s,
+/// 1.57e-3 up to 0.5 s, 1.70e-3 up to 0.538 s, before the first joint limit (other variants:
+/// docs/stepping.md §8). Asserted with margin: 3e-4, 7e-4, 3e-3 and 3e-3 rad. The early error is Bullet's warm-started 10-iteration PGS
 /// solver, which needs ~50 steps to reach the exact joint-space acceleration (see
 /// `examples/ambf_variants.rs`); later the free fall is very sensitive to the damping rate
 /// (±0.2 % in c changes the 0.5 s error threefold).
@@ -16,30 +16,33 @@ use ambf_simulation::{Integrator, SimOptions, Simulator};
 fn kuka_free_fall_matches_ambf_recording() {
     free_fall_within(
         "kuka_gravity_free_fall_nofloor.csv",
-        [(100, 3e-4), (250, 7e-4), (500, 4e-3)],
+        &[(100, 3e-4), (250, 7e-4), (500, 3e-3), (538, 3e-3)],
     );
 }
 
 /// The same free fall, AMBF re-recorded with Bullet's solver at 200 iterations instead of its
 /// default 10 (`ambf_plugins/solver_iterations`; tests/data/README.md). Measured: 7.1e-6 rad
-/// up to 0.1 s, 3.0e-5 up to 0.25 s, 1.07e-3 up to 0.5 s (the early error was the solver's;
-/// what grows later is the damping's discrete order: `examples/ambf_variants.rs
-/// --recording kuka_gravity_free_fall_200_iterations.csv`). Asserted with margin.
+/// up to 0.1 s, 3.3e-5 up to 0.25 s, 3.7e-4 up to 0.5 s and 5.8e-4 up to 0.538 s, before the
+/// first joint limit (the early error of the 10-iteration recording was the solver's; the
+/// order of damping and acceleration decides later: `examples/ambf_variants.rs --recording
+/// kuka_gravity_free_fall_200_iterations.csv`, the order of Bullet's step 1.07e-3 up to
+/// 0.5 s). Asserted: 2e-5, 6e-5, 6e-4 and issue 12's 1e-3 rad up to the limit.
 #[test]
 fn kuka_free_fall_matches_ambf_with_a_converged_solver() {
     free_fall_within(
         "kuka_gravity_free_fall_200_iterations.csv",
-        [(100, 2e-5), (250, 6e-5), (500, 1.5e-3)],
+        &[(100, 2e-5), (250, 6e-5), (500, 6e-4), (538, 1e-3)],
     );
 }
 
 /// The default simulator falls from q = 0 with zero efforts beside `recording`; the max
 /// |q − q_AMBF| over all joints up to each (steps, bound) stays below the bound.
-fn free_fall_within(recording: &str, bounds: [(usize, f64); 3]) {
+fn free_fall_within(recording: &str, bounds: &[(usize, f64)]) {
     let model = common::kuka();
     let n = model.nv;
     let rec = common::ambf_recording_file(recording, n);
-    assert!(rec.len() >= 500);
+    let last = bounds.iter().map(|(s, _)| *s).max().unwrap_or(0);
+    assert!(rec.len() >= last);
     let opts = SimOptions {
         integrator: Integrator::SemiImplicitEuler,
         ..SimOptions::default()
@@ -48,14 +51,14 @@ fn free_fall_within(recording: &str, bounds: [(usize, f64); 3]) {
     let zero = vec![0.0; n];
     let mut err = vec![0.0f64; n];
     let mut report = Vec::new();
-    for (k, row) in rec.iter().enumerate().take(500) {
+    for (k, row) in rec.iter().enumerate().take(last) {
         let r = sim.step(&zero).unwrap();
-        assert!(!r.any_limit(), "no limit before 0.539 s (t = {})", r.t);
+        assert!(!r.any_limit(), "no limit before 0.538 s (t = {})", r.t);
         for j in 0..n {
             err[j] = err[j].max((sim.q()[j] - row[j]).abs());
         }
         let steps = k + 1;
-        if steps == 100 || steps == 250 || steps == 500 {
+        if bounds.iter().any(|(s, _)| *s == steps) {
             report.push((steps, err.clone()));
         }
     }
@@ -81,24 +84,24 @@ fn free_fall_within(recording: &str, bounds: [(usize, f64); 3]) {
 /// The KUKA under a step of constant joint efforts, no gravity (the file's own), against AMBF
 /// 2.0 with Bullet's solver given 200 iterations instead of AMBF's default 10
 /// (`ambf_plugins/solver_iterations`; tests/data/README.md): the default simulator, replaying
-/// the efforts that acted. Measured max |q − q_AMBF| over all joints: 7.7e-5 rad up to 0.1 s
-/// and 2.8e-4 rad up to 0.27 s, just before the first joint limit (0.279 s). Asserted with
-/// margin: 1.5e-4 and 5e-4 rad. Against the same experiment recorded with AMBF's 10
-/// iterations the model is 2.6e-3 and 6.1e-3 rad away: asserted above 1e-3 (the difference
+/// the efforts that acted. Measured max |q − q_AMBF| over all joints: 1.0e-4 rad up to 0.1 s
+/// and 1.9e-4 rad up to 0.278 s, just before the first joint limit (0.279 s). Asserted with
+/// margin: 1.5e-4 and 4e-4 rad. Against the same experiment recorded with AMBF's 10
+/// iterations the model is 2.6e-3 and 6.5e-3 rad away: asserted above 1e-3 (the difference
 /// is the solver's, not the model's).
 #[test]
 fn kuka_effort_step_matches_ambf_with_a_converged_solver() {
     let (at_100_ms, worst) = effort_step_error("kuka_effort_step_200_iterations.csv");
-    println!("max |q − q_AMBF(200 iterations)|: {at_100_ms:.2e} rad up to 0.1 s, {worst:.2e} up to 0.27 s");
+    println!("max |q − q_AMBF(200 iterations)|: {at_100_ms:.2e} rad up to 0.1 s, {worst:.2e} up to 0.278 s");
     assert!(at_100_ms < 1.5e-4, "{at_100_ms} up to 0.1 s");
-    assert!(worst < 5e-4, "{worst} up to 0.27 s");
+    assert!(worst < 4e-4, "{worst} up to 0.278 s");
     let (at_100_ms, worst) = effort_step_error("kuka_effort_step_10_iterations.csv");
-    println!("max |q − q_AMBF(10 iterations)|: {at_100_ms:.2e} rad up to 0.1 s, {worst:.2e} up to 0.27 s");
+    println!("max |q − q_AMBF(10 iterations)|: {at_100_ms:.2e} rad up to 0.1 s, {worst:.2e} up to 0.278 s");
     assert!(at_100_ms > 1e-3 && worst > 1e-3, "{at_100_ms}, {worst}");
 }
 
 /// The default simulator replays a recorded effort step (tests/data): the max |q − q_AMBF|
-/// over all joints up to 0.1 s and up to 0.27 s.
+/// over all joints up to 0.1 s and up to 0.278 s (no joint limit reached).
 fn effort_step_error(recording: &str) -> (f64, f64) {
     let model = ambf_model::Model::from_adf(
         &common::manifest().join("../../models/blender-kuka.yaml"),
@@ -138,10 +141,11 @@ fn effort_step_error(recording: &str) -> (f64, f64) {
     let mut at_100_ms = f64::NAN;
     for row in &rows {
         let t = row[0];
-        if t > 0.2705 {
+        if t > 0.2785 {
             break;
         }
-        sim.step(&acting).unwrap();
+        let r = sim.step(&acting).unwrap();
+        assert!(!r.any_limit(), "no limit before 0.279 s (t = {})", r.t);
         let err = (0..n)
             .map(|j| (sim.q()[j] - row[qc[j]]).abs())
             .fold(0.0, f64::max);

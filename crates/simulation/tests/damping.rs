@@ -154,10 +154,11 @@ fn simulator_uses_each_bodys_factors() {
     let qd0 = [0.3, -0.2, 0.4, 0.1, -0.3, 0.2, 0.5];
     sim.reset(&q0, &qd0).unwrap();
     plain.reset(&q0, &qd0).unwrap();
-    // Reference: one step by hand with the dense projection.
+    // Reference: one step by hand with the dense projection, q̇⁺ = D q̇ + dt·q̈(q, q̇) (the
+    // acceleration at the velocity before the damping).
     let d = dense(&model, &q0, &qd0, 0.001, None);
     let mut data = Data::new(&model);
-    let a = ambf_algorithms::aba(&model, &mut data, &q0, &d, &[0.0; 7])
+    let a = ambf_algorithms::aba(&model, &mut data, &q0, &qd0, &[0.0; 7])
         .unwrap()
         .clone();
     sim.step(&[0.0; 7]).unwrap();

@@ -59,6 +59,7 @@ mod jacobian;
 mod kinematics;
 mod least_squares;
 pub mod linalg;
+mod loop_consistency;
 mod loop_impulse;
 mod loops;
 mod regressor;
@@ -86,6 +87,7 @@ pub use jacobian::{
 pub use kinematics::{
     forward_kinematics, forward_kinematics_velocity, frame_placement, frame_velocity,
 };
+pub use loop_consistency::{loop_consistency, ClosureStrain, LoopConsistency};
 pub use loop_impulse::{loop_impulse, LoopImpulse, SoftClosure};
 pub use loops::{
     actuated_gravity, constraint_rank, loop_constraints, solve_closure, velocity_map,

@@ -1,7 +1,8 @@
 //! A human-readable summary of a model: what `ambf-force inspect` and the Python
 //! `Model.inspect()` print — bodies with their inertia source, joints (tree or loop
-//! closure, actuated or passive), the closed mechanism's DOF, AMBF's joint order, warnings.
-use crate::{constraint_rank, solve_closure, Data, LoopData};
+//! closure, actuated or passive), the closed mechanism's DOF, how far the closures are from
+//! consistent over the workspace, AMBF's joint order, warnings.
+use crate::{constraint_rank, loop_consistency, solve_closure, Data, LoopData};
 use ambf_description::InertiaSource;
 use ambf_model::{ClosureKind, Model};
 use ambf_spatial::{Mat3, Se3};
@@ -169,6 +170,8 @@ pub fn model_summary(model: &Model) -> String {
     if !model.loops.is_empty() {
         let _ = writeln!(s);
         let _ = writeln!(s, "{}", mechanism_summary(model));
+        let _ = writeln!(s);
+        let _ = write!(s, "{}", consistency_summary(model));
     }
     let _ = writeln!(s);
     let _ = writeln!(
@@ -183,6 +186,78 @@ pub fn model_summary(model: &Model) -> String {
         let _ = writeln!(s, "WARNINGS");
         for w in &model.warnings {
             let _ = writeln!(s, "  {w}");
+        }
+    }
+    s
+}
+
+/// The closures' strain over the workspace ([`loop_consistency`]): what AMBF, which enforces
+/// every row of a closing joint, will push on.
+fn consistency_summary(model: &Model) -> String {
+    let mut s = String::new();
+    let r = match loop_consistency(model, None) {
+        Ok(r) => r,
+        Err(e) => return format!("LOOP CONSISTENCY\n  not measured: {e}\n"),
+    };
+    let names: Vec<&str> = r
+        .sampled
+        .iter()
+        .map(|&k| model.joints[k + 1].name.as_str())
+        .collect();
+    let _ = writeln!(
+        s,
+        "LOOP CONSISTENCY over the workspace (AMBF enforces every row of a closing joint; the exact closure only those the geometry allows)"
+    );
+    let _ = writeln!(
+        s,
+        "  {} closed poses ({} points per coordinate within its limits: {}){}",
+        r.closed_poses,
+        r.points_per_axis,
+        if names.is_empty() {
+            "none moves a closure".to_string()
+        } else {
+            names.join(", ")
+        },
+        if r.unclosed_poses > 0 {
+            format!("; {} did not close", r.unclosed_poses)
+        } else {
+            String::new()
+        }
+    );
+    let at = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:+.4}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    for c in &r.closures {
+        let angle = match c.axis_angle {
+            Some(a) => format!(
+                "frames apart up to {a:.2e} rad at [{}]",
+                at(&c.axis_angle_at)
+            ),
+            None => "no rotation forbidden".to_string(),
+        };
+        let _ = writeln!(
+            s,
+            "  {:<38} pivots apart up to {:.2e} m at [{}], {}",
+            c.name,
+            c.pivot_gap,
+            at(&c.pivot_gap_at),
+            angle
+        );
+        if let Some(f) = &c.fitted {
+            let p = |v: &ambf_spatial::Vec3| format!("({:+.5}, {:+.5}, {:+.5})", v.x, v.y, v.z);
+            let _ = writeln!(
+                s,
+                "  {:<38} pivots fitted to these poses leave {:.2e} m: parent pivot {} -> {}, child pivot {} -> {} (m, the bodies' frames)",
+                "",
+                f.gap,
+                p(&f.parent_pivot_file),
+                p(&f.parent_pivot),
+                p(&f.child_pivot_file),
+                p(&f.child_pivot)
+            );
         }
     }
     s

@@ -14,6 +14,13 @@ const M: [f64; 3] = [1.2, 0.7, 0.9];
 const IZZ: [f64; 3] = [0.011, 0.006, 0.008];
 
 fn four_bar() -> ambf_model::Model {
+    build(&four_bar_source(0.0, false))
+}
+
+/// The four-bar's ADF, the closing hinge's child axis tilted by `tilt` (rad) about x, and with
+/// `p2p`, a redundant point-to-point closure from the ground to the coupler's origin where it
+/// is at q = 0 (the crank then limited to ±1 rad).
+fn four_bar_source(tilt: f64, p2p: bool) -> String {
     let body = |id: &str, mass: f64, izz: f64, loc: (f64, f64), com: (f64, f64)| {
         format!(
             "BODY {id}:\n  name: {id}\n  mass: {mass}\n  inertia: {{ix: {izz}, iy: {izz}, iz: {izz}}}\n  inertial offset: {{position: {{x: {}, y: {}, z: 0}}}}\n  location: {{position: {{x: {}, y: {}, z: 0}}, orientation: {{r: 0, p: 0, y: 0}}}}\n",
@@ -21,12 +28,27 @@ fn four_bar() -> ambf_model::Model {
         )
     };
     let joint = |id: &str, p: &str, c: &str, pp: (f64, f64), cp: (f64, f64), passive: bool| {
+        let (ty, child_axis) = match id {
+            "coupler-crank2" => ("revolute", (tilt.sin(), tilt.cos())),
+            "ground-coupler" => ("p2p", (0.0, 1.0)),
+            _ => ("revolute", (0.0, 1.0)),
+        };
+        let limits = if p2p && id == "ground-crank1" {
+            "  joint limits: {low: -1.0, high: 1.0}\n"
+        } else {
+            ""
+        };
         format!(
-            "JOINT {id}:\n  name: {id}\n  parent: BODY {p}\n  child: BODY {c}\n  parent pivot: {{x: {}, y: {}, z: 0}}\n  parent axis: {{x: 0, y: 0, z: 1}}\n  child pivot: {{x: {}, y: {}, z: 0}}\n  child axis: {{x: 0, y: 0, z: 1}}\n  type: revolute\n  passive: {passive}\n",
-            pp.0, pp.1, cp.0, cp.1
+            "JOINT {id}:\n  name: {id}\n  parent: BODY {p}\n  child: BODY {c}\n  parent pivot: {{x: {}, y: {}, z: 0}}\n  parent axis: {{x: 0, y: 0, z: 1}}\n  child pivot: {{x: {}, y: {}, z: 0}}\n  child axis: {{x: 0, y: {}, z: {}}}\n  type: {ty}\n  passive: {passive}\n{limits}",
+            pp.0, pp.1, cp.0, cp.1, child_axis.0, child_axis.1
         )
     };
-    let mut s = String::from("bodies: [BODY ground, BODY crank1, BODY coupler, BODY crank2]\njoints: [JOINT ground-crank1, JOINT ground-crank2, JOINT crank1-coupler, JOINT coupler-crank2]\n");
+    let mut s = String::from("bodies: [BODY ground, BODY crank1, BODY coupler, BODY crank2]\njoints: [JOINT ground-crank1, JOINT ground-crank2, JOINT crank1-coupler, JOINT coupler-crank2");
+    s += if p2p {
+        ", JOINT ground-coupler]\n"
+    } else {
+        "]\n"
+    };
     s += &body("ground", 0.0, 0.0, (0.0, 0.0), (0.0, 0.0));
     s += &body("crank1", M[0], IZZ[0], (0.0, 0.0), (0.0, L / 2.0));
     s += &body("coupler", M[1], IZZ[1], (0.0, L), (A / 2.0, 0.0));
@@ -63,12 +85,61 @@ fn four_bar() -> ambf_model::Model {
         (0.0, L),
         true,
     );
+    if p2p {
+        s += &joint(
+            "ground-coupler",
+            "ground",
+            "coupler",
+            (0.0, L),
+            (0.0, 0.0),
+            true,
+        );
+    }
+    s
+}
+
+fn build(source: &str) -> ambf_model::Model {
     let opts = LoadOptions {
         gravity: Some(ambf_spatial::Vec3::new(0.0, -9.81, 0.0)),
         ..Default::default()
     };
-    let adf = load_adf_str(&s, Path::new("four_bar.yaml"), &opts).unwrap();
+    let adf = load_adf_str(source, Path::new("four_bar.yaml"), &opts).unwrap();
     build_model(&adf, &BuildOptions::default()).unwrap()
+}
+
+/// The closures' strain over the workspace in closed form: a hinge closure whose child axis is
+/// tilted by α stays α out of line at every pose (its pivots meet), and a p2p from the ground
+/// to the coupler's origin at q = 0 opens by the coupler's translation, 2 L |sin(q/2)|, at most
+/// 2 L sin(1/2) at the crank's limits ±1 rad. The crank is the only sampled coordinate.
+#[test]
+fn loop_consistency_of_a_tilted_four_bar_with_a_redundant_p2p_in_closed_form() {
+    let alpha = 0.01;
+    let m = build(&four_bar_source(alpha, true));
+    assert_eq!(m.loops.len(), 2);
+    let r = loop_consistency(&m, None).unwrap();
+    assert_eq!(r.sampled, vec![m.joint_index("ground-crank1").unwrap()]);
+    assert_eq!(
+        (r.points_per_axis, r.closed_poses, r.unclosed_poses),
+        (41, 41, 0)
+    );
+    let (hinge, p2p) = (&r.closures[0], &r.closures[1]);
+    assert_eq!(hinge.name, "coupler-crank2");
+    assert!(hinge.pivot_gap < 1e-12, "{}", hinge.pivot_gap);
+    let angle = hinge.axis_angle.unwrap();
+    assert!((angle - alpha).abs() < 1e-12, "{angle} vs {alpha}");
+    assert_eq!(p2p.name, "ground-coupler");
+    assert_eq!(p2p.axis_angle, None);
+    let expected = 2.0 * L * 0.5f64.sin();
+    assert!(
+        (p2p.pivot_gap - expected).abs() < 1e-12,
+        "{} vs {expected}",
+        p2p.pivot_gap
+    );
+    assert!((p2p.pivot_gap_at[0].abs() - 1.0).abs() < 1e-12);
+    // The consistent four-bar has nothing to push on.
+    let r = loop_consistency(&four_bar(), Some(9)).unwrap();
+    assert_eq!(r.closed_poses, 9);
+    assert!(r.closures[0].pivot_gap < 1e-12 && r.closures[0].axis_angle.unwrap() < 1e-12);
 }
 
 #[test]

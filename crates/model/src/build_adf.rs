@@ -208,6 +208,8 @@ pub fn build_model(adf: &AdfModel, _opts: &BuildOptions) -> Result<Model, ModelE
             kind,
             parent_link: pp.link,
             child_link: cp.link,
+            parent_body: j.parent,
+            child_body: j.child,
             frame_a: pp.com_in_link * j.frame_a * axis,
             frame_b: cp.com_in_link * j.frame_b * axis,
             passive: j.passive,

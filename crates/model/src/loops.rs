@@ -30,6 +30,11 @@ pub struct LoopClosure {
     pub parent_link: usize,
     /// The link carrying frame B (the ADF joint's child body).
     pub child_link: usize,
+    /// The ADF joint's parent body (index into the description's body list, as
+    /// [`crate::BodyFrame::adf_index`]).
+    pub parent_body: usize,
+    /// The ADF joint's child body (as `parent_body`).
+    pub child_body: usize,
     /// Frame A in the parent link frame (z = the joint axis; for prismatic z = slide axis).
     pub frame_a: Se3,
     /// Frame B in the child link frame.

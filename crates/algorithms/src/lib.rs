@@ -87,7 +87,7 @@ pub use jacobian::{
 pub use kinematics::{
     forward_kinematics, forward_kinematics_velocity, frame_placement, frame_velocity,
 };
-pub use loop_consistency::{loop_consistency, ClosureStrain, LoopConsistency};
+pub use loop_consistency::{loop_consistency, ClosureStrain, FittedClosure, LoopConsistency};
 pub use loop_impulse::{loop_impulse, LoopImpulse, SoftClosure};
 pub use loops::{
     actuated_gravity, constraint_rank, loop_constraints, solve_closure, velocity_map,

@@ -17,13 +17,18 @@
 //! - fixed: `|p_B − p_A|` and the angle of `R_Aᵀ R_B`;
 //! - p2p: `|p_B − p_A|` (no angle).
 //!
-//! For a p2p closure the report also fits its two pivots to the sampled poses: the pivots
+//! For a p2p or hinge closure the report also fits the joint to the sampled poses: the pivots
 //! `a` (in the parent's link frame) and `b` (in the child's) that minimise
 //! `Σ_k |o_B,k b − o_A,k a|²` over the closed poses k, a linear least-squares problem, solved
 //! for the smallest change from the file's pivots (SVD: a pivot the motion cannot locate,
-//! along a rotation axis, stays where the file put it). What the fitted pivots still leave
-//! open is the mechanism's own inexactness (a parallelogram that is not one); the rest was
-//! the pivots' placement.
+//! along a rotation axis, stays where the file put it); for a hinge also how far the
+//! best-fitting child axis, the unit `z_b ∝ Σ_k R_B,kᵀ z_A,k` minimising
+//! `Σ_k |R_B,k z_b − z_A,k|²`, stays from the parent's (no axis is proposed: AMBF builds a
+//! hinge's frames with a rotation between the two axes that, below 1 mrad, turns about the
+//! z axis instead, so a file cannot express a sub-milliradian correction). What the fitted
+//! joint still leaves open is the mechanism's own inexactness (a parallelogram that is not
+//! one, a planar loop whose hinge axes are not parallel); the rest was the joint's placement.
+
 use crate::{solve_closure, Data, LoopData, LoopError};
 use ambf_model::{ClosureKind, Model};
 use ambf_spatial::Vec3;
@@ -51,14 +56,15 @@ pub struct ClosureStrain {
     pub axis_angle: Option<f64>,
     /// The sampled coordinates' values where `axis_angle` was found.
     pub axis_angle_at: Vec<f64>,
-    /// For a p2p closure, its pivots fitted to the sampled poses.
-    pub fitted: Option<FittedPivots>,
+    /// For a p2p or hinge closure, the joint fitted to the sampled poses.
+    pub fitted: Option<FittedClosure>,
 }
 
-/// A p2p closure's pivots fitted to the closed poses (see the module documentation), in the
-/// ADF's terms: each in its body's frame, as the file's `parent pivot` and `child pivot`.
+/// A p2p or hinge closure fitted to the closed poses (see the module documentation), in the
+/// ADF's terms: each pivot in its body's frame, as the file's `parent pivot` and `child
+/// pivot`.
 #[derive(Clone, Debug, PartialEq)]
-pub struct FittedPivots {
+pub struct FittedClosure {
     /// The file's parent pivot (m, the parent body's frame).
     pub parent_pivot_file: Vec3,
     /// The fitted parent pivot.
@@ -69,6 +75,9 @@ pub struct FittedPivots {
     pub child_pivot: Vec3,
     /// The largest separation the fitted pivots leave over the sampled poses (m).
     pub gap: f64,
+    /// A hinge's largest angle between its parent's axis and the best-fitting child axis over
+    /// the sampled poses (rad).
+    pub angle: Option<f64>,
 }
 
 /// The strain of every closure over a grid of closed poses.
@@ -171,20 +180,21 @@ pub fn loop_consistency(
         }
     }
     for (l, c) in model.loops.iter().zip(out.closures.iter_mut()) {
-        if l.kind == ClosureKind::Point && !poses.is_empty() {
-            c.fitted = Some(fit_pivots(model, &mut data, l, &poses)?);
+        let fits = matches!(l.kind, ClosureKind::Point | ClosureKind::Revolute);
+        if fits && !poses.is_empty() {
+            c.fitted = Some(fit_closure(model, &mut data, l, &poses)?);
         }
     }
     Ok(out)
 }
 
-/// The p2p closure `l`'s pivots fitted to the closed `poses` (module documentation).
-fn fit_pivots(
+/// The p2p or hinge closure `l` fitted to the closed `poses` (module documentation).
+fn fit_closure(
     model: &Model,
     data: &mut Data,
     l: &ambf_model::LoopClosure,
     poses: &[Vec<f64>],
-) -> Result<FittedPivots, LoopError> {
+) -> Result<FittedClosure, LoopError> {
     // r_k(x) = R_B b + t_B − R_A a − t_A = J_k x + c_k with x = [a; b], J_k = [−R_A, R_B].
     let x0 = Vector6::new(
         l.frame_a.trans.x,
@@ -197,6 +207,8 @@ fn fit_pivots(
     let mut normal = Matrix6::zeros();
     let mut rhs = Vector6::zeros();
     let mut frames = Vec::with_capacity(poses.len());
+    let z_a = l.frame_a.rot.column(2).into_owned();
+    let mut axis_sum = Vec3::zeros();
     for q in poses {
         crate::forward_kinematics(model, data, q)?;
         let (oa, ob) = (data.o_m_i[l.parent_link], data.o_m_i[l.child_link]);
@@ -206,6 +218,9 @@ fn fit_pivots(
         let r = j * x0 + (ob.trans - oa.trans);
         normal += j.transpose() * j;
         rhs -= j.transpose() * r;
+        // z_A in the child's link frame (R_Bᵀ R_A z_a, the link rotations only: the frame
+        // offsets are constant).
+        axis_sum += ob.rot.transpose() * (oa.rot * z_a);
         frames.push((oa, ob));
     }
     let svd = normal.svd(true, true);
@@ -220,17 +235,34 @@ fn fit_pivots(
         .iter()
         .map(|(oa, ob)| (ob.act_point(&b) - oa.act_point(&a)).norm())
         .fold(0.0, f64::max);
-    // Link frame → the body's (mesh) frame, where the file gives its pivots.
-    let in_body = |body: usize, p: &Vec3| match model.bodies.iter().find(|f| f.adf_index == body) {
-        Some(f) => f.body_placement.inverse().act_point(p),
-        None => *p,
+    // Link frame → the body's (mesh) frame, where the file gives its pivots and axes.
+    let body_of = |body: usize| {
+        model
+            .bodies
+            .iter()
+            .find(|f| f.adf_index == body)
+            .map_or(ambf_spatial::Se3::identity(), |f| {
+                f.body_placement.inverse()
+            })
     };
-    Ok(FittedPivots {
+    let in_body = |body: usize, p: &Vec3| body_of(body).act_point(p);
+    let angle = (l.kind == ClosureKind::Revolute && axis_sum.norm() > 0.0).then(|| {
+        let z_b = axis_sum.normalize();
+        frames
+            .iter()
+            .map(|(oa, ob)| {
+                let (za, zb) = (oa.rot * z_a, ob.rot * z_b);
+                za.cross(&zb).norm().atan2(za.dot(&zb))
+            })
+            .fold(0.0, f64::max)
+    });
+    Ok(FittedClosure {
         parent_pivot_file: in_body(l.parent_body, &l.frame_a.trans),
         parent_pivot: in_body(l.parent_body, &a),
         child_pivot_file: in_body(l.child_body, &l.frame_b.trans),
         child_pivot: in_body(l.child_body, &b),
         gap,
+        angle,
     })
 }
 

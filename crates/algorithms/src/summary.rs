@@ -247,10 +247,14 @@ fn consistency_summary(model: &Model) -> String {
             angle
         );
         if let Some(f) = &c.fitted {
-            let p = |v: &ambf_spatial::Vec3| format!("({:+.5}, {:+.5}, {:+.5})", v.x, v.y, v.z);
+            let p = |v: &ambf_spatial::Vec3| format!("({:+.6}, {:+.6}, {:+.6})", v.x, v.y, v.z);
+            let axis = match f.angle {
+                Some(angle) => format!(", and the best-fitting child axis {angle:.2e} rad"),
+                None => String::new(),
+            };
             let _ = writeln!(
                 s,
-                "  {:<38} pivots fitted to these poses leave {:.2e} m: parent pivot {} -> {}, child pivot {} -> {} (m, the bodies' frames)",
+                "  {:<38} pivots fitted to these poses leave {:.2e} m{axis}: parent pivot {} -> {}, child pivot {} -> {} (m, the bodies' frames)",
                 "",
                 f.gap,
                 p(&f.parent_pivot_file),

@@ -18,8 +18,9 @@ fn four_bar() -> ambf_model::Model {
 }
 
 /// The four-bar's ADF, the closing hinge's child axis tilted by `tilt` (rad) about x, and with
-/// `p2p`, a redundant point-to-point closure from the ground to the coupler's origin where it
-/// is at q = 0 (the crank then limited to ±1 rad).
+/// `p2p`, two point-to-point closures (the crank then limited to ±1 rad): one from the ground
+/// to the coupler's origin where it is at q = 0 (which the coupler leaves: it translates on a
+/// circle), one from the ground to crank 1's hinge pivot (which never moves: implied).
 fn four_bar_source(tilt: f64, p2p: bool) -> String {
     let body = |id: &str, mass: f64, izz: f64, loc: (f64, f64), com: (f64, f64)| {
         format!(
@@ -30,7 +31,7 @@ fn four_bar_source(tilt: f64, p2p: bool) -> String {
     let joint = |id: &str, p: &str, c: &str, pp: (f64, f64), cp: (f64, f64), passive: bool| {
         let (ty, child_axis) = match id {
             "coupler-crank2" => ("revolute", (tilt.sin(), tilt.cos())),
-            "ground-coupler" => ("p2p", (0.0, 1.0)),
+            "ground-coupler" | "ground-crank1-pivot" => ("p2p", (0.0, 1.0)),
             _ => ("revolute", (0.0, 1.0)),
         };
         let limits = if p2p && id == "ground-crank1" {
@@ -45,7 +46,7 @@ fn four_bar_source(tilt: f64, p2p: bool) -> String {
     };
     let mut s = String::from("bodies: [BODY ground, BODY crank1, BODY coupler, BODY crank2]\njoints: [JOINT ground-crank1, JOINT ground-crank2, JOINT crank1-coupler, JOINT coupler-crank2");
     s += if p2p {
-        ", JOINT ground-coupler]\n"
+        ", JOINT ground-coupler, JOINT ground-crank1-pivot]\n"
     } else {
         "]\n"
     };
@@ -94,6 +95,14 @@ fn four_bar_source(tilt: f64, p2p: bool) -> String {
             (0.0, 0.0),
             true,
         );
+        s += &joint(
+            "ground-crank1-pivot",
+            "ground",
+            "crank1",
+            (0.0, 0.0),
+            (0.0, 0.0),
+            true,
+        );
     }
     s
 }
@@ -108,27 +117,57 @@ fn build(source: &str) -> ambf_model::Model {
 }
 
 /// The closures' strain over the workspace in closed form: a hinge closure whose child axis is
-/// tilted by α stays α out of line at every pose (its pivots meet), and a p2p from the ground
-/// to the coupler's origin at q = 0 opens by the coupler's translation, 2 L |sin(q/2)|, at most
-/// 2 L sin(1/2) at the crank's limits ±1 rad. The crank is the only sampled coordinate.
+/// tilted by α stays α out of line at every pose (its pivots meet; the best-fitting axis
+/// leaves none); a p2p from the ground to the coupler's origin at q = 0 opens by the coupler's
+/// translation, |P(q) − P(0)| = 2 L |sin(q/2)| with P(q) = L (−sin q, cos q), at most
+/// 2 L sin(1/2) at the crank's limits ±1 rad, and with its pivots fitted by
+/// max_k |P(q_k) − mean_k P(q_k)| over the 41 grid points; a p2p at crank 1's fixed hinge
+/// pivot never opens. The crank is the only sampled coordinate.
 #[test]
 fn loop_consistency_of_a_tilted_four_bar_with_a_redundant_p2p_in_closed_form() {
     let alpha = 0.01;
     let m = build(&four_bar_source(alpha, true));
-    assert_eq!(m.loops.len(), 2);
+    assert_eq!(m.loops.len(), 3);
     let r = loop_consistency(&m, None).unwrap();
     assert_eq!(r.sampled, vec![m.joint_index("ground-crank1").unwrap()]);
     assert_eq!(
         (r.points_per_axis, r.closed_poses, r.unclosed_poses),
         (41, 41, 0)
     );
-    let (hinge, p2p) = (&r.closures[0], &r.closures[1]);
+    let (hinge, p2p, implied) = (&r.closures[0], &r.closures[1], &r.closures[2]);
     assert_eq!(hinge.name, "coupler-crank2");
     assert!(hinge.pivot_gap < 1e-12, "{}", hinge.pivot_gap);
     let angle = hinge.axis_angle.unwrap();
     assert!((angle - alpha).abs() < 1e-12, "{angle} vs {alpha}");
+    let fit = hinge.fitted.as_ref().unwrap();
+    assert!(fit.gap < 1e-12 && fit.angle.unwrap() < 1e-12, "{fit:?}");
     assert_eq!(p2p.name, "ground-coupler");
     assert_eq!(p2p.axis_angle, None);
+    assert_eq!(implied.name, "ground-crank1-pivot");
+    assert!(implied.pivot_gap < 1e-12 && implied.fitted.as_ref().unwrap().gap < 1e-12);
+    let p = |q: f64| (-L * q.sin(), L * q.cos());
+    let grid: Vec<f64> = (0..41).map(|k| -1.0 + 2.0 * k as f64 / 40.0).collect();
+    let mean = grid.iter().fold((0.0, 0.0), |(x, y), &q| {
+        (x + p(q).0 / 41.0, y + p(q).1 / 41.0)
+    });
+    let fitted_gap = grid
+        .iter()
+        .map(|&q| (p(q).0 - mean.0).hypot(p(q).1 - mean.1))
+        .fold(0.0, f64::max);
+    let fit = p2p.fitted.as_ref().unwrap();
+    assert!(
+        (fit.gap - fitted_gap).abs() < 1e-12,
+        "{} vs {fitted_gap}",
+        fit.gap
+    );
+    // The smallest change: the two pivots move apart by P(0) − mean P, half each.
+    let moved =
+        (fit.parent_pivot - fit.parent_pivot_file) - (fit.child_pivot - fit.child_pivot_file);
+    assert!(
+        (moved.x - (mean.0 - p(0.0).0)).abs() < 1e-12
+            && (moved.y - (mean.1 - p(0.0).1)).abs() < 1e-12,
+        "{moved:?}"
+    );
     let expected = 2.0 * L * 0.5f64.sin();
     assert!(
         (p2p.pivot_gap - expected).abs() < 1e-12,

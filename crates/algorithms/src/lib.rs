@@ -87,7 +87,10 @@ pub use jacobian::{
 pub use kinematics::{
     forward_kinematics, forward_kinematics_velocity, frame_placement, frame_velocity,
 };
-pub use loop_consistency::{loop_consistency, ClosureStrain, FittedClosure, LoopConsistency};
+pub use loop_consistency::{
+    loop_consistency, ClosureStrain, FittedClosure, LoopConsistency, MAX_POSES, MAX_SAMPLED,
+    MAX_STEP, POSE_BUDGET, PRISMATIC_RANGE, REVOLUTE_RANGE,
+};
 pub use loop_impulse::{loop_impulse, LoopImpulse, SoftClosure};
 pub use loops::{
     actuated_gravity, constraint_rank, loop_constraints, solve_closure, velocity_map,

@@ -20,8 +20,10 @@
 //! For a p2p or hinge closure the report also fits the joint to the sampled poses: the pivots
 //! `a` (in the parent's link frame) and `b` (in the child's) that minimise
 //! `Σ_k |o_B,k b − o_A,k a|²` over the closed poses k, a linear least-squares problem, solved
-//! for the smallest change from the file's pivots (SVD: a pivot the motion cannot locate,
-//! along a rotation axis, stays where the file put it); for a hinge also how far the
+//! for the minimum-norm change from the file's pivots by SVD with singular values below 1e-10
+//! of the largest dropped (a shift the motion cannot see, of both pivots along a common
+//! rotation axis, keeps the file's values; along an axis only nearly common the fit may move
+//! them further); for a hinge also how far the
 //! best-fitting child axis, the unit `z_b ∝ Σ_k R_B,kᵀ z_A,k` minimising
 //! `Σ_k |R_B,k z_b − z_A,k|²`, stays from the parent's (no axis is proposed: AMBF builds a
 //! hinge's frames with a rotation between the two axes that, below 1 mrad, turns about the
@@ -37,6 +39,18 @@ use std::f64::consts::PI;
 
 /// The largest change of a sampled coordinate (rad or m) between two closures of the walk.
 pub const MAX_STEP: f64 = 0.05;
+/// Poses sampled by default (at most): the grid has `⌊POSE_BUDGET^(1/k)⌋` points per
+/// coordinate (41 for one), at least 2.
+pub const POSE_BUDGET: usize = 256;
+/// The most poses a grid may have (an explicit `points_per_axis` is reduced to fit).
+pub const MAX_POSES: usize = 4096;
+/// At most this many coordinates are sampled (2⁸ = [`POSE_BUDGET`]); the others stay at the
+/// neutral pose.
+pub const MAX_SAMPLED: usize = 8;
+/// The sampled range of a hinge (rad) and a slider (m) about zero, within its limits.
+pub const REVOLUTE_RANGE: f64 = PI;
+/// See [`REVOLUTE_RANGE`].
+pub const PRISMATIC_RANGE: f64 = 0.5;
 /// The closure's tolerance (m) at each sample.
 const TOL: f64 = 1e-12;
 
@@ -84,10 +98,15 @@ pub struct FittedClosure {
 #[derive(Clone, Debug, PartialEq)]
 pub struct LoopConsistency {
     /// The sampled coordinates (actuated, moving some closure's frames relative to each
-    /// other), ascending; the others stay at the neutral pose.
+    /// other; the first [`MAX_SAMPLED`] of them), ascending; the others stay at the neutral
+    /// pose.
     pub sampled: Vec<usize>,
-    /// Grid points per sampled coordinate, evenly spaced over its limits ([−π, π] where a
-    /// limit is not finite).
+    /// Actuated coordinates that move a closure but were not sampled (beyond [`MAX_SAMPLED`]).
+    pub not_sampled: Vec<usize>,
+    /// The range of each sampled coordinate: its limits, within ±[`REVOLUTE_RANGE`] rad or
+    /// ±[`PRISMATIC_RANGE`] m.
+    pub ranges: Vec<(f64, f64)>,
+    /// Grid points per sampled coordinate, evenly spaced over its range.
     pub points_per_axis: usize,
     /// Poses the loops closed at.
     pub closed_poses: usize,
@@ -97,19 +116,24 @@ pub struct LoopConsistency {
     pub closures: Vec<ClosureStrain>,
 }
 
-/// Grid points per coordinate for `k` sampled coordinates: about 200 poses in all.
+/// Grid points per coordinate for `k` sampled coordinates: at most [`POSE_BUDGET`] poses.
 fn default_points(k: usize) -> usize {
-    match k {
-        0 | 1 => 41,
-        2 => 15,
-        3 => 6,
-        4 => 4,
-        _ => 3,
+    if k <= 1 {
+        return 41;
     }
+    let mut p = 2;
+    while (p + 1usize)
+        .checked_pow(k as u32)
+        .is_some_and(|t| t <= POSE_BUDGET)
+    {
+        p += 1;
+    }
+    p
 }
 
-/// The strain of `model`'s closures over a grid of `points_per_axis` (default: about 200
-/// poses in all) points per sampled coordinate (see the module documentation).
+/// The strain of `model`'s closures over a grid of `points_per_axis` (default: at most
+/// [`POSE_BUDGET`] poses in all; an explicit count is reduced to at most [`MAX_POSES`] poses)
+/// points per sampled coordinate (see the module documentation).
 pub fn loop_consistency(
     model: &Model,
     points_per_axis: Option<usize>,
@@ -118,7 +142,7 @@ pub fn loop_consistency(
     let mut ld = LoopData::new(model);
     let link_of = |k: usize| (1..=model.nv).find(|&i| model.idx_q[i] == k);
     // Actuated coordinates whose joint carries one frame of some closure but not the other.
-    let sampled: Vec<usize> =
+    let mut sampled: Vec<usize> =
         ld.actuated
             .iter()
             .copied()
@@ -130,22 +154,31 @@ pub fn loop_consistency(
                 })
             })
             .collect();
-    let points = points_per_axis
+    let not_sampled = sampled.split_off(sampled.len().min(MAX_SAMPLED));
+    let k = sampled.len() as u32;
+    let mut points = points_per_axis
         .unwrap_or_else(|| default_points(sampled.len()))
         .max(2);
+    while points > 2 && points.checked_pow(k).is_none_or(|t| t > MAX_POSES) {
+        points -= 1;
+    }
     let span: Vec<(f64, f64)> = sampled
         .iter()
-        .map(|&k| {
-            let (lo, hi) = (model.lower[k], model.upper[k]);
-            if lo.is_finite() && hi.is_finite() {
-                (lo, hi)
-            } else {
-                (-PI, PI)
-            }
+        .map(|&c| {
+            let range = match link_of(c).map(|j| model.kinds[j]) {
+                Some(ambf_model::JointKind::Prismatic) => PRISMATIC_RANGE,
+                _ => REVOLUTE_RANGE,
+            };
+            // NaN-safe: max/min take the finite side.
+            let lo = model.lower[c].max(-range).min(range);
+            let hi = model.upper[c].min(range).max(lo);
+            (lo, hi)
         })
         .collect();
     let mut out = LoopConsistency {
         sampled: sampled.clone(),
+        not_sampled,
+        ranges: span.clone(),
         points_per_axis: points,
         closed_poses: 0,
         unclosed_poses: 0,
@@ -165,7 +198,7 @@ pub fn loop_consistency(
     };
     let mut q = model.neutral();
     solve_closure(model, &mut data, &mut ld, &mut q, TOL, 50)?;
-    let total = points.pow(sampled.len() as u32);
+    let total = points.checked_pow(k).unwrap_or(MAX_POSES).min(MAX_POSES);
     let mut target = vec![0.0; sampled.len()];
     let mut poses = Vec::new();
     for index in 0..total {

@@ -82,7 +82,7 @@ pub struct LoopData {
     /// tolerance it met and its residuals: closing the same configuration again (a simulator's
     /// next step from the state it committed) costs a comparison.
     closed_at: Vec<f64>,
-    /// The configuration before the last chord step ([`chord_steps`]), to undo it.
+    /// The configuration before the last chord step (`chord_steps`), to undo it.
     chord_q: Vec<f64>,
     closed: Option<(ClosureReport, f64)>,
     closed_phi: (DVector<f64>, DVector<f64>),
@@ -560,7 +560,7 @@ pub(crate) fn prepare(
 
 /// Solves the passive coordinates of `q` (the actuated ones stay) so that the loops close,
 /// by Newton's method on the prioritised rows, `K_p Δq_p = −φ`, after chord steps from the
-/// last factorisation when `q` lies near it ([`chord_steps`]). Fails, leaving `q` at the
+/// last factorisation when `q` lies near it (`chord_steps`). Fails, leaving `q` at the
 /// best iterate, when the pivot residual does not fall below `tol` (m) within `max_iter`
 /// steps (chord steps and Newton iterations together). On success `ld.phi_pos`, `ld.phi_rot` are the residuals of the returned `q`.
 pub fn solve_closure(

@@ -199,10 +199,18 @@ fn consistency_summary(model: &Model) -> String {
         Ok(r) => r,
         Err(e) => return format!("LOOP CONSISTENCY\n  not measured: {e}\n"),
     };
-    let names: Vec<&str> = r
+    let name = |k: usize| {
+        model
+            .joints
+            .get(k + 1)
+            .map_or("?", |j| j.name.as_str())
+            .to_string()
+    };
+    let names: Vec<String> = r
         .sampled
         .iter()
-        .map(|&k| model.joints[k + 1].name.as_str())
+        .zip(&r.ranges)
+        .map(|(&k, (lo, hi))| format!("{} in [{lo:+.4}, {hi:+.4}]", name(k)))
         .collect();
     let _ = writeln!(
         s,
@@ -210,7 +218,7 @@ fn consistency_summary(model: &Model) -> String {
     );
     let _ = writeln!(
         s,
-        "  {} closed poses ({} points per coordinate within its limits: {}){}",
+        "  {} closed poses ({} points per coordinate: {}){}{}",
         r.closed_poses,
         r.points_per_axis,
         if names.is_empty() {
@@ -222,8 +230,18 @@ fn consistency_summary(model: &Model) -> String {
             format!("; {} did not close", r.unclosed_poses)
         } else {
             String::new()
+        },
+        if r.not_sampled.is_empty() {
+            String::new()
+        } else {
+            let held: Vec<String> = r.not_sampled.iter().map(|&k| name(k)).collect();
+            format!("; held at the neutral pose: {}", held.join(", "))
         }
     );
+    if r.closed_poses == 0 {
+        let _ = writeln!(s, "  no pose closed: nothing measured");
+        return s;
+    }
     let at = |v: &[f64]| {
         v.iter()
             .map(|x| format!("{x:+.4}"))

@@ -168,6 +168,13 @@ fn loop_consistency_of_a_tilted_four_bar_with_a_redundant_p2p_in_closed_form() {
             && (moved.y - (mean.1 - p(0.0).1)).abs() < 1e-12,
         "{moved:?}"
     );
+    // Ground and coupler never rotate, so shifting both pivots together changes nothing: the
+    // least change splits the move, half each.
+    let (da, db) = (
+        fit.parent_pivot - fit.parent_pivot_file,
+        fit.child_pivot - fit.child_pivot_file,
+    );
+    assert!((da + db).norm() < 1e-12, "{da:?} {db:?}");
     let expected = 2.0 * L * 0.5f64.sin();
     assert!(
         (p2p.pivot_gap - expected).abs() < 1e-12,
@@ -211,4 +218,27 @@ fn parallelogram_four_bar_in_closed_form() {
         let expected = IZZ[0] + M[0] * L * L / 4.0 + IZZ[2] + M[2] * L * L / 4.0 + M[1] * L * L;
         assert!((ma - expected).abs() < 1e-12, "M_a {ma} vs {expected}");
     }
+}
+
+/// Limits that are finite but huge, as a file may write them, are sampled within ±π (no walk
+/// of 10³⁰⁸ steps); a tree has nothing to measure and one pose.
+#[test]
+fn loop_consistency_is_bounded_on_huge_limits_and_empty_on_a_tree() {
+    let source =
+        four_bar_source(0.0, true).replace("{low: -1.0, high: 1.0}", "{low: -1e308, high: 1e308}");
+    let m = build(&source);
+    let r = loop_consistency(&m, None).unwrap();
+    assert_eq!(
+        r.ranges,
+        vec![(-std::f64::consts::PI, std::f64::consts::PI)]
+    );
+    assert_eq!(r.closed_poses + r.unclosed_poses, 41);
+    assert!(r.closed_poses > 0);
+    // An explicit grid is cut to at most MAX_POSES poses.
+    let r = loop_consistency(&m, Some(100_000)).unwrap();
+    assert_eq!(r.points_per_axis, MAX_POSES);
+    let tree = ambf_test_support::models::shipped("kuka");
+    let r = loop_consistency(&tree, None).unwrap();
+    assert!(r.closures.is_empty() && r.sampled.is_empty());
+    assert_eq!((r.closed_poses, r.unclosed_poses), (1, 0));
 }

@@ -1,7 +1,7 @@
 //! Which discrete damping/integration variant reproduces AMBF's own recording of the KUKA LWR
 //! falling under gravity (tests/data/kuka_gravity_free_fall_nofloor.csv) best?
-//! Prints the max |q − q_AMBF| per joint up to 0.1, 0.25, 0.5 and 0.538 s (the first joint
-//! limit) for each variant.
+//! Prints the max |q − q_AMBF| per joint up to 0.1, 0.25, 0.5 and 0.538 s (the last row
+//! before the first joint limit) for each variant.
 //!
 //! `cargo run --release -p ambf-simulation --example ambf_variants`
 use ambf_algorithms::{aba, Data};
@@ -54,7 +54,8 @@ fn main() {
     let dt = 0.001;
     let s = (1.0f64 - 0.95).powf(dt);
     let c = -(1.0f64 - 0.95).ln();
-    // Up to the first joint limit (0.538 s in the converged recording, 0.539 s in the other).
+    // Up to the last row before the first joint limit (at 0.539 s in the converged recording,
+    // 0.540 s in the other).
     let steps = 538;
 
     // Bullet's first steps: the average acceleration 2 q_k / (k (k + 1) dt²) against ABA's q̈(0).
@@ -126,6 +127,19 @@ fn main() {
             let a = aba(&model, d, q, qd, &zero).unwrap().clone();
             for j in 0..n {
                 qd[j] = s * (qd[j] + dt * a[j]);
+                q[j] += dt * qd[j];
+            }
+        }),
+    ));
+    // G: between A and C, the velocity-product terms at √s q̇ (s·C(q, q̇)q̇ to first order):
+    // q̇⁺ = s q̇ + dt q̈(q, √s q̇).
+    variants.push((
+        "G q̇⁺ = s q̇ + dt q̈(q, √s q̇)",
+        manual(&|d, q, qd| {
+            let v: Vec<f64> = qd.iter().map(|x| s.sqrt() * x).collect();
+            let a = aba(&model, d, q, &v, &zero).unwrap().clone();
+            for j in 0..n {
+                qd[j] = s * qd[j] + dt * a[j];
                 q[j] += dt * qd[j];
             }
         }),

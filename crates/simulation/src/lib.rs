@@ -8,7 +8,7 @@
 //! Baumgarte/CFM impulse per step), with every other feature unchanged.
 //!
 //! Against AMBF's own recordings of the KUKA (tests/data) the default options stay within
-//! 5.8e-4 rad of its free fall under gravity up to the first joint limit (0.538 s) and
+//! 5.8e-4 rad of its free fall under gravity up to its first joint limit (0.539 s) and
 //! 1.9e-4 rad of an effort step (to 0.278 s), both recorded with Bullet's solver converged (200
 //! iterations); against AMBF's default 10 iterations the error is the solver's (1.5e-4 rad
 //! in the first 0.1 s, 1.7e-3 by the limit: the warm-started PGS solver reaches the exact

@@ -3,12 +3,14 @@
 /// How one step advances (q, q̇).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Integrator {
-    /// AMBF's step: `q̇ₖ₊₁ = D(q̇ₖ) + dt·q̈(qₖ, q̇ₖ, τ)` (the body damping D of the old
-    /// velocity, the acceleration at the velocity before it), then `qₖ₊₁ = qₖ + dt·q̇ₖ₊₁`.
+    /// AMBF's step as its recordings show it: `q̇ₖ₊₁ = D(q̇ₖ) + dt·q̈(qₖ, q̇ₖ, τ)` (the body
+    /// damping D of the old velocity, the acceleration at the velocity before it), then
+    /// `qₖ₊₁ = qₖ + dt·q̇ₖ₊₁` (docs/stepping.md §8).
     #[default]
     SemiImplicitEuler,
     /// Classical 4th-order Runge–Kutta on `(q̇, q̈)` with τ held over the step; body damping
-    /// (when on) is applied first as a discrete operator (operator splitting, as Bullet does).
+    /// (when on) is applied first as a discrete operator (operator splitting, not AMBF's
+    /// order: RK4 is there for accuracy and energy checks).
     Rk4,
 }
 

@@ -328,9 +328,8 @@ impl Simulator {
         }
         // 2. Integration of the independent coordinates, τ held over the step. Semi-implicit
         // Euler: `u̇⁺ = u̇_d + dt·ü(uₖ, u̇ₖ)`, the acceleration at the velocity before the
-        // damping (Bullet damps the bodies' momenta, while the joints' velocity-product
-        // reactions come from the motion the step began with; docs/stepping.md §8); RK4 from
-        // the damped state (uₖ, u̇_d).
+        // damping (the order that fits AMBF's converged recordings best; docs/stepping.md
+        // §8); RK4 from the damped state (uₖ, u̇_d).
         match self.opts.integrator {
             Integrator::SemiImplicitEuler => {
                 self.accel(self.t, Stage::Undamped, true)?;

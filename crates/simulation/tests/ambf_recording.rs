@@ -25,8 +25,8 @@ fn kuka_free_fall_matches_ambf_recording() {
 /// up to 0.1 s, 3.3e-5 up to 0.25 s, 3.7e-4 up to 0.5 s and 5.8e-4 up to 0.538 s, before the
 /// first joint limit (the early error of the 10-iteration recording was the solver's; the
 /// order of damping and acceleration decides later: `examples/ambf_variants.rs --recording
-/// kuka_gravity_free_fall_200_iterations.csv`, the order of Bullet's step 1.07e-3 up to
-/// 0.5 s). Asserted: 2e-5, 6e-5, 6e-4 and issue 12's 1e-3 rad up to the limit.
+/// kuka_gravity_free_fall_200_iterations.csv`; with the acceleration at the damped velocity,
+/// the order used before, 1.07e-3 up to 0.5 s). Asserted: 2e-5, 6e-5, 6e-4 and issue 12's 1e-3 rad up to the limit.
 #[test]
 fn kuka_free_fall_matches_ambf_with_a_converged_solver() {
     free_fall_within(

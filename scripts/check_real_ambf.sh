@@ -15,6 +15,11 @@
 #   SELF_COLLISION=off scripts/check_real_ambf.sh ...  (every body in a collision group of its
 #       own, so that no two links of the robot collide: AMBF otherwise makes every pair of
 #       bodies that no joint connects collide)
+#   VARIANT=consistent scripts/check_real_ambf.sh ...  (the robots that have one run on
+#       models/blender-<robot>-consistent.yaml instead, in AMBF and in the controller: the MTM
+#       with its loop made consistent, the ECM without its remote-centre p2p; the MTM is then
+#       approached to its pose first, as the others are, since the copy's bodies do not start
+#       on its joints; docs/loops.md §11)
 #   AMBF_ARGS="--plugins $PWD/ambf_plugins/solver_iterations/build/libambf_force_solver_iterations.so" \
 #       scripts/check_real_ambf.sh ...  (more arguments for ambf_simulator, split at spaces: here the plugin that
 #       gives Bullet's solver AMBF_SOLVER_ITERATIONS iterations, 200 by default, instead of
@@ -45,8 +50,15 @@ WORK="$(mktemp -d)"
 ln -s "$ROOT/models/meshes" "$WORK/meshes"
 ROBOTS="${ROBOTS:-mtm kuka psm ecm}"
 want() { [[ " $ROBOTS " == *" $1 "* ]]; }
+declare -A model_set # per robot: the --set that points the scenarios at the variant's file
 for robot in kuka mtm psm ecm; do
-    sed '/^gravity:/d' "$ROOT/models/blender-$robot.yaml" > "$WORK/$robot.yaml"
+    src="$ROOT/models/blender-$robot.yaml"
+    model_set[$robot]=""
+    if [[ "${VARIANT:-}" == consistent && -f "$ROOT/models/blender-$robot-consistent.yaml" ]]; then
+        src="$ROOT/models/blender-$robot-consistent.yaml"
+        model_set[$robot]="model=../models/blender-$robot-consistent.yaml"
+    fi
+    sed '/^gravity:/d' "$src" > "$WORK/$robot.yaml"
     if [[ "${SELF_COLLISION:-on}" == off ]]; then
         # `collision groups: [g]` or `collision groups:` + `- g` (one group per body, as in the
         # shipped files): group 100 + the body's index.
@@ -84,9 +96,12 @@ stop_ambf() {
     wait "$AMBF_PID" 2>/dev/null || true
 }
 
+variant=() # the current robot's --set model=…, if any
+use_variant() { variant=(); [[ -n "${model_set[$1]}" ]] && variant=(--set "${model_set[$1]}"); return 0; }
 run_both() { # NAME SCENARIO ARGS...
     local name=$1 scenario=$2
     shift 2
+    set -- "$@" "${variant[@]}"
     echo
     echo "==> $name on the real AMBF"
     "$BIN" run "$ROOT/scenarios/$scenario" --plant ambf --lockstep --reset \
@@ -94,13 +109,17 @@ run_both() { # NAME SCENARIO ARGS...
     echo "==> $name in the built-in simulator"
     local dur=()
     for a in "$@"; do [[ "$a" == --duration ]] && dur=(--duration 2); done
-    "$BIN" run "$ROOT/scenarios/$scenario" --quiet --out "$OUT/${name}_builtin" "${dur[@]}" ||
+    "$BIN" run "$ROOT/scenarios/$scenario" --quiet --out "$OUT/${name}_builtin" "${dur[@]}" \
+        "${variant[@]}" ||
         failed+=("${name}_builtin")
 }
 
 if want mtm; then
 start_ambf mtm
-run_both mtm_full_gravity_hold mtm_full_gravity_hold.yaml --duration 2
+use_variant mtm
+mtm_args=(--duration 2)
+((${#variant[@]})) && mtm_args=(--approach 2 --duration 2)
+run_both mtm_full_gravity_hold mtm_full_gravity_hold.yaml "${mtm_args[@]}"
 # The same MTM as a CRTK arm (serve --crtk through the AMBF plant, free-running), driven by
 # the scenario's law through the CRTK plant: enable, home, at rest, then 2 s of servo_jf.
 echo
@@ -110,7 +129,7 @@ CRTK_PID=$!
 pids+=("$CRTK_PID")
 sleep 3
 "$BIN" run "$ROOT/scenarios/mtm_full_gravity_hold.yaml" --plant crtk --ns /MTMR --duration 2 \
-    --quiet --out "$OUT/mtm_full_gravity_hold_crtk" || failed+=(mtm_full_gravity_hold_crtk)
+    --quiet --out "$OUT/mtm_full_gravity_hold_crtk" "${variant[@]}" || failed+=(mtm_full_gravity_hold_crtk)
 kill "$CRTK_PID" 2>/dev/null || true
 wait "$CRTK_PID" 2>/dev/null || true
 stop_ambf
@@ -118,6 +137,7 @@ fi
 
 if want kuka; then
 start_ambf kuka
+use_variant kuka
 run_both kuka_gravity_hold kuka_gravity_hold.yaml --approach 2 --duration 2
 run_both kuka_impedance_line kuka_impedance_line.yaml --approach 2
 stop_ambf
@@ -126,6 +146,7 @@ fi
 for robot in psm ecm; do
     want "$robot" || continue
     start_ambf "$robot"
+    use_variant "$robot"
     run_both "${robot}_gravity_hold" "${robot}_gravity_hold.yaml" --approach 2 --duration 2
     stop_ambf
 done

@@ -31,9 +31,10 @@
 //! joint still leaves open is the mechanism's own inexactness (a parallelogram that is not
 //! one, a planar loop whose hinge axes are not parallel); the rest was the joint's placement.
 
+use crate::loops::closure_frames;
 use crate::{solve_closure, Data, LoopData, LoopError};
 use ambf_model::{ClosureKind, Model};
-use ambf_spatial::Vec3;
+use ambf_spatial::{angle_between, rotation_angle, Vec3};
 use nalgebra::{Matrix3x6, Matrix6, Vector6};
 use std::f64::consts::PI;
 
@@ -176,9 +177,9 @@ pub fn loop_consistency(
         })
         .collect();
     let mut out = LoopConsistency {
-        sampled: sampled.clone(),
+        sampled,
         not_sampled,
-        ranges: span.clone(),
+        ranges: span,
         points_per_axis: points,
         closed_poses: 0,
         unclosed_poses: 0,
@@ -199,11 +200,11 @@ pub fn loop_consistency(
     let mut q = model.neutral();
     solve_closure(model, &mut data, &mut ld, &mut q, TOL, 50)?;
     let total = points.checked_pow(k).unwrap_or(MAX_POSES).min(MAX_POSES);
-    let mut target = vec![0.0; sampled.len()];
+    let mut target = vec![0.0; out.sampled.len()];
     let mut poses = Vec::new();
     for index in 0..total {
-        grid_point(index, points, &span, &mut target);
-        match walk_to(model, &mut data, &mut ld, &mut q, &sampled, &target) {
+        grid_point(index, points, &out.ranges, &mut target);
+        match walk_to(model, &mut data, &mut ld, &mut q, &out.sampled, &target) {
             Ok(()) => {
                 out.closed_poses += 1;
                 measure(model, &mut data, &q, &target, &mut out.closures)?;
@@ -283,10 +284,7 @@ fn fit_closure(
         let z_b = axis_sum.normalize();
         frames
             .iter()
-            .map(|(oa, ob)| {
-                let (za, zb) = (oa.rot * z_a, ob.rot * z_b);
-                za.cross(&zb).norm().atan2(za.dot(&zb))
-            })
+            .map(|(oa, ob)| angle_between(&(oa.rot * z_a), &(ob.rot * z_b)))
             .fold(0.0, f64::max)
     });
     Ok(FittedClosure {
@@ -365,27 +363,17 @@ fn measure(
 ) -> Result<(), LoopError> {
     crate::forward_kinematics(model, data, q)?;
     for (l, c) in model.loops.iter().zip(closures.iter_mut()) {
-        let a = data.o_m_i[l.parent_link] * l.frame_a;
-        let b = data.o_m_i[l.child_link] * l.frame_b;
+        let (a, b) = closure_frames(data, l);
         let d = b.trans - a.trans;
         let z_a = a.rot.column(2).into_owned();
-        // Angles by atan2(sin, cos), accurate near zero.
-        let rel = a.rot.transpose() * b.rot;
-        let sin = 0.5
-            * ambf_spatial::Vec3::new(
-                rel[(2, 1)] - rel[(1, 2)],
-                rel[(0, 2)] - rel[(2, 0)],
-                rel[(1, 0)] - rel[(0, 1)],
-            )
-            .norm();
-        let rotation_angle = sin.atan2((rel.trace() - 1.0) / 2.0);
+        let relative = || rotation_angle(&(a.rot.transpose() * b.rot));
         let (gap, angle) = match l.kind {
-            ClosureKind::Revolute => {
-                let z_b = b.rot.column(2).into_owned();
-                (d.norm(), Some(z_a.cross(&z_b).norm().atan2(z_a.dot(&z_b))))
-            }
-            ClosureKind::Prismatic => ((d - z_a * z_a.dot(&d)).norm(), Some(rotation_angle)),
-            ClosureKind::Fixed => (d.norm(), Some(rotation_angle)),
+            ClosureKind::Revolute => (
+                d.norm(),
+                Some(angle_between(&z_a, &b.rot.column(2).into_owned())),
+            ),
+            ClosureKind::Prismatic => ((d - z_a * z_a.dot(&d)).norm(), Some(relative())),
+            ClosureKind::Fixed => (d.norm(), Some(relative())),
             ClosureKind::Point => (d.norm(), None),
         };
         if gap >= c.pivot_gap {

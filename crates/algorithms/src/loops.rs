@@ -371,7 +371,7 @@ pub fn loop_constraints(
 }
 
 /// The world frames A and B of closure `l` from the placements in `data.o_m_i`.
-fn closure_frames(
+pub(crate) fn closure_frames(
     data: &Data,
     l: &ambf_model::LoopClosure,
 ) -> (ambf_spatial::Se3, ambf_spatial::Se3) {
@@ -426,12 +426,7 @@ pub(crate) fn loop_residuals(
                 }
             }
             ClosureKind::Prismatic | ClosureKind::Fixed => {
-                let rel = a.rot.transpose() * b.rot;
-                let w = Vec3::new(
-                    rel[(2, 1)] - rel[(1, 2)],
-                    rel[(0, 2)] - rel[(2, 0)],
-                    rel[(1, 0)] - rel[(0, 1)],
-                ) * 0.5;
+                let w = ambf_spatial::vee_antisymmetric(&(a.rot.transpose() * b.rot)) * 0.5;
                 for c in 0..3 {
                     ld.phi_rot[r2] = w[c];
                     r2 += 1;

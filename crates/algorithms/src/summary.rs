@@ -191,6 +191,19 @@ pub fn model_summary(model: &Model) -> String {
     s
 }
 
+/// The name of the joint of coordinate `k` (joint 0 is the root).
+fn coordinate_name(model: &Model, k: usize) -> &str {
+    model.joints.get(k + 1).map_or("?", |j| j.name.as_str())
+}
+
+/// The names of the joints of coordinates `idx`, comma-separated.
+fn coordinate_names(model: &Model, idx: &[usize]) -> String {
+    idx.iter()
+        .map(|&k| coordinate_name(model, k))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// The closures' strain over the workspace ([`loop_consistency`]): what AMBF, which enforces
 /// every row of a closing joint, will push on.
 fn consistency_summary(model: &Model) -> String {
@@ -199,18 +212,11 @@ fn consistency_summary(model: &Model) -> String {
         Ok(r) => r,
         Err(e) => return format!("LOOP CONSISTENCY\n  not measured: {e}\n"),
     };
-    let name = |k: usize| {
-        model
-            .joints
-            .get(k + 1)
-            .map_or("?", |j| j.name.as_str())
-            .to_string()
-    };
     let names: Vec<String> = r
         .sampled
         .iter()
         .zip(&r.ranges)
-        .map(|(&k, (lo, hi))| format!("{} in [{lo:+.4}, {hi:+.4}]", name(k)))
+        .map(|(&k, (lo, hi))| format!("{} in [{lo:+.4}, {hi:+.4}]", coordinate_name(model, k)))
         .collect();
     let _ = writeln!(
         s,
@@ -234,8 +240,10 @@ fn consistency_summary(model: &Model) -> String {
         if r.not_sampled.is_empty() {
             String::new()
         } else {
-            let held: Vec<String> = r.not_sampled.iter().map(|&k| name(k)).collect();
-            format!("; held at the neutral pose: {}", held.join(", "))
+            format!(
+                "; held at the neutral pose: {}",
+                coordinate_names(model, &r.not_sampled)
+            )
         }
     );
     if r.closed_poses == 0 {
@@ -298,12 +306,6 @@ fn mechanism_summary(model: &Model) -> String {
         Err(e) => format!("could not close from q = 0: {e}"),
     };
     let rank = constraint_rank(model, &mut data, &mut ld, &q).unwrap_or(0);
-    let names = |idx: &[usize]| {
-        idx.iter()
-            .map(|&k| model.joints[k + 1].name.as_str())
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
     format!(
         "MECHANISM\n  {} tree joints, {} loop closures with {} independent constraints: {} degrees of freedom\n  {}\n  actuated (ADF non-passive tree joints, {}): {}\n  passive (solved by the closure, {}): {}",
         model.nv,
@@ -312,8 +314,8 @@ fn mechanism_summary(model: &Model) -> String {
         model.nv - rank,
         closed,
         ld.actuated.len(),
-        names(&ld.actuated),
+        coordinate_names(model, &ld.actuated),
         ld.passive.len(),
-        names(&ld.passive)
+        coordinate_names(model, &ld.passive)
     )
 }

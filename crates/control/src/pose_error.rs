@@ -1,17 +1,11 @@
 //! Orientation error by the logarithm map of SO(3), and the 6-D pose error.
-use ambf_spatial::{Mat3, Se3, Vec3, Vec6};
+use ambf_spatial::{rotation_angle, vee_antisymmetric, Mat3, Se3, Vec3, Vec6};
 
 /// `log(R)`: the rotation vector θ·u with `R = exp([θ u]×)`, θ ∈ [0, π]; accurate near 0
 /// (series) and near π (from the symmetric part).
 pub fn log_so3(r: &Mat3) -> Vec3 {
-    let vee = Vec3::new(
-        r[(2, 1)] - r[(1, 2)],
-        r[(0, 2)] - r[(2, 0)],
-        r[(1, 0)] - r[(0, 1)],
-    );
-    let c = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
-    let s = 0.5 * vee.norm();
-    let theta = s.atan2(c);
+    let vee = vee_antisymmetric(r);
+    let theta = rotation_angle(r);
     if theta < 1e-6 {
         // θ/sin θ ≈ 1 + θ²/6
         return vee * (0.5 * (1.0 + theta * theta / 6.0));
@@ -20,6 +14,7 @@ pub fn log_so3(r: &Mat3) -> Vec3 {
         return vee * (0.5 * theta / theta.sin());
     }
     // Near π: R ≈ 2uuᵀ − 1; take the largest diagonal entry for u, and its sign from vee.
+    let c = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
     let b = (r + r.transpose()) * 0.5 - Mat3::identity() * c;
     let k = (0..3)
         .max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)]))

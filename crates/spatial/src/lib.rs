@@ -17,7 +17,10 @@ pub use force::Force;
 pub use inertia::{principal_moments, Inertia, PrincipalMoments};
 pub use motion::Motion;
 pub use padded::{Lanes, PaddedForce, PaddedInertia, PaddedMotion, PaddedSe3};
-pub use rotation::{axis_angle, matrix_to_rpy, rpy_to_matrix, skew};
+pub use rotation::{
+    angle_between, axis_angle, matrix_to_rpy, rotation_angle, rpy_to_matrix, skew,
+    vee_antisymmetric,
+};
 pub use se3::Se3;
 
 /// A 3-vector of `f64` (a point, a direction, the linear or angular part of a spatial vector).

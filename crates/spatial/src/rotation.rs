@@ -41,6 +41,28 @@ pub fn axis_angle(axis: &Vec3, angle: f64) -> Mat3 {
     Mat3::identity() + k * angle.sin() + k * k * (1.0 - angle.cos())
 }
 
+/// `(R − Rᵀ)∨`, the vector of R's antisymmetric part doubled: `2 sin θ · u` for
+/// `R = exp([θ u]×)`.
+pub fn vee_antisymmetric(r: &Mat3) -> Vec3 {
+    Vec3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    )
+}
+
+/// The angle θ ∈ [0, π] of the rotation R, `atan2(|(R − Rᵀ)∨|/2, (tr R − 1)/2)`: accurate
+/// near 0, where `acos` of the trace loses half the digits.
+pub fn rotation_angle(r: &Mat3) -> f64 {
+    let c = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
+    (0.5 * vee_antisymmetric(r).norm()).atan2(c)
+}
+
+/// The angle between two vectors, `atan2(|a × b|, a · b)` ∈ [0, π]: accurate near 0 and π.
+pub fn angle_between(a: &Vec3, b: &Vec3) -> f64 {
+    a.cross(b).norm().atan2(a.dot(b))
+}
+
 /// The cross-product matrix: `skew(a) * b == a × b`.
 #[inline(always)]
 pub fn skew(a: &Vec3) -> Mat3 {

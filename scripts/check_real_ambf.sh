@@ -83,7 +83,10 @@ rosmaster --core -p "$PORT" > "$OUT/rosmaster.log" 2>&1 &
 pids+=($!)
 sleep 2
 
-start_ambf() {
+variant=() # the current robot's --set model=…, if any
+use_variant() { variant=(); [[ -n "${model_set[$1]}" ]] && variant=(--set "${model_set[$1]}"); return 0; }
+start_ambf() { # ROBOT: AMBF on the robot's copy; `variant` set for its runs
+    use_variant "$1"
     local extra=()
     read -r -a extra <<< "${AMBF_ARGS:-}"
     "$AMBF" -g false -t true -p 1000 "${extra[@]}" -a "$WORK/$1.yaml" > "$OUT/ambf_$1.log" 2>&1 &
@@ -96,8 +99,6 @@ stop_ambf() {
     wait "$AMBF_PID" 2>/dev/null || true
 }
 
-variant=() # the current robot's --set model=…, if any
-use_variant() { variant=(); [[ -n "${model_set[$1]}" ]] && variant=(--set "${model_set[$1]}"); return 0; }
 run_both() { # NAME SCENARIO ARGS...
     local name=$1 scenario=$2
     shift 2
@@ -116,7 +117,6 @@ run_both() { # NAME SCENARIO ARGS...
 
 if want mtm; then
 start_ambf mtm
-use_variant mtm
 mtm_args=(--duration 2)
 ((${#variant[@]})) && mtm_args=(--approach 2 --duration 2)
 run_both mtm_full_gravity_hold mtm_full_gravity_hold.yaml "${mtm_args[@]}"
@@ -137,7 +137,6 @@ fi
 
 if want kuka; then
 start_ambf kuka
-use_variant kuka
 run_both kuka_gravity_hold kuka_gravity_hold.yaml --approach 2 --duration 2
 run_both kuka_impedance_line kuka_impedance_line.yaml --approach 2
 stop_ambf
@@ -146,7 +145,6 @@ fi
 for robot in psm ecm; do
     want "$robot" || continue
     start_ambf "$robot"
-    use_variant "$robot"
     run_both "${robot}_gravity_hold" "${robot}_gravity_hold.yaml" --approach 2 --duration 2
     stop_ambf
 done

@@ -11,6 +11,11 @@
 //!   of `step_clock` per period): AMBF steps once per toggle, then reads the latest command
 //!   and publishes the new state; the command computed from state k acts over
 //!   (t_{k+1}, t_{k+2}], one period of latency, as the built-in simulator's default.
+//!   AMBF takes a body's command into the physics only once that body's own ROS thread has
+//!   read it, and that thread runs apart from the World's, which takes the toggle (each
+//!   loops at 1 kHz); so the toggle follows the command by `command_read_wait` (2.5 ms).
+//!   Sent at once, the command acted a period later whenever the two threads' phases had
+//!   it so: for most of a run.
 //!   Time is AMBF's step counter × 1 ms, from the first state.
 //! - free-running: AMBF steps on its own clock; we command at the control rate and act on
 //!   the newest state (time: AMBF's float32 `sim_time`, from the first state).
@@ -40,6 +45,12 @@ const RESET_CONNECT: Duration = Duration::from_secs(1);
 /// AMBF's fixed physics step (s) when run with `-t true -p 1000`.
 pub const AMBF_PHYSICS_STEP: f64 = 1e-3;
 
+/// Lock-step: how long a command is given to be read before the toggle. AMBF takes a body's
+/// command off the ROS queue in that body's own thread (`RosComBase::run_publishers`, a
+/// loop at 1 kHz), apart from the World's thread, which takes the toggle; a command that the
+/// body's thread has not read when the physics runs acts a step later. Two of its loops.
+pub const COMMAND_READ_WAIT: Duration = Duration::from_micros(2500);
+
 /// How to drive AMBF.
 #[derive(Clone, Debug)]
 pub struct AmbfOptions {
@@ -65,6 +76,9 @@ pub struct AmbfOptions {
     /// The command latency the loop compensates (control periods; default 1, lock-step's:
     /// a free-running link that was measured to be slower says so here).
     pub latency_steps: usize,
+    /// Lock-step: the time between a command and the toggle that must act on it
+    /// (default [`COMMAND_READ_WAIT`]).
+    pub command_read_wait: Duration,
 }
 
 impl Default for AmbfOptions {
@@ -80,6 +94,7 @@ impl Default for AmbfOptions {
             connect_timeout: Duration::from_secs(10),
             reset: false,
             latency_steps: 1,
+            command_read_wait: COMMAND_READ_WAIT,
         }
     }
 }
@@ -422,6 +437,14 @@ impl AmbfPlant {
             .unwrap_or_default()
     }
 
+    /// Lock-step: publishes the command, gives AMBF [`AmbfOptions::command_read_wait`] to read
+    /// it, toggles AMBF's step clock and waits for the state of the new step.
+    fn command_clock_and_wait(&mut self, timeout: Duration) -> Result<bool, BridgeError> {
+        self.ros.publish(&self.command, &self.cmd)?;
+        std::thread::sleep(self.opts.command_read_wait);
+        self.clock_and_wait(timeout)
+    }
+
     /// Lock-step: toggles AMBF's step clock and waits for the state of the new step.
     fn clock_and_wait(&mut self, timeout: Duration) -> Result<bool, BridgeError> {
         // States already queued (AMBF republishes the last one while it waits, and engaging
@@ -581,10 +604,8 @@ impl Plant for AmbfPlant {
             // acting from the first step, as a robot that has been receiving it. (Not once
             // the robot has been driven, e.g. to the scenario's initial state.)
             let timeout = self.opts.connect_timeout;
-            // The command and the clock travel on two connections: let the command land
-            // first (start-up only; in the loop a command ahead of its toggle by a few µs
-            // is the rule, and AMBF's order within a step decides the rest).
-            std::thread::sleep(Duration::from_millis(10));
+            // Give AMBF's body thread time to read it (start-up: more than in the loop).
+            std::thread::sleep(self.opts.command_read_wait.max(Duration::from_millis(10)));
             self.clock_and_wait(timeout)?;
             self.ros.publish(&self.reset, &std_msgs::Empty {})?;
             std::thread::sleep(Duration::from_millis(20));
@@ -608,7 +629,6 @@ impl Plant for AmbfPlant {
         }
         let entered = Instant::now();
         self.fill_command(tau);
-        self.ros.publish(&self.command, &self.cmd)?;
         let mut bridge = entered.elapsed();
         self.stepped = true;
         if let (true, Some(at)) = (self.fresh, self.received_at) {
@@ -617,12 +637,15 @@ impl Plant for AmbfPlant {
         self.fresh = false;
         self.report.cycles += 1;
         if self.opts.lockstep {
-            if self.clock_and_wait(self.opts.state_timeout)? {
+            if self.command_clock_and_wait(self.opts.state_timeout)? {
                 bridge += self.last_take;
             } else {
                 self.report.missed += 1;
             }
         } else {
+            let publishing = Instant::now();
+            self.ros.publish(&self.command, &self.cmd)?;
+            bridge += publishing.elapsed();
             self.deadline
                 .wait(Duration::from_secs_f64(self.opts.period));
             let mut got = false;

@@ -17,7 +17,8 @@
 #       bodies that no joint connects collide)
 #   VARIANT=consistent scripts/check_real_ambf.sh ...  (the robots that have one run on
 #       models/blender-<robot>-consistent.yaml instead, in AMBF and in the controller: the MTM
-#       with its loop made consistent, the ECM without its remote-centre p2p; the MTM is then
+#       and the PSM with their loops made consistent, the ECM without its remote-centre p2p
+#       (the PSM without it too); the MTM is then
 #       approached to its pose first, as the others are, since the copy's bodies do not start
 #       on its joints; docs/loops.md §11)
 #   AMBF_ARGS="--plugins $PWD/ambf_plugins/solver_iterations/build/libambf_force_solver_iterations.so" \

@@ -451,14 +451,16 @@ fn the_closed_regressor_times_the_parameters_is_the_closed_inverse_dynamics() {
     }
 }
 
-/// The consistent copies of the MTM and the ECM (models/blender-*-consistent.yaml) keep the
-/// shipped mechanisms' degrees of freedom and leave, over the workspace, what their notes say:
-/// the MTM's closing hinge open by less than 1e-6 m and 1e-4 rad (the shipped file: more than
-/// 1e-4 m and 4e-3 rad), the ECM's hinge loops exact and its remote-centre p2p (shipped: more
-/// than 5e-3 m apart) gone.
+/// The consistent copies of the MTM, the PSM and the ECM (models/blender-*-consistent.yaml)
+/// keep the shipped mechanisms' degrees of freedom and leave, over the workspace, what their
+/// notes say: the MTM's closing hinge open by less than 1e-6 m and 1e-4 rad (the shipped file:
+/// more than 1e-4 m and 4e-3 rad), the PSM's hinge closures by less than 1e-6 m and 1e-12 rad
+/// (shipped: more than 3e-4 rad) and its remote-centre p2p (shipped: more than 2e-3 m apart)
+/// gone, the ECM's hinge loops exact and its remote-centre p2p (shipped: more than 5e-3 m
+/// apart) gone.
 #[test]
 fn the_consistent_copies_close_over_the_workspace() {
-    for (name, dof) in [("mtm", 7), ("ecm", 4)] {
+    for (name, dof) in [("mtm", 7), ("psm", 7), ("ecm", 4)] {
         for file in [name.to_string(), format!("{name}-consistent")] {
             let m = load(&file);
             let (mut d, mut ld) = (Data::new(&m), LoopData::new(&m));
@@ -483,6 +485,10 @@ fn the_consistent_copies_close_over_the_workspace() {
     assert!(gap > 1e-4 && angle > 4e-3, "{gap} {angle}");
     let (gap, angle, _) = worst("mtm-consistent");
     assert!(gap < 1e-6 && angle < 1e-4, "{gap} {angle}");
+    let (gap, angle, n) = worst("psm");
+    assert!(gap > 2e-3 && angle > 3e-4 && n == 3, "{gap} {angle}");
+    let (gap, angle, n) = worst("psm-consistent");
+    assert!(gap < 1e-6 && angle < 1e-12 && n == 2, "{gap} {angle}");
     let (gap, _, n) = worst("ecm");
     assert!(gap > 5e-3 && n == 3, "{gap}");
     let (gap, angle, n) = worst("ecm-consistent");

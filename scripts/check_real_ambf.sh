@@ -17,10 +17,9 @@
 #       bodies that no joint connects collide)
 #   VARIANT=consistent scripts/check_real_ambf.sh ...  (the robots that have one run on
 #       models/blender-<robot>-consistent.yaml instead, in AMBF and in the controller: the MTM
-#       and the PSM with their loops made consistent, the ECM without its remote-centre p2p
-#       (the PSM without it too); the MTM is then
-#       approached to its pose first, as the others are, since the copy's bodies do not start
-#       on its joints; docs/loops.md §11)
+#       and the PSM with their loops made consistent, the PSM and the ECM without their
+#       remote-centre p2p; the MTM is then approached to its pose first, as the others are,
+#       since the copy's bodies do not start on its joints; docs/loops.md §11)
 #   AMBF_ARGS="--plugins $PWD/ambf_plugins/solver_iterations/build/libambf_force_solver_iterations.so" \
 #       scripts/check_real_ambf.sh ...  (more arguments for ambf_simulator, split at spaces: here the plugin that
 #       gives Bullet's solver AMBF_SOLVER_ITERATIONS iterations, 200 by default, instead of
@@ -85,9 +84,9 @@ pids+=($!)
 sleep 2
 
 variant=() # the current robot's --set model=…, if any
-use_variant() { variant=(); [[ -n "${model_set[$1]}" ]] && variant=(--set "${model_set[$1]}"); return 0; }
 start_ambf() { # ROBOT: AMBF on the robot's copy; `variant` set for its runs
-    use_variant "$1"
+    variant=()
+    [[ -n "${model_set[$1]}" ]] && variant=(--set "${model_set[$1]}")
     local extra=()
     read -r -a extra <<< "${AMBF_ARGS:-}"
     "$AMBF" -g false -t true -p 1000 "${extra[@]}" -a "$WORK/$1.yaml" > "$OUT/ambf_$1.log" 2>&1 &

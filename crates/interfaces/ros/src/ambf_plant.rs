@@ -437,14 +437,6 @@ impl AmbfPlant {
             .unwrap_or_default()
     }
 
-    /// Lock-step: publishes the command, gives AMBF [`AmbfOptions::command_read_wait`] to read
-    /// it, toggles AMBF's step clock and waits for the state of the new step.
-    fn command_clock_and_wait(&mut self, timeout: Duration) -> Result<bool, BridgeError> {
-        self.ros.publish(&self.command, &self.cmd)?;
-        std::thread::sleep(self.opts.command_read_wait);
-        self.clock_and_wait(timeout)
-    }
-
     /// Lock-step: toggles AMBF's step clock and waits for the state of the new step.
     fn clock_and_wait(&mut self, timeout: Duration) -> Result<bool, BridgeError> {
         // States already queued (AMBF republishes the last one while it waits, and engaging
@@ -629,6 +621,7 @@ impl Plant for AmbfPlant {
         }
         let entered = Instant::now();
         self.fill_command(tau);
+        self.ros.publish(&self.command, &self.cmd)?;
         let mut bridge = entered.elapsed();
         self.stepped = true;
         if let (true, Some(at)) = (self.fresh, self.received_at) {
@@ -637,15 +630,14 @@ impl Plant for AmbfPlant {
         self.fresh = false;
         self.report.cycles += 1;
         if self.opts.lockstep {
-            if self.command_clock_and_wait(self.opts.state_timeout)? {
+            // AMBF's body thread must have read the command when the toggle's step runs.
+            std::thread::sleep(self.opts.command_read_wait);
+            if self.clock_and_wait(self.opts.state_timeout)? {
                 bridge += self.last_take;
             } else {
                 self.report.missed += 1;
             }
         } else {
-            let publishing = Instant::now();
-            self.ros.publish(&self.command, &self.cmd)?;
-            bridge += publishing.elapsed();
             self.deadline
                 .wait(Duration::from_secs_f64(self.opts.period));
             let mut got = false;

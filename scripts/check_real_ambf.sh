@@ -24,6 +24,9 @@
 #       scripts/check_real_ambf.sh ...  (more arguments for ambf_simulator, split at spaces: here the plugin that
 #       gives Bullet's solver AMBF_SOLVER_ITERATIONS iterations, 200 by default, instead of
 #       AMBF's 10; see ambf_plugins/solver_iterations/README.md and docs/stepping.md §8)
+#   RUN_ARGS="--set controller.ambf_solver_iterations=10" scripts/check_real_ambf.sh ...
+#       (more arguments for every `ambf-force run`, split at spaces: here the laws compensate
+#       gravity as AMBF's solver needs it at its default 10 iterations; docs/stepping.md §9)
 #
 # AMBF runs headless with a fixed 1 ms step (-g false -t true -p 1000) on a copy of each robot
 # file without its `gravity: {0,0,0}` line, so that AMBF's world gravity (-9.81 z) applies as
@@ -50,6 +53,8 @@ WORK="$(mktemp -d)"
 ln -s "$ROOT/models/meshes" "$WORK/meshes"
 ROBOTS="${ROBOTS:-mtm kuka psm ecm}"
 want() { [[ " $ROBOTS " == *" $1 "* ]]; }
+run_args=() # RUN_ARGS, for every run
+read -r -a run_args <<< "${RUN_ARGS:-}"
 declare -A model_set # per robot: the --set that points the scenarios at the variant's file
 for robot in kuka mtm psm ecm; do
     src="$ROOT/models/blender-$robot.yaml"
@@ -102,7 +107,7 @@ stop_ambf() {
 run_both() { # NAME SCENARIO ARGS...
     local name=$1 scenario=$2
     shift 2
-    set -- "$@" "${variant[@]}"
+    set -- "$@" "${variant[@]}" "${run_args[@]}"
     echo
     echo "==> $name on the real AMBF"
     "$BIN" run "$ROOT/scenarios/$scenario" --plant ambf --lockstep --reset \
@@ -111,7 +116,7 @@ run_both() { # NAME SCENARIO ARGS...
     local dur=()
     for a in "$@"; do [[ "$a" == --duration ]] && dur=(--duration 2); done
     "$BIN" run "$ROOT/scenarios/$scenario" --quiet --out "$OUT/${name}_builtin" "${dur[@]}" \
-        "${variant[@]}" ||
+        "${variant[@]}" "${run_args[@]}" ||
         failed+=("${name}_builtin")
 }
 
@@ -129,7 +134,7 @@ CRTK_PID=$!
 pids+=("$CRTK_PID")
 sleep 3
 "$BIN" run "$ROOT/scenarios/mtm_full_gravity_hold.yaml" --plant crtk --ns /MTMR --duration 2 \
-    --quiet --out "$OUT/mtm_full_gravity_hold_crtk" "${variant[@]}" || failed+=(mtm_full_gravity_hold_crtk)
+    --quiet --out "$OUT/mtm_full_gravity_hold_crtk" "${variant[@]}" "${run_args[@]}" || failed+=(mtm_full_gravity_hold_crtk)
 kill "$CRTK_PID" 2>/dev/null || true
 wait "$CRTK_PID" 2>/dev/null || true
 stop_ambf

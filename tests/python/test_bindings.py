@@ -382,3 +382,21 @@ def test_type_stub_matches_the_module():
     for name in classes:
         if not name.startswith("_") and name not in typed_dicts:
             assert name in public, f"the stub names {name}, which the module lacks"
+
+
+def test_gravity_compensation_for_ambfs_solver():
+    """ambf_solver_iterations: the efforts that hold the KUKA still in AMBF's Bullet world.
+    With a converged solver (200 iterations) they are g(q) (the model's RNEA); with AMBF's 10
+    they differ by a few tenths of a percent (link2-link3 -0.26 %, measured); out-of-range
+    counts are refused."""
+    m = load("blender-kuka")
+    q = np.array([0.3, -0.5, 0.2, 0.8, -0.3, 0.4, 0.1])
+    qd = np.zeros(7)
+    g = m.gravity(q)
+    converged = af.GravityCompensation(m, ambf_solver_iterations=200).update(q, qd, 0.0)
+    np.testing.assert_allclose(converged, g, rtol=0, atol=1e-9 * np.max(np.abs(g)))
+    default = af.GravityCompensation(m, ambf_solver_iterations=10).update(q, qd, 0.0)
+    assert (default[2] - g[2]) / abs(g[2]) < -1e-3
+    for bad in (0, 10**9):
+        with pytest.raises(ValueError):
+            af.GravityCompensation(m, ambf_solver_iterations=bad)

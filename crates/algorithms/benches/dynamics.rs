@@ -1,6 +1,9 @@
 //! Criterion benchmarks of the dynamics core on the shipped KUKA LWR and MTM (tree part),
 //! and a scaling series on limbed trees (k limbs of 6 links: n = 6 … 48) whose RNEA, ABA,
-//! FK and CRBA costs should grow linearly in n. Run: `cargo bench -p ambf-algorithms`.
+//! FK and CRBA costs should grow linearly in n; and AMBF's world restated (`bullet`): one
+//! step with AMBF's 10 solver iterations and the holding efforts a gravity compensation asks
+//! for every step (warm: the pose moved by 1e-5 rad since the last call). Run: `cargo bench
+//! -p ambf-algorithms`.
 use ambf_algorithms::*;
 use ambf_description::LoadOptions;
 use ambf_model::{JointKind, LinkSpec, Model};
@@ -137,6 +140,43 @@ fn loading(c: &mut Criterion) {
     });
 }
 
+/// The restated AMBF world of the KUKA and the full MTM: a step, and the holding efforts at a
+/// pose that moves by 1e-5 rad per call (as under a gravity compensation that holds).
+fn bullet_world(c: &mut Criterion) {
+    for (label, file) in [("kuka", "blender-kuka.yaml"), ("mtm", "blender-mtm.yaml")] {
+        let model = shipped(file);
+        let (mut world, index) =
+            bullet::BulletWorld::for_model(&model, bullet::BulletOptions::default()).unwrap();
+        let n = world.joint_names().count();
+        let mut known = vec![false; n];
+        for &j in &index {
+            known[j] = true;
+        }
+        let driven: Vec<usize> = model
+            .ambf_active_joints
+            .iter()
+            .map(|a| world.joint_names().position(|j| j == a).unwrap())
+            .collect();
+        let mut q = vec![0.0; n];
+        world.current_positions(&mut q);
+        let tau = vec![0.0; n];
+        let mut stepped = world.clone();
+        c.bench_function(&format!("bullet_step_{label}"), |b| {
+            b.iter(|| stepped.step(black_box(&tau)).map(|_| stepped.time()))
+        });
+        let (mut k, mut qk) = (0u32, q.clone());
+        c.bench_function(&format!("bullet_hold_efforts_{label}"), |b| {
+            b.iter(|| {
+                k = k.wrapping_add(1);
+                qk[index[1]] = q[index[1]] + 1e-5 * f64::from(k % 100);
+                world
+                    .hold_efforts(black_box(&qk), &known, &driven)
+                    .map(|u| u[0])
+            })
+        });
+    }
+}
+
 fn scaling(c: &mut Criterion) {
     let mut g = c.benchmark_group("scaling");
     for limbs in [1, 2, 4, 6, 8] {
@@ -159,5 +199,5 @@ fn scaling(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, shipped_models, loading, scaling);
+criterion_group!(benches, shipped_models, loading, scaling, bullet_world);
 criterion_main!(benches);

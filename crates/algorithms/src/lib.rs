@@ -48,6 +48,7 @@
 mod aba;
 mod actuation;
 mod base_parameters;
+pub mod bullet;
 mod closed_dynamics;
 mod coriolis;
 mod crba;

@@ -1,5 +1,5 @@
-//! Small dense helpers that allocate nothing: the articulated-inertia congruence and an
-//! in-place Cholesky factorisation.
+//! Small dense helpers that allocate nothing: the articulated-inertia congruence, an
+//! in-place Cholesky factorisation and an in-place LU factorisation with partial pivoting.
 use ambf_spatial::{skew, Mat3, Mat6, Se3};
 use nalgebra::{DMatrix, DVectorViewMut};
 
@@ -83,6 +83,71 @@ pub fn cholesky_solve(l: &DMatrix<f64>, b: &mut nalgebra::DVector<f64>) {
     backward_substitute(l, b.column_mut(0));
 }
 
+/// In-place LU factorisation with partial pivoting, `P A = L U` (Golub & Van Loan, Alg.
+/// 3.4.1): `a` is overwritten by L (unit lower triangle, below the diagonal) and U, `perm[i]`
+/// is the row of A that ended in row i. Returns false if a pivot is zero (A singular).
+pub fn lu_in_place(a: &mut DMatrix<f64>, perm: &mut [usize]) -> bool {
+    let n = a.nrows();
+    for (i, p) in perm.iter_mut().enumerate() {
+        *p = i;
+    }
+    for k in 0..n {
+        let (mut best, mut pivot) = (k, a[(k, k)].abs());
+        for r in k + 1..n {
+            if a[(r, k)].abs() > pivot {
+                best = r;
+                pivot = a[(r, k)].abs();
+            }
+        }
+        if pivot == 0.0 || !pivot.is_finite() {
+            return false;
+        }
+        if best != k {
+            a.swap_rows(k, best);
+            perm.swap(k, best);
+        }
+        let d = a[(k, k)];
+        for r in k + 1..n {
+            let f = a[(r, k)] / d;
+            a[(r, k)] = f;
+            for c in k + 1..n {
+                let u = a[(k, c)];
+                a[(r, c)] -= f * u;
+            }
+        }
+    }
+    true
+}
+
+/// Solves `A x = b` in place (`b` becomes x) from [`lu_in_place`]'s factors; `work` has
+/// A's size.
+pub fn lu_solve(
+    lu: &DMatrix<f64>,
+    perm: &[usize],
+    b: &mut nalgebra::DVector<f64>,
+    work: &mut nalgebra::DVector<f64>,
+) {
+    let n = lu.nrows();
+    for i in 0..n {
+        work[i] = b[perm[i]];
+    }
+    for i in 0..n {
+        let mut s = work[i];
+        for j in 0..i {
+            s -= lu[(i, j)] * work[j];
+        }
+        work[i] = s;
+    }
+    for i in (0..n).rev() {
+        let mut s = work[i];
+        for j in i + 1..n {
+            s -= lu[(i, j)] * work[j];
+        }
+        work[i] = s / lu[(i, i)];
+    }
+    b.copy_from(work);
+}
+
 /// Inverse of a symmetric positive semi-definite 6×6 matrix that stays bounded at
 /// singularities: `(A + μ² 1)⁻¹` (damped least squares, ‖·‖ ≤ 1/μ²) by Cholesky; when that
 /// fails (μ = 0 and A singular), the pseudo-inverse from the eigen-decomposition, dropping
@@ -144,5 +209,26 @@ mod tests {
         assert_relative_eq!(&a * x, b, epsilon = 1e-13);
         let mut not_pd = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
         assert!(!cholesky_in_place(&mut not_pd));
+    }
+}
+
+#[cfg(test)]
+mod lu_tests {
+    use super::{lu_in_place, lu_solve};
+    use nalgebra::{DMatrix, DVector};
+
+    /// A matrix that needs pivoting (a zero leading entry) is solved to round-off; a singular
+    /// one is refused.
+    #[test]
+    fn lu_with_pivoting_solves_and_refuses_a_singular_matrix() {
+        let a = DMatrix::from_row_slice(3, 3, &[0.0, 2.0, 1.0, 1.0, -1.0, 3.0, 4.0, 0.5, -2.0]);
+        let x = DVector::from_vec(vec![0.3, -1.2, 2.5]);
+        let mut b = &a * &x;
+        let (mut lu, mut perm, mut work) = (a.clone(), vec![0; 3], DVector::zeros(3));
+        assert!(lu_in_place(&mut lu, &mut perm));
+        lu_solve(&lu, &perm, &mut b, &mut work);
+        assert!((b - x).amax() < 1e-14);
+        let mut singular = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 4.0]);
+        assert!(!lu_in_place(&mut singular, &mut [0; 2]));
     }
 }

@@ -123,6 +123,9 @@ pub enum LoopError {
     /// A dynamics algorithm refused its inputs (wrong sizes); the source is that error.
     #[error("{0}")]
     Dynamics(#[from] DynamicsError),
+    /// The restatement of AMBF's Bullet world refused the state (the solver-aware gravity).
+    #[error("{0}")]
+    Bullet(#[from] crate::bullet::BulletError),
     /// Newton did not close the loops: the start is too far, or the loop cannot close.
     #[error(
         "the loops did not close: pivot residual {pivot_residual:.3e} m after {iterations} iterations (start too far from a closed configuration, or the loop cannot close)"

@@ -35,6 +35,7 @@ mod pose_error;
 mod safety;
 mod servo;
 mod servo_arm;
+mod solver_view;
 mod spec;
 mod status;
 pub mod teleoperation;
@@ -63,6 +64,7 @@ pub use servo_arm::{
     OperatingState, ServoArm, ServoRefused, StateCommand, HOME_TOLERANCE, HOME_VELOCITY_TOLERANCE,
     HOMING_SPEED, HOMING_TIMEOUT,
 };
+pub use solver_view::SolverView;
 pub use spec::{ControllerSpec, JointLawKind};
 pub use status::{ControlStatus, SafeReason};
 pub use velocity_filter::{VelocityFilter, VelocityFilterState};

@@ -11,7 +11,7 @@ use crate::joint_law::{
 use crate::loops::Loops;
 use crate::safety::Safety;
 use crate::trajectory::{JointTrajectory, Reference};
-use crate::ToolFrame;
+use crate::{ClosedView, SolverView, ToolFrame, TreeView};
 use ambf_model::Model;
 use std::sync::Arc;
 
@@ -53,6 +53,9 @@ pub enum ControllerSpec {
     GravityCompensation {
         /// Viscous and smoothed Coulomb friction per joint.
         friction: Option<Friction>,
+        /// Compensate gravity as AMBF's Bullet solver needs it with this many iterations per
+        /// step ([`crate::SolverView`]) instead of the exact `g(q)`.
+        ambf_solver_iterations: Option<usize>,
     },
     /// A joint-space law: PD + gravity, impedance, or computed torque (see [`JointLawKind`]).
     Joint {
@@ -134,11 +137,29 @@ impl ControllerSpec {
             })
         };
         let mut c: Box<dyn Controller> = match self {
-            Self::GravityCompensation { friction } if closed => Box::new(with_friction(
+            Self::GravityCompensation {
+                friction,
+                ambf_solver_iterations: Some(n),
+            } => {
+                if closed {
+                    let view = SolverView::new(ClosedView::new(model)?, *n)?;
+                    Box::new(with_friction(
+                        GravityCompensation::with_view(view),
+                        friction,
+                    )?)
+                } else {
+                    let view = SolverView::new(TreeView::new(model), *n)?;
+                    Box::new(with_friction(
+                        GravityCompensation::with_view(view),
+                        friction,
+                    )?)
+                }
+            }
+            Self::GravityCompensation { friction, .. } if closed => Box::new(with_friction(
                 GravityCompensation::closed(model)?,
                 friction,
             )?),
-            Self::GravityCompensation { friction } => {
+            Self::GravityCompensation { friction, .. } => {
                 Box::new(with_friction(GravityCompensation::new(model), friction)?)
             }
             Self::Joint { law, kp, kd } => {

@@ -360,13 +360,9 @@ pub(crate) fn parse_body(
         (r.transpose() * i_p * r, InertiaSource::MeshVolume)
     } else {
         let diag = match (&geometry, &verts) {
-            (Geometry::Mesh { .. }, Some(v)) => ambf_box_inertia(
-                v,
-                &inertial_offset.rot,
-                mass,
-                margin,
-                collision_mesh_type == CollisionMeshType::ConvexHull,
-            ),
+            (Geometry::Mesh { .. }, Some(v)) => {
+                ambf_box_inertia(v, &inertial_offset.rot, mass, margin, collision_mesh_type)
+            }
             (Geometry::Primitives(p), _) => primitives_box_inertia(p, &inertial_offset, mass),
             _ => {
                 env.warnings.push(ctx.warn(

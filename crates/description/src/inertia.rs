@@ -1,5 +1,6 @@
 //! Inertia from collision meshes: AMBF's AABB-box estimate (docs/adf.md §3.5), the vertex-mean
 //! inertial offset, and an exact volume integration for [`crate::InertiaMode::Mesh`].
+use crate::types::CollisionMeshType;
 use ambf_spatial::{Mat3, Vec3};
 
 /// Bullet's default convex margin, baked into a `btConvexHullShape`'s cached AABB.
@@ -17,26 +18,51 @@ pub fn aabb(points: &[Vec3]) -> Option<(Vec3, Vec3)> {
 
 /// AMBF's estimate: `btCompoundShape::calculateLocalInertia`, the inertia of a solid box of the
 /// compound's AABB in the COM frame. The child (mesh) AABB is the vertex AABB of the scaled mesh
-/// in the body frame, grown by the margin on every side (+0.04 more for CONVEX_HULL: Bullet's
-/// cached hull AABB uses its default margin), then transformed by the child transform
-/// `T_ib⁻¹` (Bullet's `appy_transform`: the AABB of the rotated box). Returns the principal
-/// moments (ix, iy, iz) along the COM-frame axes.
+/// in the body frame, grown by the margin on every side — for a GImpact mesh (`CONCAVE_MESH`,
+/// the default) then as its quantised BVH reports it ([`gimpact_bound`]), for CONVEX_HULL
+/// grown by 0.04 m more (Bullet's cached hull AABB uses its default margin) — then transformed
+/// by the child transform `T_ib⁻¹` (Bullet's `appy_transform`: the AABB of the rotated box).
+/// Returns the principal moments (ix, iy, iz) along the COM-frame axes.
 pub fn ambf_box_inertia(
     body_frame_vertices: &[Vec3],
     r_ib: &Mat3,
     mass: f64,
     margin: f64,
-    convex_hull: bool,
+    mesh_type: CollisionMeshType,
 ) -> Vec3 {
     let (lo, hi) = aabb(body_frame_vertices).unwrap_or_default();
-    let extra = if convex_hull {
-        CONVEX_DISTANCE_MARGIN
-    } else {
-        0.0
+    let grow = Vec3::repeat(margin);
+    let (lo, hi) = match mesh_type {
+        CollisionMeshType::ConcaveMesh => gimpact_bound(lo - grow, hi + grow),
+        CollisionMeshType::ConvexHull => {
+            let g = Vec3::repeat(margin + CONVEX_DISTANCE_MARGIN);
+            (lo - g, hi + g)
+        }
+        _ => (lo - grow, hi + grow),
     };
-    let half = (hi - lo) * 0.5 + Vec3::repeat(margin + extra);
+    let half = (hi - lo) * 0.5;
     let half_com = r_ib.transpose().abs() * half;
     box_inertia(mass, &(half_com * 2.0))
+}
+
+/// The bound a GImpact mesh reports for the triangle boxes' union `(lo, hi)`: the root of its
+/// quantised BVH (`btGImpactQuantizedBvh`), whose corners are stored as 16-bit integers on a
+/// grid over the bound grown by 1 m on every side (`bt_calc_quantization_parameters`,
+/// `bt_quantize_clamp`: 65535 steps, rounded to the nearest), so each face moves by up to half
+/// a step, ≈ (extent + 2 m)/131070 — 1.5e-5 m on a 1 cm link, 0.5 % of its inertia.
+pub fn gimpact_bound(lo: Vec3, hi: Vec3) -> (Vec3, Vec3) {
+    const QUANTIZATION_MARGIN: f64 = 1.0;
+    let g_lo = lo - Vec3::repeat(QUANTIZATION_MARGIN);
+    let g_hi = hi + Vec3::repeat(QUANTIZATION_MARGIN);
+    let q = (g_hi - g_lo).map(|size| 65535.0 / size);
+    let round_trip = |p: Vec3| {
+        Vec3::from_fn(|i, _| {
+            let v = (p[i].clamp(g_lo[i], g_hi[i]) - g_lo[i]) * q[i];
+            let stored = (v + 0.5) as u16;
+            f64::from(stored) / q[i] + g_lo[i]
+        })
+    };
+    (round_trip(lo), round_trip(hi))
 }
 
 /// Principal moments of a solid box with edge lengths `l`.
@@ -257,13 +283,15 @@ mod tests {
     #[test]
     fn ambf_box_estimate_includes_margins() {
         let (v, _) = box_mesh(0.1, 0.2, 0.3, Vec3::zeros());
-        let i = ambf_box_inertia(&v, &Mat3::identity(), 2.0, 0.001, false);
+        let convex = CollisionMeshType::ConvexMesh;
+        let i = ambf_box_inertia(&v, &Mat3::identity(), 2.0, 0.001, convex);
         assert_relative_eq!(
             i,
             box_inertia(2.0, &Vec3::new(0.102, 0.202, 0.302)),
             epsilon = 1e-15
         );
-        let i = ambf_box_inertia(&v, &Mat3::identity(), 2.0, 0.001, true);
+        let hull = CollisionMeshType::ConvexHull;
+        let i = ambf_box_inertia(&v, &Mat3::identity(), 2.0, 0.001, hull);
         assert_relative_eq!(
             i,
             box_inertia(2.0, &Vec3::new(0.182, 0.282, 0.382)),
@@ -271,12 +299,32 @@ mod tests {
         );
         // A 90° rotation about z swaps the x and y extents.
         let r = ambf_spatial::axis_angle(&Vec3::z(), std::f64::consts::FRAC_PI_2);
-        let i = ambf_box_inertia(&v, &r, 2.0, 0.0, false);
+        let i = ambf_box_inertia(&v, &r, 2.0, 0.0, convex);
         assert_relative_eq!(
             i,
             box_inertia(2.0, &Vec3::new(0.2, 0.1, 0.3)),
             epsilon = 1e-14
         );
+    }
+
+    /// The GImpact bound: each face on the 16-bit grid over the bound grown by 1 m, moved by
+    /// at most half a grid step. (Against AMBF's own values: tests/ambf_inertia.rs.)
+    #[test]
+    fn a_gimpact_bound_lands_on_its_quantisation_grid() {
+        let (lo, hi) = (
+            Vec3::new(-0.0035, 0.002, -0.051),
+            Vec3::new(0.0036, 0.0171, 0.049),
+        );
+        let (qlo, qhi) = gimpact_bound(lo, hi);
+        for i in 0..3 {
+            let step = (hi[i] - lo[i] + 2.0) / 65535.0;
+            let origin = lo[i] - 1.0;
+            for (q, p) in [(qlo[i], lo[i]), (qhi[i], hi[i])] {
+                assert!((q - p).abs() <= 0.5 * step * (1.0 + 1e-9), "{q} vs {p}");
+                let k = (q - origin) / step;
+                assert!((k - k.round()).abs() < 1e-6, "{k} steps");
+            }
+        }
     }
 
     #[test]

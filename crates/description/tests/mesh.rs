@@ -178,7 +178,8 @@ fn mesh_volume_inertia_of_a_box_is_analytic() {
         .contains("mm from the given inertial offset"));
     assert_eq!(model.warnings[0].object, "BODY box");
 
-    // The AMBF estimate for comparison: the AABB box grown by the default margin.
+    // The AMBF estimate for comparison: the AABB box grown by the default margin, each face then
+    // on the GImpact BVH's 16-bit grid (steps of (extent + 2 m)/65535, under 4e-5 m here).
     let model = load_adf_str(
         &body_yaml("box one.STL", ""),
         &path,
@@ -189,12 +190,20 @@ fn mesh_volume_inertia_of_a_box_is_analytic() {
     assert_eq!(body.inertia_source, InertiaSource::AmbfEstimate);
     assert_eq!(body.com_source, ComSource::VertexMean);
     let l = Vec3::new(a, b, c).add_scalar(0.002);
-    let est = Vec3::new(
-        l.y * l.y + l.z * l.z,
-        l.x * l.x + l.z * l.z,
-        l.x * l.x + l.y * l.y,
-    ) * (m / 12.0);
-    assert!((body.inertia.diagonal() - est).norm() < 1e-12);
+    let est = |l: Vec3| {
+        Vec3::new(
+            l.y * l.y + l.z * l.z,
+            l.x * l.x + l.z * l.z,
+            l.x * l.x + l.y * l.y,
+        ) * (m / 12.0)
+    };
+    let (lo, hi) = (est(l.add_scalar(-4e-5)), est(l.add_scalar(4e-5)));
+    let i = body.inertia.diagonal();
+    assert!(
+        (0..3).all(|k| lo[k] < i[k] && i[k] < hi[k]),
+        "{i} not in [{lo}, {hi}]"
+    );
+    assert!((i - est(l)).norm() > 0.0, "quantised");
     std::fs::remove_dir_all(&d).ok();
 }
 

@@ -91,10 +91,26 @@ fn joints_and_bodies_match_the_oracle() {
                     .iter()
                     .map(|x| x.as_f64().unwrap())
                     .collect();
+                // The oracle's estimate has no GImpact quantisation: each face of the mesh box
+                // may differ by up to one grid step (extent + 2 m)/65535 (the exact values are
+                // AMBF's own: tests/ambf_inertia.rs). The box's edges from the moments:
+                // l_x² = 6 (I_y + I_z − I_x)/m, and so on.
+                let estimated = b.inertia_source == InertiaSource::AmbfEstimate;
+                let edge = |k: usize| {
+                    let (a, c) = (want[(k + 1) % 3], want[(k + 2) % 3]);
+                    (6.0 * (a + c - want[k]) / b.mass).max(0.0).sqrt()
+                };
+                let step = (0..3).map(edge).fold(0.0, f64::max) + 2.0;
+                let dl = 2.0 * step / 65535.0;
                 for (k, wk) in want.iter().enumerate() {
                     let gk = b.inertia[(k, k)];
+                    let tol = if estimated {
+                        b.mass / 6.0 * (edge((k + 1) % 3) + edge((k + 2) % 3) + dl) * dl
+                    } else {
+                        TOL
+                    };
                     assert!(
-                        (gk - wk).abs() <= TOL,
+                        (gk - wk).abs() <= tol.max(TOL),
                         "{file} {} inertia[{k}]: {gk} vs {wk}",
                         b.id
                     );

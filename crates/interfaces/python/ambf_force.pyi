@@ -324,7 +324,9 @@ class _LoopsLaw:
 
 class GravityCompensation(_Controller, _LoopsLaw):
     """τ = g(q) + viscous·q̇ + coulomb·tanh(q̇/epsilon); loops="closed": u = Gᵀ g(q) (+
-    friction) on the actuated joints, zero on the passive ones."""
+    friction) on the actuated joints, zero on the passive ones. ambf_solver_iterations=N:
+    instead of g(q), the efforts that hold the arm still in AMBF's Bullet world with N solver
+    iterations per step (AMBF's default 10)."""
     def __init__(
         self,
         model: Model,
@@ -333,6 +335,7 @@ class GravityCompensation(_Controller, _LoopsLaw):
         epsilon: float = 0.01,
         *,
         loops: Loops = "cut",
+        ambf_solver_iterations: Optional[int] = None,
     ) -> None: ...
 
 class ClosedGravityCompensation(_Controller):

@@ -59,7 +59,7 @@ fn main() {
     let steps = 538;
 
     // Bullet's first steps: the average acceleration 2 q_k / (k (k + 1) dt²) against ABA's q̈(0).
-    // The warm-started 10-iteration PGS solver reaches the reduced-coordinate q̈ only after
+    // The 10-iteration PGS solver reaches the reduced-coordinate q̈ only after
     // tens of steps; no reduced-coordinate variant reproduces this transient.
     let a0 = aba(
         &model,

@@ -8,11 +8,13 @@
 //! Baumgarte/CFM impulse per step), with every other feature unchanged.
 //!
 //! Against AMBF's own recordings of the KUKA (tests/data) the default options stay within
-//! 5.8e-4 rad of its free fall under gravity up to its first joint limit (0.539 s) and
-//! 1.9e-4 rad of an effort step (to 0.278 s), both recorded with Bullet's solver converged (200
+//! 9.5e-4 rad of its free fall under gravity up to its first joint limit (0.539 s) and
+//! 1.1e-4 rad of an effort step (to 0.278 s), both recorded with Bullet's solver converged (200
 //! iterations); against AMBF's default 10 iterations the error is the solver's (1.5e-4 rad
-//! in the first 0.1 s, 1.7e-3 by the limit: the warm-started PGS solver reaches the exact
-//! joint-space acceleration only after ~50 steps, `examples/ambf_variants.rs`).
+//! in the first 0.1 s, 2.1e-3 by the limit: the 10-iteration PGS solver reaches the exact
+//! joint-space acceleration only after ~50 steps, `examples/ambf_variants.rs`). That solver
+//! is restated in [`BulletPlant`] (`ambf_algorithms::bullet`): AMBF's own maximal-coordinate
+//! step, which follows the recordings of either solver to 4e-7 rad.
 //!
 //! ```no_run
 //! # use ambf_simulation::{Simulator, SimOptions};
@@ -28,6 +30,7 @@
 //! ```
 #![warn(missing_docs)]
 
+mod bullet_plant;
 mod closed;
 mod closure;
 mod contact;
@@ -46,6 +49,7 @@ mod report;
 mod simulator;
 
 pub use ambf_algorithms::SoftClosure;
+pub use bullet_plant::BulletPlant;
 pub use closed::ClosedLoopSimulator;
 pub use contact::{ContactReport, Obstacle, Probe};
 pub use damping::BodyDamping;

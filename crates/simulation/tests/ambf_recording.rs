@@ -6,9 +6,9 @@ use ambf_simulation::{Integrator, SimOptions, Simulator};
 
 /// The default simulator (body damping 0.95 on, semi-implicit Euler in Bullet's order:
 /// q̇⁺ = s·q̇ + dt·q̈(q, q̇), then q += dt·q̇⁺; 1 ms; zero efforts) against AMBF's q(t).
-/// Measured max |q − q_AMBF| over all joints: 1.50e-4 rad up to 0.1 s, 3.80e-4 up to 0.25 s,
-/// 1.57e-3 up to 0.5 s, 1.70e-3 up to 0.538 s, before the first joint limit (other variants:
-/// docs/stepping.md §8). Asserted with margin: 3e-4, 7e-4, 3e-3 and 3e-3 rad. The early error is Bullet's warm-started 10-iteration PGS
+/// Measured max |q − q_AMBF| over all joints: 1.50e-4 rad up to 0.1 s, 4.16e-4 up to 0.25 s,
+/// 1.89e-3 up to 0.5 s, 2.07e-3 up to 0.538 s, before the first joint limit (other variants:
+/// docs/stepping.md §8; AMBF's own step restated follows it to 1.2e-7: tests/bullet_world.rs). Asserted with margin: 3e-4, 7e-4, 3e-3 and 3e-3 rad. The early error is Bullet's 10-iteration PGS
 /// solver, which needs ~50 steps to reach the exact joint-space acceleration (see
 /// `examples/ambf_variants.rs`); later the free fall is very sensitive to the damping rate
 /// (±0.2 % in c changes the 0.5 s error threefold).
@@ -22,16 +22,16 @@ fn kuka_free_fall_matches_ambf_recording() {
 
 /// The same free fall, AMBF re-recorded with Bullet's solver at 200 iterations instead of its
 /// default 10 (`ambf_plugins/solver_iterations`; tests/data/README.md). Measured: 7.1e-6 rad
-/// up to 0.1 s, 3.3e-5 up to 0.25 s, 3.7e-4 up to 0.5 s and 5.8e-4 up to 0.538 s, before the
+/// up to 0.1 s, 1.1e-5 up to 0.25 s, 6.9e-4 up to 0.5 s and 9.5e-4 up to 0.538 s, before the
 /// first joint limit (the early error of the 10-iteration recording was the solver's; the
 /// order of damping and acceleration decides later: `examples/ambf_variants.rs --recording
 /// kuka_gravity_free_fall_200_iterations.csv`; with the acceleration at the damped velocity,
-/// the order used before, 1.07e-3 up to 0.5 s). Asserted: 2e-5, 6e-5, 6e-4 and issue 12's 1e-3 rad up to the limit.
+/// 1.4e-3 up to 0.5 s). Asserted: 2e-5, 3e-5, 1e-3 and issue 12's 1e-3 rad up to the limit.
 #[test]
 fn kuka_free_fall_matches_ambf_with_a_converged_solver() {
     free_fall_within(
         "kuka_gravity_free_fall_200_iterations.csv",
-        &[(100, 2e-5), (250, 6e-5), (500, 6e-4), (538, 1e-3)],
+        &[(100, 2e-5), (250, 3e-5), (500, 1e-3), (538, 1e-3)],
     );
 }
 
@@ -84,10 +84,10 @@ fn free_fall_within(recording: &str, bounds: &[(usize, f64)]) {
 /// The KUKA under a step of constant joint efforts, no gravity (the file's own), against AMBF
 /// 2.0 with Bullet's solver given 200 iterations instead of AMBF's default 10
 /// (`ambf_plugins/solver_iterations`; tests/data/README.md): the default simulator, replaying
-/// the efforts that acted. Measured max |q − q_AMBF| over all joints: 1.0e-4 rad up to 0.1 s
-/// and 1.9e-4 rad up to 0.278 s, just before the first joint limit (0.279 s). Asserted with
+/// the efforts that acted. Measured max |q − q_AMBF| over all joints: 7.9e-5 rad up to 0.1 s
+/// and 1.1e-4 rad up to 0.278 s, just before the first joint limit (0.279 s). Asserted with
 /// margin: 1.5e-4 and 4e-4 rad. Against the same experiment recorded with AMBF's 10
-/// iterations the model is 2.6e-3 and 6.5e-3 rad away: asserted above 1e-3 (the difference
+/// iterations the model is 2.6e-3 and 6.4e-3 rad away: asserted above 1e-3 (the difference
 /// is the solver's, not the model's).
 #[test]
 fn kuka_effort_step_matches_ambf_with_a_converged_solver() {

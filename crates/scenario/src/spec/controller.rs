@@ -4,6 +4,7 @@
 use super::values::{axis6, joint_gains, Tool, AXES};
 use crate::error::ScenarioError;
 use crate::tree::{Ctx, Node, Origin};
+use ambf_algorithms::bullet::MAX_SOLVER_ITERATIONS;
 use ambf_algorithms::Data;
 use ambf_control::{
     CartesianImpedanceGains, ControllerSpec, Friction, JointLawKind, Safety, TaskMode,
@@ -49,7 +50,11 @@ pub(crate) fn read_controller(
     };
     let spec = match ty {
         "gravity_compensation" => {
-            c.map(node, "controller", &["type", "friction"])?;
+            c.map(
+                node,
+                "controller",
+                &["type", "friction", "ambf_solver_iterations"],
+            )?;
             let friction = match node.get("friction") {
                 None => None,
                 Some(f) => {
@@ -69,7 +74,27 @@ pub(crate) fn read_controller(
                     })
                 }
             };
-            ControllerSpec::GravityCompensation { friction }
+            let ambf_solver_iterations = node
+                .get("ambf_solver_iterations")
+                .map(|n| {
+                    let k = c.usize(n, "ambf_solver_iterations")?;
+                    if (1..=MAX_SOLVER_ITERATIONS).contains(&k) {
+                        Ok(k)
+                    } else {
+                        Err(c.err(
+                            n,
+                            format!(
+                                "`ambf_solver_iterations` must be 1 to {MAX_SOLVER_ITERATIONS}, \
+                                 got {k}"
+                            ),
+                        ))
+                    }
+                })
+                .transpose()?;
+            ControllerSpec::GravityCompensation {
+                friction,
+                ambf_solver_iterations,
+            }
         }
         "joint_pd" | "computed_torque" => {
             c.map(node, "controller", &["type", "kp", "kd", "stiffness_scale"])?;

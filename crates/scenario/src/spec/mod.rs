@@ -360,7 +360,10 @@ impl Scenario {
     /// scaling scales the feedback about).
     pub fn gravity_law(&self) -> Result<Box<dyn ambf_control::Controller>, ScenarioError> {
         self.build_law(
-            &ControllerSpec::GravityCompensation { friction: None },
+            &ControllerSpec::GravityCompensation {
+                friction: None,
+                ambf_solver_iterations: None,
+            },
             "gain scaling's gravity compensation: ",
         )
     }

@@ -7,7 +7,7 @@ use ambf_model::Model;
 use ambf_scenario::{
     execute, execute_variants, execute_with, parse_sweep, parse_variant, Prepared, RunOptions,
 };
-use ambf_simulation::Plant as _;
+use ambf_simulation::{BulletPlant, Plant as _};
 use ambf_spatial::Vec3;
 use std::path::PathBuf;
 
@@ -20,6 +20,10 @@ pub enum PlantArg {
     /// Any CRTK arm over ROS 1 (a dVRK arm, or `ambf-force serve MODEL --crtk NS`):
     /// measured_js in, servo_jf out; --ns names it.
     Crtk,
+    /// AMBF's own step restated without AMBF: the robot file as AMBF's Bullet world holds it
+    /// (a rigid body per body, its sequential-impulse solver at --solver-iterations), driven
+    /// as AMBF is in lock-step.
+    Bullet,
 }
 
 #[derive(clap::Args, Debug)]
@@ -87,6 +91,9 @@ pub struct Args {
     /// initial state and compensation is off (see `ambf-force check`).
     #[arg(long)]
     pub strict: bool,
+    /// Bullet plant: the solver's iterations per step (AMBF's default: 10).
+    #[arg(long, value_name = "N")]
+    pub solver_iterations: Option<usize>,
     /// AMBF plant: the ROS master (default: $ROS_MASTER_URI, else http://localhost:11311).
     #[arg(long)]
     pub master: Option<String>,
@@ -133,9 +140,7 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
     if a.plant == PlantArg::Crtk {
         check_crtk_options(a)?;
     }
-    if a.plant == PlantArg::Builtin {
-        check_builtin_options(a)?;
-    }
+    check_plant_options(a)?;
     match variants(a)? {
         Some(_) if a.plant != PlantArg::Builtin => Err(ONE_ROBOT_ONE_RUN.to_string()),
         None => {
@@ -148,6 +153,11 @@ pub fn run(a: &Args, out: &mut String) -> Result<(), String> {
                 }),
                 PlantArg::Crtk => execute_with(&a.scenario, &overrides, &out_dir, |s| {
                     let plant = crtk_plant(a, &s)
+                        .map_err(|e| ambf_scenario::ScenarioError::file(&s.path, e))?;
+                    run_on(a, s, plant, &opts)
+                }),
+                PlantArg::Bullet => execute_with(&a.scenario, &overrides, &out_dir, |s| {
+                    let plant = bullet_plant(a, &s.model)
                         .map_err(|e| ambf_scenario::ScenarioError::file(&s.path, e))?;
                     run_on(a, s, plant, &opts)
                 }),
@@ -221,9 +231,7 @@ fn run_teleoperation(
             a.scenario.display()
         ));
     }
-    if a.plant == PlantArg::Builtin {
-        check_builtin_options(a)?;
-    }
+    check_plant_options(a)?;
     if let Some(variants) = variants(a)? {
         if a.plant != PlantArg::Builtin {
             return Err(ONE_ROBOT_ONE_RUN.to_string());
@@ -261,6 +269,12 @@ fn run_teleoperation(
             check_crtk_options(a)?;
             ambf_scenario::execute_teleoperation_with(&a.scenario, overrides, out_dir, |t| {
                 let plant = crtk_plant(a, &t.slave).map_err(|e| fail(t, e))?;
+                teleoperation_on(a, t, plant, opts)
+            })
+        }
+        PlantArg::Bullet => {
+            ambf_scenario::execute_teleoperation_with(&a.scenario, overrides, out_dir, |t| {
+                let plant = bullet_plant(a, &t.slave.model).map_err(|e| fail(t, e))?;
                 teleoperation_on(a, t, plant, opts)
             })
         }
@@ -304,18 +318,51 @@ fn teleoperation_on<P: ambf_simulation::Plant>(
     ambf_scenario::run_teleoperation_on(t, plant, opts)
 }
 
-/// The options of the real plants are refused without one.
-fn check_builtin_options(a: &Args) -> Result<(), String> {
-    let ambf_only = [
+/// Each plant's options are refused with the others.
+fn check_plant_options(a: &Args) -> Result<(), String> {
+    if a.solver_iterations.is_some() && a.plant != PlantArg::Bullet {
+        return Err("--solver-iterations is an option of --plant bullet".to_string());
+    }
+    match a.plant {
+        PlantArg::Builtin => check_builtin_options(a),
+        PlantArg::Bullet => match ros_options(a).iter().find(|(given, _)| *given) {
+            Some((_, flag)) => Err(format!(
+                "{flag} is an option of --plant ambf and crtk (--plant bullet takes --approach \
+                 and --solver-iterations)"
+            )),
+            None => Ok(()),
+        },
+        PlantArg::Ambf | PlantArg::Crtk => Ok(()),
+    }
+}
+
+/// The restated AMBF world of the scenario's model.
+fn bullet_plant(a: &Args, model: &Model) -> Result<BulletPlant, String> {
+    let iterations = a
+        .solver_iterations
+        .unwrap_or(ambf_algorithms::bullet::BULLET_DEFAULT_ITERATIONS);
+    let plant = BulletPlant::new(model.clone(), iterations).map_err(|e| e.to_string())?;
+    errln!("{}", plant.describe());
+    Ok(plant)
+}
+
+/// The options of the plants over ROS, and whether each was given.
+fn ros_options(a: &Args) -> [(bool, &'static str); 6] {
+    [
         (a.ns.is_some(), "--ns"),
         (a.lockstep, "--lockstep"),
         (a.reset, "--reset"),
         (a.latency_steps.is_some(), "--latency-steps"),
         (a.plant_gravity.is_some(), "--plant-gravity"),
         (a.master.is_some(), "--master"),
-        (a.approach.is_some(), "--approach"),
-    ];
-    match ambf_only.iter().find(|(given, _)| *given) {
+    ]
+}
+
+/// The options of the real plants are refused without one.
+fn check_builtin_options(a: &Args) -> Result<(), String> {
+    let ros = ros_options(a);
+    let approach = [(a.approach.is_some(), "--approach")];
+    match ros.iter().chain(&approach).find(|(given, _)| *given) {
         Some((_, flag)) => Err(format!("{flag} is an option of --plant ambf and crtk")),
         None => Ok(()),
     }

@@ -18,6 +18,10 @@ fn no_reference(model: &ambf_model::Model) -> Reference {
 /// configuration closed from the measured actuated joints, zero on the passive ones; the
 /// friction arrays stay per joint in model order (passive entries ignored). Unlike
 /// `ClosedGravityCompensation`, raises ValueError when the loops do not close at q = 0.
+/// `ambf_solver_iterations=N`: compensate gravity as AMBF's Bullet solver needs it with N
+/// iterations per step (AMBF's default: 10) — the efforts that hold the arm still in AMBF's
+/// world at the measured pose, instead of the exact g(q), with which an arm creeps in AMBF
+/// (docs/stepping.md §9).
 #[pyclass(name = "GravityCompensation", module = "ambf_force")]
 pub struct PyGravityCompensation {
     inner: Mutex<Law>,
@@ -26,13 +30,17 @@ pub struct PyGravityCompensation {
 #[pymethods]
 impl PyGravityCompensation {
     #[new]
-    #[pyo3(signature = (model, viscous=None, coulomb=None, epsilon=0.01, *, loops="cut"))]
+    #[pyo3(signature = (
+        model, viscous=None, coulomb=None, epsilon=0.01, *, loops="cut",
+        ambf_solver_iterations=None
+    ))]
     fn new(
         model: PyRef<'_, PyModel>,
         viscous: Option<&Bound<'_, PyAny>>,
         coulomb: Option<&Bound<'_, PyAny>>,
         epsilon: f64,
         loops: &str,
+        ambf_solver_iterations: Option<usize>,
     ) -> PyResult<Self> {
         let m = model.model.clone();
         let loops: Loops = loops.parse().map_err(PyValueError::new_err)?;
@@ -53,7 +61,10 @@ impl PyGravityCompensation {
         let law = Law::new(
             m,
             loops,
-            ControllerSpec::GravityCompensation { friction },
+            ControllerSpec::GravityCompensation {
+                friction,
+                ambf_solver_iterations,
+            },
             reference,
         )?;
         Ok(Self {
@@ -86,7 +97,10 @@ impl PyClosedGravityCompensation {
         let law = Law::with_controller(
             m,
             Loops::Closed,
-            ControllerSpec::GravityCompensation { friction: None },
+            ControllerSpec::GravityCompensation {
+                friction: None,
+                ambf_solver_iterations: None,
+            },
             reference,
             ctrl,
         );

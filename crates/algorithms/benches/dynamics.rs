@@ -145,18 +145,10 @@ fn loading(c: &mut Criterion) {
 fn bullet_world(c: &mut Criterion) {
     for (label, file) in [("kuka", "blender-kuka.yaml"), ("mtm", "blender-mtm.yaml")] {
         let model = shipped(file);
-        let (mut world, index) =
+        let (mut world, joints) =
             bullet::BulletWorld::for_model(&model, bullet::BulletOptions::default()).unwrap();
         let n = world.joint_names().count();
-        let mut known = vec![false; n];
-        for &j in &index {
-            known[j] = true;
-        }
-        let driven: Vec<usize> = model
-            .ambf_active_joints
-            .iter()
-            .map(|a| world.joint_names().position(|j| j == a).unwrap())
-            .collect();
+        let (index, known, driven) = (&joints.index, &joints.known, &joints.active);
         let mut q = vec![0.0; n];
         world.current_positions(&mut q);
         let tau = vec![0.0; n];
@@ -170,7 +162,7 @@ fn bullet_world(c: &mut Criterion) {
                 k = k.wrapping_add(1);
                 qk[index[1]] = q[index[1]] + 1e-5 * f64::from(k % 100);
                 world
-                    .hold_efforts(black_box(&qk), &known, &driven)
+                    .hold_efforts(black_box(&qk), known, driven)
                     .map(|u| u[0])
             })
         });

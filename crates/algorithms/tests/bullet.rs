@@ -1,19 +1,21 @@
 //! AMBF's world restated (`ambf_algorithms::bullet`): its frames against the reduced model's
 //! kinematics, AMBF's reading of a slider, the efforts that hold, and bad input. (Against
 //! AMBF's own recordings: crates/simulation/tests/bullet_world.rs.)
-use ambf_algorithms::bullet::{BulletError, BulletOptions, BulletWorld, MAX_SOLVER_ITERATIONS};
+use ambf_algorithms::bullet::{
+    BulletError, BulletOptions, BulletWorld, ModelJoints, MAX_SOLVER_ITERATIONS,
+};
 use ambf_algorithms::{gravity, Data};
 use ambf_test_support::models::shipped;
 use ambf_test_support::rng::Lcg;
 
-fn world(name: &str, iterations: usize) -> (BulletWorld, ambf_model::Model, Vec<usize>) {
+fn world(name: &str, iterations: usize) -> (BulletWorld, ambf_model::Model, ModelJoints) {
     let model = shipped(name);
     let opts = BulletOptions {
         iterations,
         ..Default::default()
     };
-    let (world, index) = BulletWorld::for_model(&model, opts).unwrap();
-    (world, model, index)
+    let (world, joints) = BulletWorld::for_model(&model, opts).unwrap();
+    (world, model, joints)
 }
 
 /// Placing the bodies by the joints and reading the joints back gives the positions placed:
@@ -24,12 +26,9 @@ fn world(name: &str, iterations: usize) -> (BulletWorld, ambf_model::Model, Vec<
 fn placing_by_the_joints_and_reading_them_back_agree() {
     let mut rng = Lcg(7);
     for name in ["kuka", "psm"] {
-        let (mut w, model, index) = world(name, 10);
+        let (mut w, model, joints) = world(name, 10);
         let n = w.joint_names().count();
-        let mut known = vec![false; n];
-        for &j in &index {
-            known[j] = true;
-        }
+        let (index, known) = (&joints.index, &joints.known);
         for _ in 0..20 {
             let mut q = vec![0.0; n];
             for (k, &j) in index.iter().enumerate() {
@@ -40,10 +39,10 @@ fn placing_by_the_joints_and_reading_them_back_agree() {
                     rng.sym(1.0)
                 };
             }
-            w.set_configuration(&q, &known).unwrap();
+            w.set_configuration(&q, known).unwrap();
             let mut back = vec![0.0; n];
             w.current_positions(&mut back);
-            for &j in &index {
+            for &j in index {
                 assert!(
                     (back[j] - q[j]).abs() < 1e-12,
                     "{name} joint {j}: {} vs {}",
@@ -92,20 +91,12 @@ fn a_slider_reads_one_step_late_a_hinge_does_not() {
 #[test]
 fn the_world_stays_at_its_holding_pose() {
     for name in ["kuka", "mtm", "psm", "ecm"] {
-        let (mut w, model, index) = world(name, 10);
+        let (mut w, _, joints) = world(name, 10);
         let n = w.joint_names().count();
-        let mut known = vec![false; n];
-        for &j in &index {
-            known[j] = true;
-        }
-        let driven: Vec<usize> = model
-            .ambf_active_joints
-            .iter()
-            .map(|a| w.joint_names().position(|j| j == a).unwrap())
-            .collect();
+        let (known, driven) = (&joints.known, &joints.active);
         let mut q = vec![0.0; n];
         w.current_positions(&mut q);
-        let hold = w.hold_efforts(&q, &known, &driven).unwrap().to_vec();
+        let hold = w.hold_efforts(&q, known, driven).unwrap().to_vec();
         let mut tau = vec![0.0; n];
         for (k, &j) in driven.iter().enumerate() {
             tau[j] = hold[k];
@@ -126,7 +117,8 @@ fn the_world_stays_at_its_holding_pose() {
 /// With the solver converged the KUKA's holding efforts are RNEA's gravity torques.
 #[test]
 fn converged_holding_efforts_are_the_gravity_torques() {
-    let (mut w, model, index) = world("kuka", 500);
+    let (mut w, model, joints) = world("kuka", 500);
+    let index = joints.index;
     let mut data = Data::new(&model);
     let q_model = [0.5, 0.9, -0.4, -1.2, 0.7, 1.1, -0.3];
     let g = gravity(&model, &mut data, &q_model).unwrap().clone();

@@ -36,13 +36,10 @@ impl<V: DynamicsView> SolverView<V> {
             iterations,
             ..Default::default()
         };
-        let (world, world_joint) = BulletWorld::for_model(inner.model(), options)
+        let (world, joints) = BulletWorld::for_model(inner.model(), options)
             .map_err(|e| ControlError::Config(format!("AMBF's solver gravity: {e}")))?;
-        let names = world.joint_names().count();
-        let mut known = vec![false; names];
-        for &w in &world_joint {
-            known[w] = true;
-        }
+        let names = joints.known.len();
+        let (world_joint, known) = (joints.index, joints.known);
         let driven = inner
             .coordinates()
             .iter()

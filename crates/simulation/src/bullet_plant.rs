@@ -41,13 +41,11 @@ impl BulletPlant {
             iterations,
             ..Default::default()
         };
-        let (world, world_joint) = BulletWorld::for_model(&model, options)
+        let (world, joints) = BulletWorld::for_model(&model, options)
             .map_err(|e| SimError::InvalidValue(e.to_string()))?;
-        let names = world.joint_names().count();
-        let passive = |k: &usize| {
-            let name = &model.joints[k + 1].name;
-            !model.ambf_active_joints.iter().any(|a| a == name)
-        };
+        let names = joints.known.len();
+        let world_joint = joints.index;
+        let passive = |k: &usize| !joints.active.contains(&world_joint[*k]);
         let unmeasured: Vec<usize> = (0..model.nv).filter(passive).collect();
         let actuated = (0..model.nv).filter(|k| !passive(k)).collect();
         let mut plant = BulletPlant {

@@ -16,6 +16,7 @@
 //! moving body's rotation scaled by its weight (Bullet's rule for a stiffer attachment to a
 //! static body).
 use super::body::RigidBody;
+use super::frame_offset::{lever_arms, world_frame, LeverArms, Weights};
 use super::solver::{RowSpec, Solver};
 use ambf_spatial::{Mat3, Se3, Vec3};
 
@@ -76,16 +77,9 @@ impl Hinge {
     }
 
     fn world_frames(&self, bodies: &[RigidBody]) -> ((Mat3, Vec3), (Mat3, Vec3)) {
-        let (ba, bb) = (&bodies[self.a], &bodies[self.b]);
         (
-            (
-                ba.rot * self.frame_a.rot,
-                ba.pos + ba.rot * self.frame_a.trans,
-            ),
-            (
-                bb.rot * self.frame_b.rot,
-                bb.pos + bb.rot * self.frame_b.trans,
-            ),
+            world_frame(&bodies[self.a], &self.frame_a),
+            world_frame(&bodies[self.b], &self.frame_b),
         )
     }
 
@@ -122,37 +116,17 @@ impl Hinge {
         let ((ra, oa), (rb, ob)) = self.world_frames(bodies);
         let (ba, bb) = (&bodies[self.a], &bodies[self.b]);
         let ofs = ob - oa;
-        let (mi_a, mi_b) = (ba.inv_mass, bb.inv_mass);
-        let has_static = mi_a < f64::EPSILON || mi_b < f64::EPSILON;
-        let mi_s = mi_a + mi_b;
-        let mut fact_a = if mi_s > 0.0 { mi_b / mi_s } else { 0.5 };
-        let mut fact_b = 1.0 - fact_a;
+        let mut w = Weights::of(ba, bb);
         let ax_a: Vec3 = ra.column(2).into_owned();
         let ax_b: Vec3 = rb.column(2).into_owned();
-        let mut ax = ax_a * fact_a + ax_b * fact_b;
+        let mut ax = ax_a * w.a + ax_b * w.b;
         if ax.norm_squared() < f64::EPSILON {
-            fact_a = 0.0;
-            fact_b = 1.0;
-            ax = ax_a * fact_a + ax_b * fact_b;
+            (w.a, w.b) = (0.0, 1.0);
+            ax = ax_a * w.a + ax_b * w.b;
         }
         let ax = ax.normalize();
-        let rel_b = ob - bb.pos;
-        let proj_b = ax * rel_b.dot(&ax);
-        let ortho_b = rel_b - proj_b;
-        let rel_a = oa - ba.pos;
-        let proj_a = ax * rel_a.dot(&ax);
-        let ortho_a = rel_a - proj_a;
-        let total = proj_a - proj_b;
-        let rel_a = ortho_a + total * fact_a;
-        let rel_b = ortho_b - total * fact_b;
-        let mut p = ortho_b * fact_a + ortho_a * fact_b;
-        let len2 = p.norm_squared();
-        if len2 > f64::EPSILON {
-            p /= len2.sqrt();
-        } else {
-            p = ra.column(1).into_owned();
-        }
-        let q = ax.cross(&p);
+        let fallback = ra.column(1).into_owned();
+        let LeverArms { rel_a, rel_b, p, q } = lever_arms(ba, bb, &oa, &ob, &ax, &w, 0.0, fallback);
         let limit = if limits {
             self.limit_error(bodies)
         } else {
@@ -170,13 +144,9 @@ impl Hinge {
             row.correction = k * dir.dot(&ofs);
             row
         };
-        let (sa, sb) = if has_static {
-            (fact_a, fact_b)
-        } else {
-            (1.0, 1.0)
-        };
-        let (sa_q, sb_q) = if has_static && limit.is_some() {
-            (fact_a, fact_b)
+        let (sa, sb) = if w.has_static { (w.a, w.b) } else { (1.0, 1.0) };
+        let (sa_q, sb_q) = if w.has_static && limit.is_some() {
+            (w.a, w.b)
         } else {
             (1.0, 1.0)
         };

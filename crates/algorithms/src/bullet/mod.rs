@@ -15,6 +15,7 @@
 //! Baumgarte correction get, so an arm sags and creeps under gravity as it does in AMBF.
 //! The world starts where AMBF starts a model: every body at its `location`.
 mod body;
+mod frame_offset;
 mod hinge;
 mod hold;
 mod p2p;
@@ -95,6 +96,18 @@ impl Default for BulletOptions {
             iterations: BULLET_DEFAULT_ITERATIONS,
         }
     }
+}
+
+/// How a model's joints sit in its world ([`BulletWorld::for_model`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelJoints {
+    /// Per model joint (model order), its joint in the world (file order).
+    pub index: Vec<usize>,
+    /// Per world joint, whether the model's tree state gives its position (the loop closures'
+    /// and the p2p's it does not).
+    pub known: Vec<bool>,
+    /// The world joints AMBF drives: the ADF's active (non-passive) joints, in AMBF's order.
+    pub active: Vec<usize>,
 }
 
 /// A Bullet constraint of one of the kinds AMBF builds.
@@ -275,12 +288,12 @@ impl BulletWorld {
         })
     }
 
-    /// The world of the ADF file a model was loaded from, with the model's gravity, and per
-    /// model joint (model order) its joint in the world.
+    /// The world of the ADF file a model was loaded from, with the model's gravity, and how the
+    /// model's joints sit in it.
     pub fn for_model(
         model: &ambf_model::Model,
         options: BulletOptions,
-    ) -> Result<(Self, Vec<usize>), BulletError> {
+    ) -> Result<(Self, ModelJoints), BulletError> {
         let opts = ambf_description::LoadOptions {
             gravity: Some(model.gravity),
             ..Default::default()
@@ -288,18 +301,35 @@ impl BulletWorld {
         let adf = ambf_description::load_adf(&model.source, &opts)
             .map_err(|e| BulletError::Unsupported(e.to_string()))?;
         let world = Self::from_adf(&adf, options)?;
+        let find = |n: &str| {
+            world.joint_names().position(|w| w == n).ok_or_else(|| {
+                BulletError::Unsupported(format!(
+                    "joint '{n}' of the model is not a joint of {}",
+                    model.source.display()
+                ))
+            })
+        };
         let index = model
             .joint_names()
-            .map(|n| {
-                world.joint_names().position(|w| w == n).ok_or_else(|| {
-                    BulletError::Unsupported(format!(
-                        "joint '{n}' of the model is not a joint of {}",
-                        model.source.display()
-                    ))
-                })
-            })
+            .map(find)
             .collect::<Result<Vec<_>, _>>()?;
-        Ok((world, index))
+        let active = model
+            .ambf_active_joints
+            .iter()
+            .map(|n| find(n))
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut known = vec![false; world.joints.len()];
+        for &j in &index {
+            known[j] = true;
+        }
+        Ok((
+            world,
+            ModelJoints {
+                index,
+                known,
+                active,
+            },
+        ))
     }
 
     /// The joints' names, in file order (the order of [`Self::positions`] and of the efforts).

@@ -12,6 +12,7 @@
 //! axis relative to A (its angular limits are [0, 0]), an angular row along `a` correcting
 //! the turn.
 use super::body::RigidBody;
+use super::frame_offset::{lever_arms, world_frame, LeverArms, Weights};
 use super::solver::{RowSpec, Solver};
 use ambf_spatial::{Mat3, Se3, Vec3};
 
@@ -63,16 +64,9 @@ impl Slider {
     }
 
     fn world_frames(&self, bodies: &[RigidBody]) -> ((Mat3, Vec3), (Mat3, Vec3)) {
-        let (ba, bb) = (&bodies[self.a], &bodies[self.b]);
         (
-            (
-                ba.rot * self.frame_a.rot,
-                ba.pos + ba.rot * self.frame_a.trans,
-            ),
-            (
-                bb.rot * self.frame_b.rot,
-                bb.pos + bb.rot * self.frame_b.trans,
-            ),
+            world_frame(&bodies[self.a], &self.frame_a),
+            world_frame(&bodies[self.b], &self.frame_b),
         )
     }
 
@@ -104,14 +98,10 @@ impl Slider {
         let ang_depth = (rot != 0.0).then_some(rot);
 
         let ofs = ob - oa;
-        let (mi_a, mi_b) = (ba.inv_mass, bb.inv_mass);
-        let has_static = mi_a < f64::EPSILON || mi_b < f64::EPSILON;
-        let mi_s = mi_a + mi_b;
-        let fact_a = if mi_s > 0.0 { mi_b / mi_s } else { 0.5 };
-        let fact_b = 1.0 - fact_a;
+        let w = Weights::of(ba, bb);
         let ax_a: Vec3 = ra.column(0).into_owned();
         let ax_b: Vec3 = rb.column(0).into_owned();
-        let ax = (ax_a * fact_a + ax_b * fact_b).normalize();
+        let ax = (ax_a * w.a + ax_b * w.b).normalize();
         let k = GLOBAL_ERP / dt;
 
         let (p, q) = plane_space(&ax);
@@ -122,26 +112,12 @@ impl Slider {
             solver.add_row(bodies, self.a, self.b, row);
         }
 
-        let rel_b = ob - bb.pos;
-        let proj_b = ax * rel_b.dot(&ax);
-        let ortho_b = rel_b - proj_b;
-        let rel_a = oa - ba.pos;
-        let proj_a = ax * rel_a.dot(&ax);
-        let ortho_a = rel_a - proj_a;
-        let slider_offset = lin_pos - lin_depth.unwrap_or(0.0);
-        let total = proj_a + ax * slider_offset - proj_b;
-        let rel_a = ortho_a + total * fact_a;
-        let rel_b = ortho_b - total * fact_b;
-        let mut p = ortho_b * fact_a + ortho_a * fact_b;
-        let len2 = p.norm_squared();
-        if len2 > f64::EPSILON {
-            p /= len2.sqrt();
-        } else {
-            p = ra.column(1).into_owned();
-        }
-        let q = ax.cross(&p);
-        let (sa, sb) = if has_static && ang_depth.is_some() {
-            (fact_a, fact_b)
+        let slide = lin_pos - lin_depth.unwrap_or(0.0);
+        let fallback = ra.column(1).into_owned();
+        let LeverArms { rel_a, rel_b, p, q } =
+            lever_arms(ba, bb, &oa, &ob, &ax, &w, slide, fallback);
+        let (sa, sb) = if w.has_static && ang_depth.is_some() {
+            (w.a, w.b)
         } else {
             (1.0, 1.0)
         };
@@ -153,7 +129,7 @@ impl Slider {
         }
 
         if let Some(depth) = lin_depth {
-            let (ang_a, ang_b) = if has_static {
+            let (ang_a, ang_b) = if w.has_static {
                 (Vec3::zeros(), Vec3::zeros())
             } else {
                 (rel_a.cross(&ax), -rel_b.cross(&ax))

@@ -2,17 +2,19 @@
 //! per ADF body at its centre of mass, one constraint per joint — stepped as
 //! `btDiscreteDynamicsWorld::stepSimulation` steps it at a fixed 1 ms (docs/stepping.md §9):
 //!
-//! 1. the joint efforts of the coming step as body torques (`afJoint::commandEffort`: `±τ·â`
-//!    with `â` the parent axis in the world) and each body's weight;
+//! 1. the joint efforts of the coming step as AMBF applies them (`afJoint::commandEffort`:
+//!    torques `±τ·â` for a hinge, central forces `±f·â` for a slider, `â` the parent axis in
+//!    the world) and each body's weight;
 //! 2. body damping of the velocities (`applyDamping`);
 //! 3. the sequential-impulse solve of all joint rows from the damped velocities plus the
 //!    step's external impulses and the implicit gyroscopic change (`solveConstraints`), for
 //!    Bullet's 10 iterations by default;
 //! 4. positions and orientations integrated with the new velocities (`integrateTransforms`).
 //!
-//! Unlike the reduced-coordinate [`crate::Simulator`], whose joints are exact, the joints here
-//! are what Bullet makes of them: rows met only as far as the solver's iterations and the
-//! Baumgarte correction get, so an arm sags and creeps under gravity as it does in AMBF.
+//! Unlike the reduced-coordinate simulator (`ambf_simulation::Simulator`), whose joints are
+//! exact, the joints here are what Bullet makes of them: rows met only as far as the solver's
+//! iterations and the Baumgarte correction get, so an arm sags and creeps under gravity as it
+//! does in AMBF.
 //! The world starts where AMBF starts a model: every body at its `location`.
 mod body;
 mod frame_offset;
@@ -25,7 +27,6 @@ mod solver;
 use ambf_description::{AdfModel, JointType};
 use ambf_spatial::{Mat3, Se3, Vec3};
 use body::RigidBody;
-
 use hinge::Hinge;
 use p2p::P2p;
 use slider::Slider;

@@ -4,7 +4,7 @@
 //! reach a slider — and no CFM unless powered).
 //!
 //! Rows, with `trA = T_A·F_A`, `trB = T_B·F_B` and the weights of the hinge
-//! ([`super::hinge`]): the axis `a = normalise(f_A·x_A + f_B·x_B)` (the frames' x columns);
+//! (`hinge.rs`): the axis `a = normalise(f_A·x_A + f_B·x_B)` (the frames' x columns);
 //! two angular rows along Bullet's plane space of `a`, correction `erp/dt·(x_A × x_B)`; two
 //! linear rows along `p` (the weighted direction from the axis to the COMs) and `q = a × p`
 //! at lever arms moved onto the axis, correction `erp/dt·(trB.origin − trA.origin)`; beyond a

@@ -400,3 +400,29 @@ def test_gravity_compensation_for_ambfs_solver():
     for bad in (0, 10**9):
         with pytest.raises(ValueError):
             af.GravityCompensation(m, ambf_solver_iterations=bad)
+
+
+def test_bullet_plant_reproduces_ambfs_creep_and_the_solver_aware_hold():
+    """BulletPlant: AMBF's own step restated, driven as in lock-step from AMBF's reset. On the
+    full MTM from its file pose the exact closed-model gravity torques let it creep 3.7e-2 rad
+    in 2 s (AMBF itself, same protocol: 3.7e-2), still 1.9e-2 over the second second; with the
+    holding efforts of AMBF's solver the arm settles after the reset's unforced first step
+    (1.0e-3 over the second second; measured). A bad iteration count is refused."""
+    m = load("blender-mtm")
+    total, late = {}, {}
+    for iterations in (None, 10):
+        law = af.GravityCompensation(m, loops="closed", ambf_solver_iterations=iterations)
+        plant = af.BulletPlant(m)
+        plant.hold(law.update(plant.q, plant.qd, plant.t))
+        qs = []
+        for _ in range(2000):
+            plant.step(law.update(plant.q, plant.qd, plant.t))
+            qs.append(plant.q.copy())
+        qs = np.array(qs)
+        total[iterations] = float(np.max(np.abs(qs - qs[0])))
+        late[iterations] = float(np.max(np.abs(qs[1000:] - qs[999])))
+    assert abs(plant.t - 2.001) < 1e-9
+    assert 3e-2 < total[None] < 4.5e-2, total
+    assert late[10] < 0.1 * late[None], late
+    with pytest.raises(ValueError):
+        af.BulletPlant(m, solver_iterations=0)

@@ -322,6 +322,22 @@ class _LoopsLaw:
     def actuated(self) -> list[str]:
         """Names of the joints that receive efforts."""
 
+class BulletPlant:
+    """AMBF 2.0's own step restated: the model's robot file as AMBF's Bullet world holds it
+    (a rigid body per ADF body, a constraint per joint, the sequential-impulse solver with
+    solver_iterations iterations, AMBF's default 10), stepped at 1 ms and driven as AMBF is in
+    lock-step: step(tau) sends efforts (model order) that act from the next step; q and qd are
+    what AMBF publishes (float32, qd its backward difference). Starts at the file's pose."""
+    def __init__(self, model: Model, *, solver_iterations: int = 10) -> None: ...
+    def step(self, tau: ArrayLike) -> None: ...
+    def hold(self, tau: ArrayLike) -> None: ...
+    @property
+    def q(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def qd(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def t(self) -> float: ...
+
 class GravityCompensation(_Controller, _LoopsLaw):
     """τ = g(q) + viscous·q̇ + coulomb·tanh(q̇/epsilon); loops="closed": u = Gᵀ g(q) (+
     friction) on the actuated joints, zero on the passive ones. ambf_solver_iterations=N:

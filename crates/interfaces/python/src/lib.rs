@@ -6,6 +6,7 @@
 // PyO3's generated glue triggers this lint on `#[pymethods]` returning PyResult.
 #![allow(clippy::useless_conversion)]
 
+mod bullet;
 mod control;
 mod convert;
 mod identification;
@@ -34,6 +35,7 @@ fn ambf_force(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::PyCartesianLine>()?;
     m.add_class::<control::PyMinimumJerk>()?;
     m.add_class::<sim::PySimulator>()?;
+    m.add_class::<bullet::PyBulletPlant>()?;
     m.add_class::<ros::PyAmbfPlant>()?;
     m.add_class::<ros::PyCrtkPlant>()?;
     m.add_function(wrap_pyfunction!(control::solve_ik, m)?)?;

@@ -87,6 +87,19 @@ fn with_friction<V: crate::DynamicsView>(
     }
 }
 
+/// Gravity compensation over `inner` with the gravity AMBF's solver needs at `iterations`.
+fn solver_gravity<V: crate::DynamicsView + 'static>(
+    inner: V,
+    iterations: usize,
+    friction: &Option<Friction>,
+) -> Result<Box<dyn Controller>, ControlError> {
+    let view = SolverView::new(inner, iterations)?;
+    Ok(Box::new(with_friction(
+        GravityCompensation::with_view(view),
+        friction,
+    )?))
+}
+
 impl ControllerSpec {
     /// The law names, as scenario files and the bindings spell them.
     pub const TYPES: [&'static str; 5] = [
@@ -142,17 +155,9 @@ impl ControllerSpec {
                 ambf_solver_iterations: Some(n),
             } => {
                 if closed {
-                    let view = SolverView::new(ClosedView::new(model)?, *n)?;
-                    Box::new(with_friction(
-                        GravityCompensation::with_view(view),
-                        friction,
-                    )?)
+                    solver_gravity(ClosedView::new(model)?, *n, friction)?
                 } else {
-                    let view = SolverView::new(TreeView::new(model), *n)?;
-                    Box::new(with_friction(
-                        GravityCompensation::with_view(view),
-                        friction,
-                    )?)
+                    solver_gravity(TreeView::new(model), *n, friction)?
                 }
             }
             Self::GravityCompensation { friction, .. } if closed => Box::new(with_friction(

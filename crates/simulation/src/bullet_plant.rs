@@ -69,11 +69,6 @@ impl BulletPlant {
         Ok(plant)
     }
 
-    /// The world the plant steps.
-    pub fn world(&self) -> &BulletWorld {
-        &self.world
-    }
-
     /// One step of the world under the pending efforts; the measurement after it.
     fn advance(&mut self) -> Result<(), PlantError> {
         self.world

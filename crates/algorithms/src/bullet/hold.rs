@@ -172,9 +172,10 @@ impl BulletWorld {
             h.x.fill(0.0);
             h.factored = false;
         }
-        self.hold = Some(h);
+        self.report_current_positions();
+        let h = self.hold.insert(h);
         result?;
-        Ok(self.hold.as_ref().map_or(&[][..], |h| &h.efforts[..]))
+        Ok(&h.efforts)
     }
 
     fn newton(&mut self, h: &mut Hold, q: &[f64]) -> Result<(), BulletError> {

@@ -25,7 +25,7 @@ mod slider;
 mod solver;
 
 use ambf_description::{AdfModel, JointType};
-use ambf_spatial::{Mat3, Se3, Vec3};
+use ambf_spatial::{axis_angle, Mat3, Se3, Vec3};
 use body::RigidBody;
 use hinge::Hinge;
 use p2p::P2p;
@@ -213,8 +213,8 @@ pub struct BulletWorld {
 }
 
 impl BulletWorld {
-    /// The bodies at their `location`s, at rest, and the file's joints. Joint types other
-    /// than revolute are refused (not yet restated).
+    /// The bodies at their `location`s, at rest, and the file's joints. Fixed joints are
+    /// refused (not yet restated).
     pub fn from_adf(adf: &AdfModel, options: BulletOptions) -> Result<Self, BulletError> {
         let iterations_ok = (1..=MAX_SOLVER_ITERATIONS).contains(&options.iterations);
         let dt_ok = options.dt.is_finite() && options.dt > 0.0;
@@ -249,9 +249,7 @@ impl BulletWorld {
                     Constraint::Hinge(Hinge::new(a, b, j.frame_a, j.frame_b, j.erp, j.limits))
                 }
                 JointType::Prismatic => {
-                    let mut s = Slider::new(a, b, j.frame_a, j.frame_b, j.limits);
-                    s.reported = s.position(&bodies);
-                    Constraint::Slider(s)
+                    Constraint::Slider(Slider::new(a, b, j.frame_a, j.frame_b, j.limits))
                 }
                 JointType::P2p => Constraint::P2p(P2p {
                     a,
@@ -275,7 +273,7 @@ impl BulletWorld {
             });
         }
         let order = island_sort_order(joints.len());
-        Ok(BulletWorld {
+        let mut world = BulletWorld {
             bodies,
             joints,
             order,
@@ -286,7 +284,9 @@ impl BulletWorld {
             hold: None,
             options,
             t: 0.0,
-        })
+        };
+        world.report_current_positions();
+        Ok(world)
     }
 
     /// The world of the ADF file a model was loaded from, with the model's gravity, and how the
@@ -397,20 +397,7 @@ impl BulletWorld {
                 // World frames: W_B = W_A · M(q), with W_A = T_a · F_A, W_B = T_b · F_B and M
                 // a turn about z or a slide along x.
                 let m = if turns {
-                    Se3::new(
-                        Mat3::new(
-                            q[j].cos(),
-                            -q[j].sin(),
-                            0.0,
-                            q[j].sin(),
-                            q[j].cos(),
-                            0.0,
-                            0.0,
-                            0.0,
-                            1.0,
-                        ),
-                        Vec3::zeros(),
-                    )
+                    Se3::new(axis_angle(&Vec3::z(), q[j]), Vec3::zeros())
                 } else {
                     Se3::new(Mat3::identity(), Vec3::new(q[j], 0.0, 0.0))
                 };
@@ -437,7 +424,18 @@ impl BulletWorld {
             b.v = Vec3::zeros();
             b.w = Vec3::zeros();
         }
+        self.report_current_positions();
         Ok(())
+    }
+
+    /// After the bodies were placed rather than stepped: what a slider reports is its
+    /// position now (until the next step).
+    fn report_current_positions(&mut self) {
+        for j in self.joints.iter_mut() {
+            if let Constraint::Slider(s) = &mut j.constraint {
+                s.reported = s.position(&self.bodies);
+            }
+        }
     }
 
     /// One step with joint efforts `tau` (file order; N·m) held over it.
